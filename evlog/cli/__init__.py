@@ -1,0 +1,61 @@
+"""The ``evlog`` command line: click parses, one typed function per command works.
+
+Each command lives in a module of its own here and only parses, calls and reports.
+Errors that evlog raises on purpose are printed on stderr without a traceback:
+exit 2 for usage and configuration errors, 1 when processing failed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import click
+
+from evlog import __version__
+from evlog.errors import ConfigError, EvlogError
+
+__all__ = ["cli", "main"]
+
+
+class _EvlogGroup(click.Group):
+    """A click group that turns evlog's own errors into one clear line."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except ConfigError as err:
+            click.echo(f"evlog: error: {err}", err=True)
+            ctx.exit(2)
+        except EvlogError as err:
+            click.echo(f"evlog: error: {err}", err=True)
+            ctx.exit(1)
+
+
+@click.group(cls=_EvlogGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="evlog")
+def cli() -> None:
+    """Evidential occupancy grids from recorded robot logs.
+
+    evlog reads MCAP files and ROS 1 / ROS 2 bags holding depth, human detections,
+    sound-source localization and poses; builds a sensor grid per modality for every
+    synchronized frame; fuses them; runs the evidential filter of Labourey et al.;
+    and writes grids and per-cell belief timelines to MCAP and CSV.
+
+    \b
+    Examples:
+      evlog info sample_data/paper.mcap
+      evlog process sample_data/paper.mcap -o out/paper.run.mcap --csv out/
+    """
+
+
+# Each command is a module of its own; add new ones here, in the order of --help.
+_COMMANDS: list[click.Command] = []
+for _command in _COMMANDS:
+    cli.add_command(_command)
+
+
+def main() -> None:
+    """Entry point of the ``evlog`` script and of ``python -m evlog``."""
+    cli(prog_name="evlog")
+
+

@@ -1,0 +1,39 @@
+"""evlog's exceptions: one base class, one subclass per layer.
+
+Every error evlog raises on purpose derives from :class:`EvlogError`, so the command
+line can print its message (which names the file, topic or key and what was
+expected) without a traceback, and scripts can catch one type.
+"""
+
+__all__ = [
+    "ConfigError",
+    "EvidenceError",
+    "EvlogError",
+    "OutputError",
+    "RecordingError",
+    "SensorError",
+]
+
+
+class EvlogError(Exception):
+    """Base class of every error evlog raises on purpose."""
+
+
+class EvidenceError(EvlogError, ValueError):
+    """Mass grids or filter parameters that break the spec's contract."""
+
+
+class ConfigError(EvlogError, ValueError):
+    """A configuration key with a wrong type or an out-of-range value."""
+
+
+class RecordingError(EvlogError):
+    """A recording that cannot be read: damaged, missing a topic, unknown types."""
+
+
+class SensorError(EvlogError, ValueError):
+    """A measurement that a sensor model cannot turn into a grid."""
+
+
+class OutputError(EvlogError):
+    """An output that cannot be written: unwritable folder, full disk, existing file."""
