@@ -58,7 +58,8 @@ class Pose2D:
         """Points ``(k, 2)`` given in this frame, expressed in the parent frame."""
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         rotation = np.array([[c, -s], [s, c]])
-        return np.asarray(points, dtype=np.float64) @ rotation.T + (self.x, self.y)
+        moved: FloatArray = np.asarray(points, dtype=np.float64) @ rotation.T + (self.x, self.y)
+        return moved
 
 
 def wrap_angle(angle: float) -> float:
@@ -89,8 +90,8 @@ class GridGeometry:
 
     def cell_centres(self) -> tuple[FloatArray, FloatArray]:
         """The centres' coordinates: ``xs`` of shape ``(cols,)`` and ``ys`` of ``(rows,)``."""
-        xs = self.origin_x + (np.arange(self.cols) + 0.5) * self.resolution
-        ys = self.origin_y + (np.arange(self.rows) + 0.5) * self.resolution
+        xs = self.origin_x + (np.arange(self.cols, dtype=np.float64) + 0.5) * self.resolution
+        ys = self.origin_y + (np.arange(self.rows, dtype=np.float64) + 0.5) * self.resolution
         return xs, ys
 
     def cell_of(self, x: float, y: float) -> tuple[int, int] | None:
