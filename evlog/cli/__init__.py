@@ -57,5 +57,3 @@ for _command in _COMMANDS:
 def main() -> None:
     """Entry point of the ``evlog`` script and of ``python -m evlog``."""
     cli(prog_name="evlog")
-
-
