@@ -1,0 +1,168 @@
+"""Type stores for every message evlog reads or writes, built on rosbags' own.
+
+rosbags ships the standard ROS 2 (humble) and ROS 1 (noetic) types; evlog adds the
+``.msg`` definitions it ships under ``schemas/<package>/msg/<Name>.msg``
+(vision_msgs, odas_ros_msgs, hark_msgs, foxglove_msgs, evlog_msgs, and tf2_msgs
+for ROS 1). Every ``.msg`` file found in that folder is registered, so a new
+message needs no code here. The same files serve both ROS versions: ``Header``
+resolves to each distribution's own ``std_msgs/Header`` and
+``builtin_interfaces/Time`` to ROS 1's ``time`` (see ``schemas/README.md``).
+
+The schema folder is ``evlog/_schemas`` in an installed wheel (pyproject's
+``force-include``) and ``<repo>/schemas`` in a source or editable checkout.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
+
+from evlog.errors import RecordingError
+
+if TYPE_CHECKING:
+    from rosbags.interfaces.typing import Typesdict
+    from rosbags.typesys.store import Typestore
+
+__all__ = [
+    "evlog_typesdict",
+    "ros1_msgdef",
+    "ros1_typestore",
+    "ros2_msgdef",
+    "ros2_typestore",
+    "schema_dir",
+    "schema_typenames",
+    "typestore_with",
+]
+
+
+def schema_dir() -> Path:
+    """The folder holding evlog's ``<package>/msg/<Name>.msg`` definitions.
+
+    Raises:
+        RecordingError: neither the installed nor the source-tree folder exists.
+
+    """
+    package = Path(__file__).resolve().parent.parent
+    candidates = (package / "_schemas", package.parent / "schemas")
+    for candidate in candidates:
+        if candidate.is_dir():
+            return candidate
+    tried = ", ".join(repr(str(c)) for c in candidates)
+    raise RecordingError(f"evlog's message definitions are missing: looked in {tried}")
+
+
+def _msg_files(root: Path) -> list[tuple[str, Path]]:
+    """``(typename, path)`` of every ``<package>/msg/<Name>.msg`` under ``root``, sorted."""
+    return sorted(
+        (f"{path.parent.parent.name}/msg/{path.stem}", path)
+        for path in root.glob("*/msg/*.msg")
+        if path.is_file()
+    )
+
+
+@cache
+def evlog_typesdict() -> Typesdict:
+    """The parse trees of all of evlog's shipped definitions, by full type name.
+
+    Raises:
+        RecordingError: a shipped ``.msg`` file does not parse.
+
+    """
+    types: Typesdict = {}
+    for typename, path in _msg_files(schema_dir()):
+        try:
+            types.update(get_types_from_msg(path.read_text(encoding="utf-8"), typename))
+        except (TypesysError, ValueError) as err:
+            raise RecordingError(f"{path}: not a valid .msg definition: {err}") from err
+    return types
+
+
+def schema_typenames() -> tuple[str, ...]:
+    """The full names (``pkg/msg/Name``) of the types evlog ships, sorted."""
+    return tuple(sorted(evlog_typesdict()))
+
+
+def _build(store: Stores, extra: Typesdict) -> Typestore:
+    typestore = get_typestore(store)
+    # Standard types win over evlog's copies (only tf2_msgs/TFMessage overlaps, and
+    # identically): a shipped type never replaces one the distribution defines.
+    missing = {name: tree for name, tree in extra.items() if name not in typestore.fielddefs}
+    try:
+        typestore.register(missing)
+    except TypesysError as err:
+        raise RecordingError(f"evlog's message definitions conflict: {err}") from err
+    return typestore
+
+
+@cache
+def ros2_typestore() -> Typestore:
+    """ROS 2 humble's types plus evlog's; shared, so never register into it."""
+    return _build(Stores.ROS2_HUMBLE, evlog_typesdict())
+
+
+@cache
+def ros1_typestore() -> Typestore:
+    """ROS 1 noetic's types plus evlog's; shared, so never register into it."""
+    return _build(Stores.ROS1_NOETIC, evlog_typesdict())
+
+
+def typestore_with(base: Typestore, definitions: Typesdict) -> Typestore:
+    """A new type store: ``base``'s types, replaced where ``definitions`` has its own.
+
+    This is how a recording's embedded definitions win over evlog's: every type the
+    file defines is taken from the file, every other one from ``base``.
+
+    Raises:
+        RecordingError: the definitions cannot be compiled.
+
+    """
+    merged: Typesdict = dict(base.fielddefs)
+    merged.update(definitions)
+    typestore = get_typestore(Stores.EMPTY)
+    fresh = {name: tree for name, tree in merged.items() if name not in typestore.fielddefs}
+    try:
+        typestore.register(fresh)
+    except TypesysError as err:
+        raise RecordingError(f"message definitions cannot be compiled: {err}") from err
+    return typestore
+
+
+def _check_known(typestore: Typestore, typename: str) -> None:
+    if typename not in typestore.fielddefs:
+        raise RecordingError(
+            f"no definition for message type {typename!r}: it is neither a standard "
+            f"type nor one of evlog's schemas ({schema_dir()})"
+        )
+
+
+def ros2_msgdef(typename: str) -> str:
+    """The ``ros2msg`` schema text of ``typename``, with every nested definition.
+
+    This is the text of an MCAP schema record (encoding ``ros2msg``): the type's own
+    fields, then ``MSG: pkg/Name`` sections separated by lines of 80 ``=``.
+
+    Raises:
+        RecordingError: the type is unknown.
+
+    """
+    typestore = ros2_typestore()
+    _check_known(typestore, typename)
+    text, _ = typestore.generate_msgdef(typename, ros_version=2)
+    return text
+
+
+def ros1_msgdef(typename: str) -> tuple[str, str]:
+    """The ROS 1 message definition text of ``typename`` and its MD5 sum.
+
+    These fill a rosbag1 connection record or an MCAP ``ros1msg`` schema record.
+
+    Raises:
+        RecordingError: the type is unknown.
+
+    """
+    typestore = ros1_typestore()
+    _check_known(typestore, typename)
+    return typestore.generate_msgdef(typename, ros_version=1)

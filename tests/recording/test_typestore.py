@@ -1,0 +1,206 @@
+"""evlog's shipped .msg definitions: they parse, round-trip, and embed in MCAP."""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import itertools
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import Writer
+from mcap_ros2.decoder import DecoderFactory
+from rosbags.interfaces import Nodetype
+from rosbags.typesys import get_types_from_msg
+
+from evlog.errors import RecordingError
+from evlog.recording import (
+    ros1_msgdef,
+    ros1_typestore,
+    ros2_msgdef,
+    ros2_typestore,
+    schema_dir,
+    schema_typenames,
+)
+from evlog.recording.typestore import typestore_with
+
+if TYPE_CHECKING:
+    from rosbags.typesys.store import Typestore
+
+SHIPPED = schema_typenames()
+MSG_FILES = sorted(schema_dir().glob("*/msg/*.msg"))
+
+_NUMPY = {
+    "bool": np.bool_,
+    "int8": np.int8,
+    "uint8": np.uint8,
+    "byte": np.uint8,
+    "char": np.uint8,
+    "int16": np.int16,
+    "uint16": np.uint16,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "float32": np.float32,
+    "float64": np.float64,
+}
+
+
+def _base_value(name: str, counter: itertools.count[int]) -> Any:
+    n = next(counter)
+    if name == "string":
+        return f"s{n}"
+    if name == "bool":
+        return n % 2 == 0
+    if name.startswith("float"):
+        return n + 0.5
+    return n % 100
+
+
+def sample(typestore: Typestore, typename: str, counter: itertools.count[int] | None = None) -> Any:
+    """A message of ``typename`` whose every field holds a distinct non-default value."""
+    counter = counter if counter is not None else itertools.count(1)
+    values: dict[str, Any] = {}
+    for name, (kind, arg) in typestore.fielddefs[typename][1]:
+        if kind == Nodetype.BASE:
+            values[name] = _base_value(arg[0], counter)
+        elif kind == Nodetype.NAME:
+            values[name] = sample(typestore, arg, counter)
+        else:
+            (subkind, subarg), length = arg
+            count = length or 2
+            if subkind == Nodetype.BASE and subarg[0] != "string":
+                values[name] = np.array(
+                    [_base_value(subarg[0], counter) for _ in range(count)],
+                    dtype=_NUMPY[subarg[0]],
+                )
+            elif subkind == Nodetype.BASE:
+                values[name] = [_base_value("string", counter) for _ in range(count)]
+            else:
+                values[name] = [sample(typestore, subarg, counter) for _ in range(count)]
+    return typestore.types[typename](**values)
+
+
+def as_plain(message: Any) -> Any:
+    """A message as nested dicts and lists, for equality."""
+    if dataclasses.is_dataclass(message):
+        fields = ros2_typestore().fielddefs[message.__msgtype__][1]  # type: ignore[attr-defined]
+        return {name: as_plain(getattr(message, name)) for name, _ in fields}
+    if isinstance(message, np.ndarray):
+        return message.tolist()
+    if isinstance(message, list):
+        return [as_plain(item) for item in message]
+    return message
+
+
+@pytest.mark.parametrize("path", MSG_FILES, ids=lambda p: f"{p.parent.parent.name}/{p.stem}")
+def test_every_shipped_msg_parses(path: Any) -> None:
+    typename = f"{path.parent.parent.name}/msg/{path.stem}"
+    types = get_types_from_msg(path.read_text(encoding="utf-8"), typename)
+    assert typename in types
+    assert typename in ros2_typestore().fielddefs
+    assert typename in ros1_typestore().fielddefs
+
+
+def test_the_required_types_are_shipped() -> None:
+    required = {
+        "vision_msgs/msg/Detection2DArray",
+        "vision_msgs/msg/Detection3DArray",
+        "odas_ros_msgs/msg/OdasSslArrayStamped",
+        "odas_ros_msgs/msg/OdasSstArrayStamped",
+        "hark_msgs/msg/HarkSource",
+        "foxglove_msgs/msg/Grid",
+        "tf2_msgs/msg/TFMessage",
+    }
+    assert required <= set(SHIPPED)
+
+
+def test_standard_types_are_kept() -> None:
+    assert "sensor_msgs/msg/LaserScan" in ros2_typestore().fielddefs
+    assert "nav_msgs/msg/Odometry" in ros1_typestore().fielddefs
+    header = dict(ros1_typestore().fielddefs["std_msgs/msg/Header"][1])
+    assert "seq" in header  # ROS 1's own Header, not ROS 2's
+
+
+@pytest.mark.parametrize("typename", SHIPPED)
+def test_cdr_round_trip(typename: str) -> None:
+    typestore = ros2_typestore()
+    message = sample(typestore, typename)
+    raw = typestore.serialize_cdr(message, typename)
+    assert as_plain(typestore.deserialize_cdr(raw, typename)) == as_plain(message)
+
+
+@pytest.mark.parametrize("typename", SHIPPED)
+def test_ros1_round_trip(typename: str) -> None:
+    typestore = ros1_typestore()
+    message = sample(typestore, typename)
+    raw = typestore.serialize_ros1(message, typename)
+    assert as_plain(typestore.deserialize_ros1(raw, typename)) == as_plain(message)
+
+
+@pytest.mark.parametrize("typename", SHIPPED)
+def test_mcap_schema_text_decodes_with_mcap_ros2(typename: str) -> None:
+    typestore = ros2_typestore()
+    message = sample(typestore, typename)
+    buffer = io.BytesIO()
+    writer = Writer(buffer)
+    writer.start(profile="ros2")
+    schema_id = writer.register_schema(
+        typename, SchemaEncoding.ROS2, ros2_msgdef(typename).encode()
+    )
+    channel_id = writer.register_channel("/t", MessageEncoding.CDR, schema_id)
+    writer.add_message(channel_id, 1, bytes(typestore.serialize_cdr(message, typename)), 1)
+    writer.finish()
+    buffer.seek(0)
+    decoded = [
+        m
+        for _, _, _, m in make_reader(
+            buffer, decoder_factories=[DecoderFactory()]
+        ).iter_decoded_messages()
+    ]
+    assert len(decoded) == 1
+    assert like(decoded[0], as_plain(message))
+
+
+def like(decoded: Any, plain: Any) -> bool:
+    """Whether an mcap_ros2 decoded message holds the values of ``plain``."""
+    if isinstance(plain, dict):
+        return all(like(getattr(decoded, name), value) for name, value in plain.items())
+    if isinstance(plain, list):
+        items = list(decoded)
+        return len(items) == len(plain) and all(map(like, items, plain))
+    if isinstance(plain, float):
+        return bool(np.isclose(decoded, plain))
+    return bool(decoded == plain)
+
+
+@pytest.mark.parametrize("typename", SHIPPED)
+def test_ros1_msgdef_parses_back(typename: str) -> None:
+    text, md5 = ros1_msgdef(typename)
+    assert len(md5) == 32
+    assert typename in get_types_from_msg(text, typename)
+
+
+def test_tf_message_has_the_real_ros1_md5() -> None:
+    _, md5 = ros1_msgdef("tf2_msgs/msg/TFMessage")
+    assert md5 == "94810edda583a504dfda3829e70d7eec"
+
+
+def test_file_definitions_replace_shipped_ones() -> None:
+    text = "float64 x\nfloat64 y\nfloat64 z\nfloat64 e\nfloat64 extra\n"
+    own = get_types_from_msg(text, "odas_ros_msgs/msg/OdasSsl")
+    typestore = typestore_with(ros2_typestore(), own)
+    names = [name for name, _ in typestore.fielddefs["odas_ros_msgs/msg/OdasSsl"][1]]
+    assert names == ["x", "y", "z", "e", "extra"]
+    assert "sensor_msgs/msg/LaserScan" in typestore.fielddefs
+    shipped = [name for name, _ in ros2_typestore().fielddefs["odas_ros_msgs/msg/OdasSsl"][1]]
+    assert shipped == ["x", "y", "z", "e"]
+
+
+def test_unknown_type_is_a_recording_error() -> None:
+    with pytest.raises(RecordingError, match="no_such_msgs/msg/Thing"):
+        ros2_msgdef("no_such_msgs/msg/Thing")
