@@ -1,0 +1,134 @@
+"""The audio sensor grid ``m_a``: cones of sound-source bearings, spec section 2.
+
+A source of energy at least ``audio.min_energy`` at bearing θ in the array's frame
+points, in the world, at ``θ + yaw`` of the array's pose. Every cell whose centre
+lies in ``|wrap(bearing(cell) - (θ + yaw))| <= audio.cone / 2`` and within
+``audio.max_range`` (None: to the grid's edge) gets H with mass ``audio.human``
+(paper section 3.2: "all the cells in the spatial zone of detection receive the same
+bba"). Several sources: the union of their cones, one bba, not combined
+conjunctively. The array's own cell, every cell outside the cones, and silence
+(no message, or no source kept) are vacuous. With ``map.walls_exclude_humans``, wall
+cells are vacuous too (:mod:`evlog.sensors.static_map`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from evlog.errors import SensorError
+from evlog.evidence.frames import OMEGA, H
+from evlog.evidence.simple import SimpleSupportGrid
+from evlog.measurements import GridGeometry, SoundSources, StaticMap
+from evlog.sensors.geometry import (
+    ANGLE_TOLERANCE,
+    LENGTH_TOLERANCE,
+    CellCentres,
+    farthest_corner,
+    sector_bounds,
+    wrap,
+)
+from evlog.sensors.params import AudioParams, MapParams
+from evlog.sensors.static_map import cells_without_humans
+
+__all__ = ["AudioGrid", "AudioModel"]
+
+
+@dataclass(frozen=True, slots=True)
+class AudioGrid:
+    """One frame's audio sensor grid and what became of its sources."""
+
+    grid: SimpleSupportGrid
+    kept: int = 0
+    """Sources whose cone was drawn (energy at least ``audio.min_energy``)."""
+    faint: int = 0
+    """Sources ignored for an energy below ``audio.min_energy`` (or NaN)."""
+    not_finite: int = 0
+    """Sources ignored for a NaN or infinite bearing."""
+
+
+class AudioModel:
+    """Builds ``m_a`` frame after frame on one grid.
+
+    ``geometry``: the world grid. ``params``: the ``audio`` config section.
+    ``static_map`` and ``map_params``: the walls that may forbid H
+    (``map.walls_exclude_humans``). The cell centres are computed here once.
+    """
+
+    __slots__ = ("_centres", "_no_humans", "params")
+
+    def __init__(
+        self,
+        geometry: GridGeometry,
+        params: AudioParams | None = None,
+        static_map: StaticMap | None = None,
+        map_params: MapParams | None = None,
+    ) -> None:
+        self.params = params if params is not None else AudioParams()
+        self._centres = CellCentres(geometry)
+        self._no_humans = cells_without_humans(
+            geometry, static_map, map_params if map_params is not None else MapParams()
+        )
+
+    @property
+    def geometry(self) -> GridGeometry:
+        """The grid the model fills."""
+        return self._centres.geometry
+
+    def grid(self, sound: SoundSources | None) -> AudioGrid:
+        """The sensor grid of one frame; ``sound=None`` is silence (a vacuous grid).
+
+        Raises :class:`~evlog.errors.SensorError` when bearings and energies differ
+        in length or the array's pose is not finite.
+        """
+        geometry = self.geometry
+        if sound is None:
+            return AudioGrid(SimpleSupportGrid.vacuous(geometry.shape))
+        bearings = np.asarray(sound.bearings, dtype=np.float64)
+        energies = np.asarray(sound.energies, dtype=np.float64)
+        if bearings.ndim != 1 or bearings.shape != energies.shape:
+            raise SensorError(
+                f"sound sources need one energy per bearing, got bearings of shape "
+                f"{bearings.shape} and energies of shape {energies.shape}"
+            )
+        pose = sound.pose
+        if not all(math.isfinite(v) for v in (pose.x, pose.y, pose.yaw)):
+            raise SensorError(f"microphone array pose must be finite, got {pose!r}")
+
+        finite = np.isfinite(bearings)
+        loud = energies >= self.params.min_energy
+        kept = finite & loud
+        cones = np.zeros(geometry.shape, dtype=np.bool_)
+        for bearing in bearings[kept]:  # one pass per source, each over its cone's cells
+            self._add_cone(cones, pose.x, pose.y, float(bearing) + pose.yaw)
+
+        own = geometry.cell_of(pose.x, pose.y)
+        if own is not None:
+            cones[own] = False
+        if self._no_humans is not None:
+            cones &= ~self._no_humans
+        focal = np.where(cones, np.uint8(H), np.uint8(OMEGA))
+        mass = np.where(cones, np.float32(self.params.human), np.float32(0.0))
+        return AudioGrid(
+            SimpleSupportGrid(focal, mass),
+            kept=int(kept.sum()),
+            faint=int((finite & ~loud).sum()),
+            not_finite=int((~finite).sum()),
+        )
+
+    def _add_cone(self, cones: NDArray[np.bool_], x: float, y: float, direction: float) -> None:
+        """Mark the cells of one cone, pointing at world bearing ``direction``."""
+        half = self.params.half_cone
+        max_range = self.params.max_range
+        reach = max_range if max_range is not None else farthest_corner(self.geometry, x, y)
+        window = self._centres.window(
+            sector_bounds(x, y, direction - half, 2.0 * half, reach + LENGTH_TOLERANCE)
+        )
+        dx, dy = self._centres.offsets(window, x, y)
+        inside = np.abs(wrap(np.arctan2(dy, dx) - direction)) <= half + ANGLE_TOLERANCE
+        if max_range is not None:
+            inside &= np.hypot(dx, dy) <= max_range + LENGTH_TOLERANCE
+        cones[window] |= inside

@@ -1,0 +1,145 @@
+"""Planar geometry of the grid seen from a sensor: cell centres, windows, bearings.
+
+Every sensor model decides cell by cell from the cell's centre (spec section 2). The
+centres of a grid are computed once (:class:`CellCentres`) and shared by every frame;
+each frame only looks at the window of cells its sensor can reach (the bounding box
+of the sector it sees), as ``(h, 1)`` and ``(1, w)`` offsets that numpy broadcasts.
+
+Comparisons at the boundaries of the spec's cases (``|r - z| <= res/2``, the edges of
+a field of view or of a cone, ``r <= max_range``) are inclusive and allow
+:data:`LENGTH_TOLERANCE` / :data:`ANGLE_TOLERANCE` for rounding, so that a hit lying
+exactly on a cell boundary, or a scene turned by 90 degrees, is decided the same way
+whatever the floating-point noise of ``atan2`` and ``hypot``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+import numpy as np
+from numpy.typing import NDArray
+
+from evlog.measurements import GridGeometry
+
+__all__ = [
+    "ANGLE_TOLERANCE",
+    "LENGTH_TOLERANCE",
+    "CellCentres",
+    "Window",
+    "angle_from",
+    "farthest_corner",
+    "sector_bounds",
+    "wrap",
+]
+
+FloatArray = NDArray[np.float64]
+
+ANGLE_TOLERANCE: Final = 1e-9
+"""Radians: two bearings closer than this are one bearing at a boundary."""
+LENGTH_TOLERANCE: Final = 1e-9
+"""Metres: two ranges closer than this are one range at a boundary."""
+
+Window = tuple[slice, slice]
+"""``(rows, cols)`` slices of the grid: the cells a sensor can reach in this frame."""
+
+
+def wrap(angles: FloatArray) -> FloatArray:
+    """Angles wrapped into ``[-pi, pi)``, for the cone test ``|wrap(a)| <= cone/2``.
+
+    The spec wraps into ``(-pi, pi]``; the two differ only at ``-pi``, whose magnitude
+    is that of ``pi``, so the test is the same.
+    """
+    wrapped: FloatArray = np.remainder(angles + math.pi, math.tau) - math.pi
+    return wrapped
+
+
+def angle_from(bearings: FloatArray, start: float) -> FloatArray:
+    """Bearings measured counter-clockwise from ``start``, in ``[-tol, 2 pi - tol)``.
+
+    A bearing a hair clockwise of ``start`` (rounding) comes out a hair below 0,
+    not near ``2 pi``, so a cell on the first edge of a field of view stays in it.
+    """
+    turned: FloatArray = (
+        np.remainder(bearings - start + ANGLE_TOLERANCE, math.tau) - ANGLE_TOLERANCE
+    )
+    return turned
+
+
+def sector_bounds(
+    x: float, y: float, start: float, span: float, radius: float
+) -> tuple[float, float, float, float]:
+    """The bounding box ``(xmin, xmax, ymin, ymax)`` of a circular sector.
+
+    The sector has its apex at ``(x, y)``, starts at world bearing ``start`` and
+    opens counter-clockwise by ``span`` radians (``>= 2 pi``: the whole disc), out to
+    ``radius`` metres. The box holds the apex, both edge ends and every axis-direction
+    extreme of the arc that lies inside the sector.
+    """
+    if span >= math.tau - ANGLE_TOLERANCE:
+        return x - radius, x + radius, y - radius, y + radius
+    directions = [start, start + span]
+    directions += [
+        k * math.pi / 2
+        for k in range(4)
+        if (k * math.pi / 2 - start) % math.tau <= span + ANGLE_TOLERANCE
+    ]
+    xs = [x] + [x + radius * math.cos(a) for a in directions]
+    ys = [y] + [y + radius * math.sin(a) for a in directions]
+    return min(xs), max(xs), min(ys), max(ys)
+
+
+def farthest_corner(geometry: GridGeometry, x: float, y: float) -> float:
+    """The distance from ``(x, y)`` to the grid's farthest corner.
+
+    A reach that covers every cell: "the cone runs to the grid's edge".
+    """
+    x0, y0 = geometry.origin_x, geometry.origin_y
+    x1 = x0 + geometry.cols * geometry.resolution
+    y1 = y0 + geometry.rows * geometry.resolution
+    return max(math.hypot(cx - x, cy - y) for cx in (x0, x1) for cy in (y0, y1))
+
+
+class CellCentres:
+    """The cell centres of one grid, computed once and reused by every frame.
+
+    ``xs``: ``(cols,)`` float64 world ``x`` of each column's centre; ``ys``:
+    ``(rows,)`` float64 world ``y`` of each row's centre (``GridGeometry`` convention:
+    row = y index, col = x index, centres at ``+0.5`` cell).
+    """
+
+    __slots__ = ("geometry", "xs", "ys")
+
+    def __init__(self, geometry: GridGeometry) -> None:
+        self.geometry = geometry
+        self.xs, self.ys = geometry.cell_centres()
+
+    def window(self, bounds: tuple[float, float, float, float]) -> Window:
+        """The cells whose centre may lie in ``bounds = (xmin, xmax, ymin, ymax)``.
+
+        One cell of margin on each side; the sensor models test every cell of the
+        window exactly, so the margin only costs a few cells. Empty slices when the
+        box misses the grid.
+        """
+        xmin, xmax, ymin, ymax = bounds
+        g = self.geometry
+        return (
+            _index_span(ymin, ymax, g.origin_y, g.resolution, g.rows),
+            _index_span(xmin, xmax, g.origin_x, g.resolution, g.cols),
+        )
+
+    def offsets(self, window: Window, x: float, y: float) -> tuple[FloatArray, FloatArray]:
+        """The window's centres relative to ``(x, y)``: ``dx`` ``(1, w)``, ``dy`` ``(h, 1)``."""
+        rows, cols = window
+        dx: FloatArray = (self.xs[cols] - x)[np.newaxis, :]
+        dy: FloatArray = (self.ys[rows] - y)[:, np.newaxis]
+        return dx, dy
+
+
+def _index_span(low: float, high: float, origin: float, resolution: float, size: int) -> slice:
+    # Centre i sits at origin + (i + 0.5) * resolution.
+    first = math.floor((low - origin) / resolution - 0.5)
+    last = math.ceil((high - origin) / resolution - 0.5)
+    start = min(max(first, 0), size)
+    stop = min(max(last + 1, start), size)
+    return slice(start, stop)

@@ -1,0 +1,192 @@
+"""The video + depth sensor grid ``m_v``: spec section 2, paper section 3.2.
+
+Per cell, in order of precedence:
+
+======================================================  =======  ================
+cell                                                    focal    mass
+======================================================  =======  ================
+outside the field of view, ``r > max_range``, or the     Omega    (vacuous)
+sensor's own cell
+holds a human detection                                 H        ``video.human``
+otherwise: the depth beam's verdict                     {H,O},   ``video.occupied``,
+(:mod:`evlog.sensors.inverse_sensor_model`)             F or     ``video.free``
+                                                        Omega
+======================================================  =======  ================
+
+"In the field of view and range" is decided, as every case of the table, from the
+cell's centre: a detection whose cell is out of view is ignored and counted. A
+detection takes its cell whatever its beam says: free, occluded (a person in another
+one's shadow), or an invalid reading. With ``map.walls_exclude_humans`` a detection
+on a wall cell is dropped instead (:mod:`evlog.sensors.static_map`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from evlog.errors import SensorError
+from evlog.evidence.frames import OMEGA, OMEGA_SIZE, F, H
+from evlog.evidence.simple import SimpleSupportGrid
+from evlog.measurements import DepthScan, GridGeometry, HumanDetections, StaticMap
+from evlog.sensors.geometry import CellCentres, angle_from, sector_bounds
+from evlog.sensors.inverse_sensor_model import (
+    OCCUPIED,
+    DepthReadingCounts,
+    beam_table,
+    depth_verdict,
+)
+from evlog.sensors.params import MapParams, VideoParams
+from evlog.sensors.static_map import cells_without_humans
+
+__all__ = ["DetectionCounts", "VideoDepthModel", "VideoGrid"]
+
+
+@dataclass(frozen=True, slots=True)
+class DetectionCounts:
+    """What became of a frame's human detections; they add up to the detections given."""
+
+    placed: int = 0
+    """Detections that put H in their cell (two in one cell count twice)."""
+    out_of_view: int = 0
+    """Cell outside the field of view, beyond ``max_range``, or the sensor's own cell."""
+    off_grid: int = 0
+    """Position outside the grid."""
+    on_wall: int = 0
+    """Cell on a static-map wall with ``map.walls_exclude_humans`` on."""
+    not_finite: int = 0
+    """Position with a NaN or infinite coordinate."""
+
+    @property
+    def ignored(self) -> int:
+        """Detections that put nothing in the grid."""
+        return self.out_of_view + self.off_grid + self.on_wall + self.not_finite
+
+
+@dataclass(frozen=True, slots=True)
+class VideoGrid:
+    """One frame's video + depth sensor grid and what the model made of its inputs."""
+
+    grid: SimpleSupportGrid
+    readings: DepthReadingCounts
+    detections: DetectionCounts
+
+
+class VideoDepthModel:
+    """Builds ``m_v`` frame after frame on one grid.
+
+    ``geometry``: the world grid the sensor grids lie on. ``params``: the ``video``
+    config section. ``static_map`` and ``map_params``: the walls that may forbid H
+    (``map.walls_exclude_humans``). The cell centres are computed here once.
+    """
+
+    __slots__ = ("_centres", "_mass_of", "_no_humans", "params")
+
+    def __init__(
+        self,
+        geometry: GridGeometry,
+        params: VideoParams | None = None,
+        static_map: StaticMap | None = None,
+        map_params: MapParams | None = None,
+    ) -> None:
+        self.params = params if params is not None else VideoParams()
+        self._centres = CellCentres(geometry)
+        self._no_humans = cells_without_humans(
+            geometry, static_map, map_params if map_params is not None else MapParams()
+        )
+        # Mass of each focal set, indexed by bitmask; 0 for Omega (vacuous).
+        mass_of = np.zeros(OMEGA_SIZE, dtype=np.float32)
+        mass_of[H] = self.params.human
+        mass_of[OCCUPIED] = self.params.occupied
+        mass_of[F] = self.params.free
+        self._mass_of = mass_of
+
+    @property
+    def geometry(self) -> GridGeometry:
+        """The grid the model fills."""
+        return self._centres.geometry
+
+    def grid(self, scan: DepthScan, humans: HumanDetections) -> VideoGrid:
+        """The sensor grid of one frame: depth beams and detections, spec section 2.
+
+        Raises :class:`~evlog.errors.SensorError` for a scan no model can read (see
+        :func:`~evlog.sensors.inverse_sensor_model.beam_table`), a pose that is not
+        finite, or a scan whose ``range_max`` cannot serve as ``max_range``.
+        """
+        geometry = self.geometry
+        pose = scan.pose
+        if not all(math.isfinite(v) for v in (pose.x, pose.y, pose.yaw)):
+            raise SensorError(f"depth sensor pose must be finite, got {pose!r}")
+        max_range = self.params.max_range
+        if max_range is None:
+            if not (math.isfinite(scan.range_max) and scan.range_max > 0.0):
+                raise SensorError(
+                    f"depth scan range_max {scan.range_max!r} cannot be the model's "
+                    f"max_range; set video.max_range"
+                )
+            max_range = scan.range_max
+        table, readings = beam_table(scan, max_range)
+
+        start = pose.yaw + scan.angle_min
+        window = self._centres.window(sector_bounds(pose.x, pose.y, start, table.span, max_range))
+        dx, dy = self._centres.offsets(window, pose.x, pose.y)
+        r = np.hypot(dx, dy)
+        phi = angle_from(np.arctan2(dy, dx), start)
+        focal_seen, in_view = depth_verdict(table, r, phi, geometry.resolution)
+
+        own = geometry.cell_of(pose.x, pose.y)
+        rows, cols = window
+        if (
+            own is not None
+            and rows.start <= own[0] < rows.stop
+            and cols.start <= own[1] < cols.stop
+        ):
+            focal_seen[own[0] - rows.start, own[1] - cols.start] = OMEGA
+            in_view[own[0] - rows.start, own[1] - cols.start] = False
+
+        focal = np.full(geometry.shape, OMEGA, dtype=np.uint8)
+        focal[window] = focal_seen
+        detections = self._place_humans(focal, humans, window, in_view)
+        return VideoGrid(SimpleSupportGrid(focal, self._mass_of[focal]), readings, detections)
+
+    def _place_humans(
+        self,
+        focal: NDArray[np.uint8],
+        humans: HumanDetections,
+        window: tuple[slice, slice],
+        in_view: NDArray[np.bool_],
+    ) -> DetectionCounts:
+        """Put H in the cells of the detections in view; count the others."""
+        positions = np.asarray(humans.positions, dtype=np.float64).reshape(-1, 2)
+        if positions.shape[0] == 0:
+            return DetectionCounts()
+        g = self.geometry
+        finite = np.all(np.isfinite(positions), axis=1)
+        col_f = np.floor((positions[:, 0] - g.origin_x) / g.resolution)
+        row_f = np.floor((positions[:, 1] - g.origin_y) / g.resolution)
+        on_grid = finite & (col_f >= 0) & (col_f < g.cols) & (row_f >= 0) & (row_f < g.rows)
+        col = np.where(on_grid, col_f, 0).astype(np.intp)
+        row = np.where(on_grid, row_f, 0).astype(np.intp)
+
+        rows, cols = window
+        in_window = (
+            (row >= rows.start) & (row < rows.stop) & (col >= cols.start) & (col < cols.stop)
+        )
+        seen = np.zeros(row.shape, dtype=np.bool_)
+        inside = on_grid & in_window
+        seen[inside] = in_view[row[inside] - rows.start, col[inside] - cols.start]
+        on_wall = np.zeros(row.shape, dtype=np.bool_)
+        if self._no_humans is not None:
+            on_wall[seen] = self._no_humans[row[seen], col[seen]]
+        placed = seen & ~on_wall
+        focal[row[placed], col[placed]] = H
+        return DetectionCounts(
+            placed=int(placed.sum()),
+            out_of_view=int((on_grid & ~seen).sum()),
+            off_grid=int((finite & ~on_grid).sum()),
+            on_wall=int(on_wall.sum()),
+            not_finite=int((~finite).sum()),
+        )
