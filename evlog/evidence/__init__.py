@@ -5,15 +5,63 @@ support functions, the perception rule, eqs (1)-(2), refinement, eqs (3)-(4), th
 temporal filter, eqs (7)-(19), and the readings of a cell (bel, pl, pignistic
 probability, max-mass label). Arrays in and out of this package use the interchange
 layout of ``shared/spec/evidential-filter.md``: the last axis indexed by bitmask.
+
+>>> from evlog.evidence import fuse_perception, refine, EvidentialFilter
+>>> m_p = fuse_perception(m_audio, m_video)   # (..., 8) -> (..., 8) over Omega
+>>> f = EvidentialFilter((rows, cols), gamma=0.4, delta=0.5, delta_t=6)
+>>> f.step(m_p, stamp=None)
+>>> f.masses()                                # (rows, cols, 32) over Theta
 """
 
 from evlog.evidence.frames import omega_name, omega_set, theta_name, theta_set
+from evlog.evidence.perception import (
+    PERCEPTION_SETS,
+    PerceptionGrid,
+    fuse_perception,
+    fuse_sensor_grids,
+)
+from evlog.evidence.readings import (
+    Decision,
+    belief,
+    decision,
+    max_mass_label,
+    occupancy,
+    pignistic,
+    plausibility,
+)
+from evlog.evidence.refinement import refine
 from evlog.evidence.simple import SimpleSupportGrid
+from evlog.evidence.temporal_filter import (
+    FILTER_SETS,
+    CellReadings,
+    Decay,
+    EvidentialFilter,
+    FilterParams,
+    StepReport,
+)
 
 __all__ = [
+    "FILTER_SETS",
+    "PERCEPTION_SETS",
+    "CellReadings",
+    "Decay",
+    "Decision",
+    "EvidentialFilter",
+    "FilterParams",
+    "PerceptionGrid",
     "SimpleSupportGrid",
+    "StepReport",
+    "belief",
+    "decision",
+    "fuse_perception",
+    "fuse_sensor_grids",
+    "max_mass_label",
+    "occupancy",
     "omega_name",
     "omega_set",
+    "pignistic",
+    "plausibility",
+    "refine",
     "theta_name",
     "theta_set",
 ]

@@ -1,0 +1,151 @@
+"""The perception grid: audio and video fused by the modified conjunctive rule.
+
+Eq (1) of the paper combines the two sensor grids conjunctively, cell by cell; eq (2)
+then moves the conflict (mass on the empty set) onto F, because vision (which says
+"free") is trusted over audio (which says "human somewhere in this cone"). The
+result's focal sets are among H, {H,O}, F and Omega when the inputs are evlog's
+sensor grids; :class:`PerceptionGrid` stores exactly those four.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Final
+
+import numpy as np
+from numpy.typing import NDArray
+
+from evlog.errors import EvidenceError
+from evlog.evidence import _kernels
+from evlog.evidence.frames import OMEGA, OMEGA_SIZE, F, H, O, omega_name
+from evlog.evidence.simple import SimpleSupportGrid
+from evlog.evidence.validation import check_masses, sum_tolerance
+
+__all__ = ["PERCEPTION_SETS", "PerceptionGrid", "fuse_perception", "fuse_sensor_grids"]
+
+PERCEPTION_SETS: Final = (H, H | O, F, OMEGA)
+"""The Omega focal sets a perception grid holds, in the order of its last axis."""
+
+_SLOT: Final = np.full(OMEGA_SIZE, -1, np.int8)
+_SLOT[list(PERCEPTION_SETS)] = np.arange(len(PERCEPTION_SETS))
+
+
+def fuse_perception(
+    m_audio: NDArray[np.floating], m_video: NDArray[np.floating]
+) -> NDArray[np.float64]:
+    """Fuse an audio and a video grid over Omega, eqs (1)-(2).
+
+    ``m_audio``, ``m_video``: ``(..., 8)`` masses over Omega in the interchange layout
+    (any focal sets). Returns ``(..., 8)`` float64: their unnormalized conjunctive
+    combination with the conflict added to F and nothing left on the empty set.
+    The rule is symmetric in its two sources.
+    """
+    audio = check_masses(m_audio, OMEGA_SIZE, "m_audio", "Omega").astype(np.float64)
+    video = check_masses(m_video, OMEGA_SIZE, "m_video", "Omega").astype(np.float64)
+    if audio.shape != video.shape:
+        raise EvidenceError(
+            f"m_audio and m_video must have one shape, got {audio.shape} and {video.shape}"
+        )
+    fused = np.zeros_like(audio)
+    audio_sets = [b for b in range(1, OMEGA_SIZE) if audio[..., b].any()]
+    video_sets = [c for c in range(1, OMEGA_SIZE) if video[..., c].any()]
+    for b in audio_sets:
+        for c in video_sets:
+            # (1) m(A) = sum over B & C = A of m_a(B) m_v(C), A = empty included
+            fused[..., b & c] += audio[..., b] * video[..., c]
+    # (2) the conflict goes to F: vision is trusted over audio
+    fused[..., F] += fused[..., 0]
+    fused[..., 0] = 0.0
+    return fused
+
+
+@dataclass(frozen=True, slots=True)
+class PerceptionGrid:
+    """A perception grid stored compactly: the masses of H, {H,O}, F and Omega.
+
+    ``masses``: ``(rows, cols, 4)`` float32, last axis in :data:`PERCEPTION_SETS`
+    order (``m:H``, ``m:H+O``, ``m:F``, ``m:Omega``), each cell summing to 1. This is
+    also the cell layout of the ``/evlog/perception`` grid that evlog writes.
+    """
+
+    masses: NDArray[np.float32]
+
+    @classmethod
+    def vacuous(cls, shape: tuple[int, int]) -> PerceptionGrid:
+        """A grid that says nothing: ``m(Omega) = 1`` everywhere."""
+        masses = np.zeros((*shape, len(PERCEPTION_SETS)), np.float32)
+        masses[..., -1] = 1.0
+        return cls(masses)
+
+    @classmethod
+    def from_masses(cls, masses: NDArray[np.floating], name: str = "m_p") -> PerceptionGrid:
+        """Check a ``(rows, cols, 8)`` Omega grid and keep its four perception sets.
+
+        Raises :class:`EvidenceError` if a cell holds mass on another subset of Omega:
+        the temporal filter is built for the focal sets that the perception rule
+        gives from evlog's sensor grids.
+        """
+        array = check_masses(masses, OMEGA_SIZE, name, "Omega")
+        if array.ndim != 3:
+            raise EvidenceError(f"{name} must be a (rows, cols, 8) grid, got shape {array.shape}")
+        tolerance = sum_tolerance(array.dtype)
+        for subset in range(1, OMEGA_SIZE):
+            if _SLOT[subset] >= 0:
+                continue
+            stray = array[..., subset]
+            if (stray > tolerance).any():
+                bad = np.unravel_index(int(np.argmax(stray)), stray.shape)
+                allowed = ", ".join(omega_name(s) for s in PERCEPTION_SETS)
+                raise EvidenceError(
+                    f"{name} puts mass {float(stray[bad])!r} on {omega_name(subset)} at cell "
+                    f"{tuple(int(i) for i in bad)}; the filter takes perception focal sets "
+                    f"{allowed}"
+                )
+        return cls(np.ascontiguousarray(array[..., list(PERCEPTION_SETS)], dtype=np.float32))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, cols)``."""
+        rows, cols, _ = self.masses.shape
+        return rows, cols
+
+    def to_masses(self) -> NDArray[np.float64]:
+        """The grid in the interchange layout: ``(rows, cols, 8)`` float64 over Omega."""
+        out = np.zeros((*self.shape, OMEGA_SIZE))
+        out[..., list(PERCEPTION_SETS)] = self.masses
+        return out
+
+
+def fuse_sensor_grids(
+    audio: SimpleSupportGrid, video: SimpleSupportGrid
+) -> tuple[PerceptionGrid, float]:
+    """Fuse two grids of simple support functions, eqs (1)-(2), in closed form.
+
+    With audio ``A`` (mass ``a``) and video ``B`` (mass ``b``) in a cell, the four
+    products go to ``A & B`` (``a b``; F if empty, eq 2), ``A`` (``a (1 - b)``),
+    ``B`` (``(1 - a) b``) and Omega (``(1 - a)(1 - b)``). Returns the perception grid
+    and the total conflict mass moved onto F by eq (2), summed over cells.
+    """
+    if audio.shape != video.shape:
+        raise EvidenceError(
+            f"the audio and video grids must have one shape, got {audio.shape} and {video.shape}"
+        )
+    masses = np.empty((*audio.shape, len(PERCEPTION_SETS)), np.float32)
+    conflict, bad = _kernels.fuse_simple(
+        np.ascontiguousarray(audio.focal).ravel(),
+        np.ascontiguousarray(audio.mass, dtype=np.float32).ravel(),
+        np.ascontiguousarray(video.focal).ravel(),
+        np.ascontiguousarray(video.mass, dtype=np.float32).ravel(),
+        _SLOT,
+        masses.reshape(-1, len(PERCEPTION_SETS)),
+    )
+    if bad >= 0:
+        cell = tuple(int(i) for i in np.unravel_index(bad, audio.shape))
+        sets = (omega_name(int(audio.focal[cell])), omega_name(int(video.focal[cell])))
+        raise EvidenceError(
+            f"fusing audio {sets[0]} with video {sets[1]} at cell {cell} gives a focal set "
+            "that perception grids do not hold ("
+            + ", ".join(omega_name(s) for s in PERCEPTION_SETS)
+            + ")"
+        )
+    return PerceptionGrid(masses), conflict

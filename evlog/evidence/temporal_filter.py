@@ -1,0 +1,224 @@
+"""The evidential filter over time: the paper's credibilist HMM, eqs (5)-(19).
+
+Each step predicts by discounting the previous estimate toward ignorance, eqs
+(7)-(12), corrects it with the refined perception grid by the conjunctive rule with
+conflict turned into information, eqs (13)-(15), and runs the staticity check, eqs
+(16)-(19). Spec section 5 fixes every detail; this module holds the state and the
+parameters, and :mod:`evlog.evidence._kernels` computes the step in one pass.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Final, Literal, get_args
+
+import numpy as np
+from numpy.typing import NDArray
+
+from evlog.errors import EvidenceError
+from evlog.evidence import _kernels
+from evlog.evidence.frames import THETA, THETA_SIZE
+from evlog.evidence.perception import PerceptionGrid
+from evlog.evidence.readings import LABEL_TIE_TOLERANCE
+from evlog.evidence.validation import check_parameter
+
+__all__ = ["FILTER_SETS", "CellReadings", "Decay", "EvidentialFilter", "FilterParams", "StepReport"]
+
+FILTER_SETS: Final = _kernels.FILTER_SETS
+
+Decay = Literal["per_frame", "per_second"]
+
+
+@dataclass(frozen=True, slots=True)
+class FilterParams:
+    """The filter's parameters; the defaults are the paper's (section 5.2)."""
+
+    gamma: float = 0.4
+    """Rate of the discount toward ignorance, eq (7): per frame or per second."""
+    delta: float = 0.5
+    """Occupancy threshold of the staticity check, eq (16)."""
+    delta_t: float = 6
+    """How long a cell must stay occupied before mobile mass turns static: frames
+    with ``decay: per_frame``, seconds with ``per_second``."""
+    decay: Decay = "per_frame"
+
+    def __post_init__(self) -> None:
+        check_parameter("filter.gamma", self.gamma, 0.0)
+        check_parameter("filter.delta", self.delta, 0.0, 1.0)
+        check_parameter("filter.delta_t", self.delta_t, 0.0)
+        if self.decay not in get_args(Decay):
+            allowed = " or ".join(repr(d) for d in get_args(Decay))
+            raise EvidenceError(f"filter.decay must be {allowed}, got {self.decay!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class StepReport:
+    """What one step moved, summed over the grid's cells."""
+
+    conflict_to_mobile: float
+    """Mass moved by eq (13): cells believed free, now seen occupied."""
+    conflict_to_free: float
+    """Mass moved by eq (14): cells believed occupied, now seen free."""
+
+
+@dataclass(frozen=True, slots=True)
+class CellReadings:
+    """Per-cell readings of the estimate (spec section 6), each ``(rows, cols)``."""
+
+    label: NDArray[np.uint8]
+    """Bitmask of the max-mass focal set."""
+    decision: NDArray[np.uint8]
+    """A :class:`~evlog.evidence.readings.Decision` value."""
+    occupancy: NDArray[np.int8]
+    """0..100 from the pignistic probability of F, -1 where ignorance dominates."""
+
+
+def _class_weights() -> NDArray[np.float64]:
+    """``(8, 3)``: each filter set's pignistic share of human, object and free."""
+    classes = ((0, 1), (2, 3), (4,))  # (Hs, Hm), (Os, Om), (F,) as element indices
+    weights = np.zeros((len(FILTER_SETS), len(classes)))
+    for slot, subset in enumerate(FILTER_SETS):
+        for column, elements in enumerate(classes):
+            inside = sum(1 for e in elements if subset >> e & 1)
+            weights[slot, column] = inside / subset.bit_count()
+    return weights
+
+
+_CLASS_WEIGHTS: Final = _class_weights()
+_LABEL_ORDER: Final = np.array(
+    sorted(range(len(FILTER_SETS)), key=lambda s: (FILTER_SETS[s].bit_count(), FILTER_SETS[s])),
+    dtype=np.intp,
+)
+_LABEL_MASKS: Final = np.array([FILTER_SETS[s] for s in _LABEL_ORDER], dtype=np.uint8)
+_THETA_SLOT: Final = FILTER_SETS.index(THETA)
+
+
+class EvidentialFilter:
+    """The temporal evidential filter on a grid of cells.
+
+    >>> f = EvidentialFilter((rows, cols), gamma=0.4, delta=0.5, delta_t=6)
+    >>> f.step(m_p)          # m_p: (rows, cols, 8) masses over Omega
+    >>> f.masses()           # (rows, cols, 32) masses over Theta, a copy
+
+    The state starts vacuous (``m(Theta) = 1``, counters 0). Internally each cell
+    holds the eight focal sets of :data:`FILTER_SETS` as float32 and a float64
+    staticity counter: 40 bytes per cell.
+    """
+
+    def __init__(
+        self,
+        shape: tuple[int, int],
+        gamma: float = 0.4,
+        delta: float = 0.5,
+        delta_t: float = 6,
+        decay: Decay = "per_frame",
+    ) -> None:
+        if (
+            len(shape) != 2
+            or not all(isinstance(n, int | np.integer) for n in shape)
+            or min(shape) < 1
+        ):
+            raise EvidenceError(f"the grid shape must be two positive integers, got {shape!r}")
+        self.params: Final = FilterParams(gamma, delta, delta_t, decay)
+        self.shape: Final = (int(shape[0]), int(shape[1]))
+        cells = self.shape[0] * self.shape[1]
+        self._state = np.zeros((cells, len(FILTER_SETS)), np.float32)
+        self._state[:, _THETA_SLOT] = 1.0
+        self._counter = np.zeros(cells, np.float64)
+        self._conflict = np.zeros(2, np.float64)
+        self._last_stamp: float | None = None
+        self.frames = 0
+        """How many steps the filter has taken."""
+
+    @property
+    def state_bytes_per_cell(self) -> int:
+        """Bytes of state per cell (masses and counter)."""
+        return (self._state.nbytes + self._counter.nbytes) // self._counter.size
+
+    def _time_step(self, stamp: float | None) -> tuple[float, float]:
+        """The discount ``alpha`` and the counter increment for a step at ``stamp``."""
+        gamma = self.params.gamma
+        if stamp is not None:
+            if not math.isfinite(stamp):
+                raise EvidenceError(f"stamp must be a finite number of seconds, got {stamp!r}")
+            if self._last_stamp is not None and stamp < self._last_stamp:
+                raise EvidenceError(
+                    f"stamps must not go backwards: got {stamp!r} after {self._last_stamp!r}"
+                )
+        if self.params.decay == "per_frame":
+            return math.exp(-gamma), 1.0
+        if stamp is None:
+            raise EvidenceError("filter.decay 'per_second' needs the stamp of every frame")
+        seconds = 0.0 if self._last_stamp is None else stamp - self._last_stamp
+        return math.exp(-gamma * seconds), seconds
+
+    def step(
+        self, m_p: NDArray[np.floating] | PerceptionGrid, stamp: float | None = None
+    ) -> StepReport:
+        """Advance by one frame with perception ``m_p``, observed at ``stamp`` seconds.
+
+        ``m_p``: a ``(rows, cols, 8)`` grid of masses over Omega in the interchange
+        layout (focal sets among H, {H,O}, F, Omega), or a :class:`PerceptionGrid`.
+        ``stamp`` is needed with ``decay: per_second`` and must not decrease.
+        """
+        grid = m_p if isinstance(m_p, PerceptionGrid) else PerceptionGrid.from_masses(m_p)
+        if grid.shape != self.shape:
+            raise EvidenceError(
+                f"m_p covers a {grid.shape} grid but the filter's grid is {self.shape}"
+            )
+        alpha, dtau = self._time_step(stamp)
+        perception = grid.masses.reshape(-1, grid.masses.shape[-1])
+        self._conflict[:] = 0.0
+        _kernels.filter_step(
+            self._state,
+            self._counter,
+            perception,
+            alpha,
+            self.params.delta,
+            float(self.params.delta_t),
+            dtau,
+            self._conflict,
+        )
+        if stamp is not None:
+            self._last_stamp = stamp
+        self.frames += 1
+        return StepReport(float(self._conflict[0]), float(self._conflict[1]))
+
+    def masses(self) -> NDArray[np.float64]:
+        """The estimate: ``(rows, cols, 32)`` float64 masses over Theta, a copy."""
+        out = np.zeros((self._counter.size, THETA_SIZE))
+        out[:, list(FILTER_SETS)] = self._state
+        return out.reshape(*self.shape, THETA_SIZE)
+
+    def compact_masses(self) -> NDArray[np.float32]:
+        """The estimate as stored: ``(rows, cols, 8)`` float32 in FILTER_SETS order, a copy."""
+        return self._state.reshape(*self.shape, len(FILTER_SETS)).copy()
+
+    def counter(self) -> NDArray[np.int64] | NDArray[np.float64]:
+        """Staticity counters ``(rows, cols)``: frames (int64) or seconds (float64)."""
+        counter = self._counter.reshape(self.shape)
+        if self.params.decay == "per_frame":
+            return counter.astype(np.int64)
+        return counter.copy()
+
+    def readings(self) -> CellReadings:
+        """Max-mass label, decision and occupancy of every cell (spec section 6)."""
+        cells = self._counter.size
+        label = np.empty(cells, np.uint8)
+        decision = np.empty(cells, np.uint8)
+        occupancy = np.empty(cells, np.int8)
+        _kernels.read_cells(
+            self._state,
+            _LABEL_ORDER,
+            _LABEL_MASKS,
+            _CLASS_WEIGHTS,
+            _THETA_SLOT,
+            LABEL_TIE_TOLERANCE,
+            label,
+            decision,
+            occupancy,
+        )
+        return CellReadings(
+            label.reshape(self.shape), decision.reshape(self.shape), occupancy.reshape(self.shape)
+        )
