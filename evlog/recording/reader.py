@@ -1,0 +1,284 @@
+"""Open any supported recording and stream its decoded messages in log order.
+
+Formats: MCAP (``ros2`` profile with CDR, ``ros1`` profile), ROS 2 bag folders
+(``.db3`` or ``.mcap`` storage, with ``metadata.yaml``) and ROS 1 ``.bag`` files.
+rosbags' :class:`~rosbags.highlevel.AnyReader` reads bag folders, ``.bag`` files and
+``ros2``-profile MCAP files; mcap's own reader reads ROS 1 profile MCAP (and any
+MCAP that rosbags refuses). Messages of every format are decoded by rosbags into
+the same classes, so adapters see one shape whatever the container.
+
+Definitions: a type the file defines is decoded with the file's definition; any
+other type with evlog's (:mod:`evlog.recording.typestore`). Files are opened
+read-only and never modified.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NamedTuple, Self
+
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.interfaces import MessageDefinitionFormat
+from rosbags.rosbag1 import ReaderError as Rosbag1Error
+from rosbags.rosbag2 import ReaderError as Rosbag2Error
+from rosbags.serde import SerdeError
+from rosbags.typesys import TypesysError, get_types_from_idl, get_types_from_msg
+
+from evlog.errors import RecordingError
+from evlog.recording.mcap_source import McapSource, mcap_profile
+from evlog.recording.typestore import ros1_typestore, ros2_typestore, typestore_with
+
+if TYPE_CHECKING:
+    from collections.abc import Collection, Iterator
+    from types import TracebackType
+
+    from rosbags.interfaces import Connection
+    from rosbags.interfaces.typing import Typesdict
+    from rosbags.typesys.store import Typestore
+
+__all__ = [
+    "RecordedMessage",
+    "Recording",
+    "RecordingFormat",
+    "TopicInfo",
+    "open_recording",
+]
+
+
+class RecordingFormat(enum.Enum):
+    """The container of a recording."""
+
+    MCAP_ROS2 = "MCAP (ros2 profile, CDR)"
+    MCAP_ROS1 = "MCAP (ros1 profile)"
+    ROS2_BAG = "ROS 2 bag folder"
+    ROS1_BAG = "ROS 1 bag"
+
+
+@dataclass(frozen=True, slots=True)
+class TopicInfo:
+    """One topic of a recording, as its index or summary describes it."""
+
+    name: str
+    typename: str
+    """Full ROS type name, ``pkg/msg/Name``, for ROS 1 files too."""
+    count: int
+    """Messages on the topic (0 when the file has no index to say)."""
+    embedded_definition: bool
+    """Whether the file carries the type's definition."""
+    decodable: bool
+    """Whether a definition is known (the file's or evlog's), so messages decode."""
+
+
+class RecordedMessage(NamedTuple):
+    """One decoded message."""
+
+    topic: str
+    typename: str
+    log_time_ns: int
+    message: Any
+    """A rosbags message object (fields as in the .msg definition)."""
+
+
+def _definitions(connections: Collection[Connection]) -> Typesdict:
+    """The parse trees of every definition the file embeds."""
+    types: Typesdict = {}
+    for connection in connections:
+        text = connection.msgdef.data
+        if connection.msgdef.format == MessageDefinitionFormat.MSG:
+            types.update(get_types_from_msg(text, connection.msgtype))
+        elif connection.msgdef.format == MessageDefinitionFormat.IDL:
+            separator = "=" * 80 + "\n"
+            parts = text.split(separator)[1:] if text.startswith(f"{separator}IDL: ") else [text]
+            for part in parts:
+                idl = part.split("\n", 1)[1] if part.startswith("IDL: ") else part
+                types.update(get_types_from_idl(idl))
+    return types
+
+
+class Recording:
+    """An open recording: its topics, and its messages on demand.
+
+    Use as a context manager, or call :meth:`close`. Not thread-safe.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        fmt: RecordingFormat,
+        topics: dict[str, TopicInfo],
+        typestore: Typestore,
+        *,
+        reader: AnyReader | None = None,
+        mcap: McapSource | None = None,
+    ) -> None:
+        self.path = path
+        self.format = fmt
+        self.topics = topics
+        """Topic name -> :class:`TopicInfo`, sorted by name."""
+        self._typestore = typestore
+        self._reader = reader
+        self._mcap = mcap
+        self._ros1 = fmt in {RecordingFormat.ROS1_BAG, RecordingFormat.MCAP_ROS1}
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close the underlying files."""
+        if self._reader is not None and self._reader.stack is not None:
+            self._reader.close()
+        if self._mcap is not None:
+            self._mcap.close()
+
+    def topics_of_type(self, *typenames: str) -> list[str]:
+        """The topics whose type is one of ``typenames``, sorted."""
+        return [name for name, info in self.topics.items() if info.typename in typenames]
+
+    def _check_topics(self, topics: Collection[str]) -> None:
+        for topic in topics:
+            info = self.topics.get(topic)
+            if info is None:
+                known = ", ".join(self.topics) or "none"
+                raise RecordingError(
+                    f"{self.path}: no topic {topic!r} in the recording (topics: {known})"
+                )
+            if not info.decodable:
+                raise RecordingError(
+                    f"{self.path}: topic {topic!r} has type {info.typename!r}, which the file "
+                    "does not define and evlog does not know: add its .msg under schemas/"
+                )
+
+    def _decode(self, topic: str, typename: str, raw: bytes | memoryview) -> Any:
+        try:
+            if self._ros1:
+                return self._typestore.deserialize_ros1(raw, typename)
+            return self._typestore.deserialize_cdr(raw, typename)
+        except (SerdeError, ValueError, IndexError, KeyError, AssertionError) as err:
+            raise RecordingError(
+                f"{self.path}: topic {topic!r}: a message does not decode as {typename!r}: {err}"
+            ) from err
+
+    def raw_messages(
+        self, topics: Collection[str] | None = None
+    ) -> Iterator[tuple[str, str, int, bytes | memoryview]]:
+        """``(topic, typename, log_time_ns, raw bytes)`` in log order, undecoded."""
+        wanted = list(self.topics) if topics is None else list(topics)
+        self._check_topics(wanted)
+        if self._mcap is not None:
+            yield from self._mcap.messages(set(wanted))
+            return
+        assert self._reader is not None
+        connections = [c for c in self._reader.connections if c.topic in set(wanted)]
+        if not connections:
+            return
+        try:
+            for connection, log_time, raw in self._reader.messages(connections=connections):
+                yield connection.topic, connection.msgtype, log_time, raw
+        except (AnyReaderError, Rosbag1Error, Rosbag2Error, OSError) as err:
+            raise RecordingError(f"{self.path}: cannot read on: {err}") from err
+
+    def messages(self, topics: Collection[str] | None = None) -> Iterator[RecordedMessage]:
+        """The messages of ``topics`` (all when None), decoded, in log-time order."""
+        for topic, typename, log_time, raw in self.raw_messages(topics):
+            yield RecordedMessage(topic, typename, log_time, self._decode(topic, typename, raw))
+
+    def first_message(self, topic: str) -> RecordedMessage | None:
+        """The first message of ``topic``, or None when it has none."""
+        return next(iter(self.messages([topic])), None)
+
+
+def _topic_infos(connections: Collection[Connection], typestore: Typestore) -> dict[str, TopicInfo]:
+    infos: dict[str, TopicInfo] = {}
+    for connection in sorted(connections, key=lambda c: c.topic):
+        have = infos.get(connection.topic)
+        embedded = connection.msgdef.format != MessageDefinitionFormat.NONE
+        infos[connection.topic] = TopicInfo(
+            connection.topic,
+            connection.msgtype,
+            connection.msgcount + (have.count if have else 0),
+            embedded or (have.embedded_definition if have else False),
+            connection.msgtype in typestore.fielddefs,
+        )
+    return infos
+
+
+def _open_with_rosbags(path: Path, fmt: RecordingFormat) -> Recording:
+    ros1 = fmt == RecordingFormat.ROS1_BAG
+    base = ros1_typestore() if ros1 else ros2_typestore()
+    reader = AnyReader([path], default_typestore=base)
+    try:
+        reader.open()
+    except (AnyReaderError, Rosbag1Error, Rosbag2Error, TypesysError, OSError) as err:
+        raise RecordingError(f"{path}: not a readable {fmt.value}: {err}") from err
+    try:
+        typestore = typestore_with(base, _definitions(reader.connections))
+    except (TypesysError, ValueError) as err:
+        reader.close()
+        raise RecordingError(f"{path}: embedded message definitions do not parse: {err}") from err
+    except RecordingError:
+        reader.close()
+        raise
+    return Recording(
+        path, fmt, _topic_infos(reader.connections, typestore), typestore, reader=reader
+    )
+
+
+def _open_mcap(path: Path) -> Recording:
+    profile = mcap_profile(path)
+    if profile == "ros2":
+        try:
+            return _open_with_rosbags(path, RecordingFormat.MCAP_ROS2)
+        except RecordingError:
+            pass  # rosbags refuses it; mcap's reader may still read it (below)
+    source = McapSource(path)
+    ros1 = source.ros1
+    base = ros1_typestore() if ros1 else ros2_typestore()
+    try:
+        typestore = typestore_with(base, source.definitions())
+    except (TypesysError, ValueError) as err:
+        source.close()
+        raise RecordingError(f"{path}: embedded message definitions do not parse: {err}") from err
+    fmt = RecordingFormat.MCAP_ROS1 if ros1 else RecordingFormat.MCAP_ROS2
+    topics = {
+        name: TopicInfo(name, typename, count, embedded, typename in typestore.fielddefs)
+        for name, (typename, count, embedded) in sorted(source.topics().items())
+    }
+    return Recording(path, fmt, topics, typestore, mcap=source)
+
+
+def open_recording(path: str | Path) -> Recording:
+    """Open a recording read-only, whatever its format.
+
+    Raises:
+        RecordingError: the path is missing, or is not a recording evlog can read.
+
+    """
+    path = Path(path)
+    if not path.exists():
+        raise RecordingError(f"{path}: no such file or folder")
+    if path.is_dir():
+        if not (path / "metadata.yaml").is_file():
+            raise RecordingError(f"{path}: a folder but not a ROS 2 bag (it has no metadata.yaml)")
+        return _open_with_rosbags(path, RecordingFormat.ROS2_BAG)
+    if path.suffix == ".bag":
+        return _open_with_rosbags(path, RecordingFormat.ROS1_BAG)
+    if path.suffix == ".mcap":
+        return _open_mcap(path)
+    if path.suffix == ".db3":
+        raise RecordingError(
+            f"{path}: open the bag folder holding this .db3 (with its metadata.yaml)"
+        )
+    raise RecordingError(
+        f"{path}: unknown recording format {path.suffix!r}: expected a .mcap file, "
+        "a .bag file or a ROS 2 bag folder"
+    )

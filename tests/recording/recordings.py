@@ -1,0 +1,371 @@
+"""Small hand-made recordings, written with the real libraries, in every format.
+
+A recording is described once, format-neutrally, as :class:`Spec` entries whose
+message is a nested dict of field values (missing fields take defaults); the
+writers turn the dicts into the right typestore's classes (ROS 1's Header has a
+``seq``) and write MCAP (ros2 / ros1 profile, via mcap's Writer), ROS 2 bags (.db3
+and .mcap storage, via rosbags' rosbag2 Writer) and ROS 1 bags (rosbags' rosbag1
+Writer).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import Writer as McapWriter
+from rosbags.interfaces import Nodetype
+from rosbags.rosbag1 import Writer as Bag1Writer
+from rosbags.rosbag2 import StoragePlugin
+from rosbags.rosbag2 import Writer as Bag2Writer
+from rosbags.typesys.msg import denormalize_msgtype
+
+from evlog.recording import ros1_msgdef, ros1_typestore, ros2_msgdef, ros2_typestore
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from rosbags.typesys.store import Typestore
+
+FORMATS = ("mcap", "mcap-ros1", "ros2-db3", "ros2-mcap", "ros1")
+
+_NUMPY = {
+    "bool": np.bool_,
+    "int8": np.int8,
+    "uint8": np.uint8,
+    "byte": np.uint8,
+    "char": np.uint8,
+    "int16": np.int16,
+    "uint16": np.uint16,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "float32": np.float32,
+    "float64": np.float64,
+}
+
+
+class Spec(NamedTuple):
+    """One message of a hand-made recording."""
+
+    topic: str
+    typename: str
+    log_time_ns: int
+    fields: dict[str, Any]
+
+
+def _default(kind: int, arg: Any) -> Any:
+    if kind == Nodetype.BASE:
+        name = arg[0]
+        return "" if name == "string" else False if name == "bool" else 0
+    if kind == Nodetype.ARRAY:
+        (subkind, subarg), length = arg
+        if subkind == Nodetype.BASE:
+            return np.zeros(length, dtype=_NUMPY[subarg[0]])
+        return None
+    return None
+
+
+def build(typestore: Typestore, typename: str, values: dict[str, Any]) -> Any:
+    """A message of ``typename`` from nested dicts; absent fields get defaults."""
+    kwargs: dict[str, Any] = {}
+    for name, (kind, arg) in typestore.fielddefs[typename][1]:
+        value = values.get(name)
+        if kind == Nodetype.NAME:
+            kwargs[name] = build(typestore, arg, value or {})
+        elif kind == Nodetype.BASE:
+            kwargs[name] = _default(kind, arg) if value is None else value
+        else:
+            (subkind, subarg), length = arg
+            items = [] if value is None else value
+            if subkind == Nodetype.BASE and subarg[0] != "string":
+                array = np.asarray(items, dtype=_NUMPY[subarg[0]])
+                if kind == Nodetype.ARRAY and value is None:
+                    array = np.zeros(length, dtype=_NUMPY[subarg[0]])
+                kwargs[name] = array
+            elif subkind == Nodetype.BASE:
+                kwargs[name] = list(items)
+            else:
+                kwargs[name] = [build(typestore, subarg, item) for item in items]
+    unknown = set(values) - {name for name, _ in typestore.fielddefs[typename][1]}
+    assert not unknown, f"{typename} has no fields {unknown}"
+    return typestore.types[typename](**kwargs)
+
+
+def write(
+    directory: Path,
+    fmt: str,
+    specs: Iterable[Spec],
+    *,
+    embed: bool = True,
+    name: str = "rec",
+) -> Path:
+    """Write ``specs`` as a recording of format ``fmt`` in ``directory``; its path.
+
+    ``embed=False`` writes MCAP schemas without their text (to test evlog's own).
+    """
+    specs = sorted(specs, key=lambda s: s.log_time_ns)
+    if fmt in {"mcap", "mcap-ros1"}:
+        path = directory / f"{name}.{fmt}.mcap"
+        _write_mcap(path, specs, ros1=fmt == "mcap-ros1", embed=embed)
+    elif fmt in {"ros2-db3", "ros2-mcap"}:
+        path = directory / f"{name}.{fmt}"
+        plugin = StoragePlugin.SQLITE3 if fmt == "ros2-db3" else StoragePlugin.MCAP
+        typestore = ros2_typestore()
+        with Bag2Writer(path, version=9, storage_plugin=plugin) as writer:
+            connections: dict[str, Any] = {}
+            for spec in specs:
+                if spec.topic not in connections:
+                    connections[spec.topic] = writer.add_connection(
+                        spec.topic, spec.typename, typestore=typestore
+                    )
+                message = build(typestore, spec.typename, spec.fields)
+                data = typestore.serialize_cdr(message, spec.typename)
+                writer.write(connections[spec.topic], spec.log_time_ns, data)
+    elif fmt == "ros1":
+        path = directory / f"{name}.bag"
+        typestore = ros1_typestore()
+        with Bag1Writer(path) as writer:
+            connections = {}
+            for spec in specs:
+                if spec.topic not in connections:
+                    connections[spec.topic] = writer.add_connection(
+                        spec.topic, spec.typename, typestore=typestore
+                    )
+                message = build(typestore, spec.typename, spec.fields)
+                data = typestore.serialize_ros1(message, spec.typename)
+                writer.write(connections[spec.topic], spec.log_time_ns, data)
+    else:
+        raise ValueError(fmt)
+    return path
+
+
+def _write_mcap(path: Path, specs: list[Spec], *, ros1: bool, embed: bool) -> None:
+    typestore = ros1_typestore() if ros1 else ros2_typestore()
+    with path.open("wb") as stream:
+        writer = McapWriter(stream)
+        writer.start(profile="ros1" if ros1 else "ros2", library="evlog-tests")
+        schemas: dict[str, int] = {}
+        channels: dict[str, int] = {}
+        for spec in specs:
+            if spec.typename not in schemas:
+                if ros1:
+                    text, _ = ros1_msgdef(spec.typename)
+                    name, encoding = denormalize_msgtype(spec.typename), SchemaEncoding.ROS1
+                else:
+                    text, name, encoding = ros2_msgdef(spec.typename), spec.typename, "ros2msg"
+                schemas[spec.typename] = writer.register_schema(
+                    name, encoding, text.encode() if embed else b""
+                )
+            if spec.topic not in channels:
+                channels[spec.topic] = writer.register_channel(
+                    spec.topic,
+                    MessageEncoding.ROS1 if ros1 else MessageEncoding.CDR,
+                    schemas[spec.typename],
+                )
+            message = build(typestore, spec.typename, spec.fields)
+            if ros1:
+                data = typestore.serialize_ros1(message, spec.typename)
+            else:
+                data = typestore.serialize_cdr(message, spec.typename)
+            writer.add_message(
+                channels[spec.topic], spec.log_time_ns, bytes(data), spec.log_time_ns
+            )
+        writer.finish()
+
+
+# Builders of the message dicts used across the tests.
+
+SEC = 1_000_000_000
+
+
+def stamp(ns: int) -> dict[str, int]:
+    """A ``builtin_interfaces/Time`` dict."""
+    return {"sec": ns // SEC, "nanosec": ns % SEC}
+
+
+def header(ns: int, frame: str) -> dict[str, Any]:
+    """A ``std_msgs/Header`` dict."""
+    return {"stamp": stamp(ns), "frame_id": frame}
+
+
+def quaternion(yaw: float) -> dict[str, float]:
+    """A rotation about z by ``yaw``."""
+    return {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)}
+
+
+def transform(
+    ns: int, parent: str, child: str, x: float, y: float, yaw: float, z: float = 0.0
+) -> dict[str, Any]:
+    """A ``geometry_msgs/TransformStamped`` dict."""
+    return {
+        "header": header(ns, parent),
+        "child_frame_id": child,
+        "transform": {"translation": {"x": x, "y": y, "z": z}, "rotation": quaternion(yaw)},
+    }
+
+
+def tf(*transforms: dict[str, Any]) -> dict[str, Any]:
+    """A ``tf2_msgs/TFMessage`` dict."""
+    return {"transforms": list(transforms)}
+
+
+def scan(
+    ns: int,
+    frame: str,
+    ranges: list[float],
+    angle_min: float = -0.5,
+    angle_increment: float = 0.5,
+    range_min: float = 0.1,
+    range_max: float = 10.0,
+) -> dict[str, Any]:
+    """A ``sensor_msgs/LaserScan`` dict."""
+    return {
+        "header": header(ns, frame),
+        "angle_min": angle_min,
+        "angle_max": angle_min + angle_increment * (len(ranges) - 1),
+        "angle_increment": angle_increment,
+        "range_min": range_min,
+        "range_max": range_max,
+        "ranges": ranges,
+    }
+
+
+def odometry(ns: int, parent: str, child: str, x: float, y: float, yaw: float) -> dict[str, Any]:
+    """A ``nav_msgs/Odometry`` dict."""
+    return {
+        "header": header(ns, parent),
+        "child_frame_id": child,
+        "pose": {"pose": {"position": {"x": x, "y": y}, "orientation": quaternion(yaw)}},
+    }
+
+
+def pose_stamped(ns: int, frame: str, x: float, y: float, yaw: float) -> dict[str, Any]:
+    """A ``geometry_msgs/PoseStamped`` dict."""
+    return {
+        "header": header(ns, frame),
+        "pose": {"position": {"x": x, "y": y}, "orientation": quaternion(yaw)},
+    }
+
+
+def detections_3d(ns: int, frame: str, points: list[tuple[float, float]]) -> dict[str, Any]:
+    """A ``vision_msgs/Detection3DArray`` dict of people at ``points``."""
+    return {
+        "header": header(ns, frame),
+        "detections": [
+            {
+                "header": header(ns, frame),
+                "results": [{"hypothesis": {"class_id": "person", "score": 0.9}}],
+                "bbox": {"center": {"position": {"x": x, "y": y}, "orientation": quaternion(0)}},
+            }
+            for x, y in points
+        ],
+    }
+
+
+def detections_2d(ns: int, frame: str, centres: list[tuple[float, float]]) -> dict[str, Any]:
+    """A ``vision_msgs/Detection2DArray`` dict of boxes centred at pixels ``centres``."""
+    return {
+        "header": header(ns, frame),
+        "detections": [
+            {
+                "header": header(ns, frame),
+                "results": [{"hypothesis": {"class_id": "person", "score": 0.8}}],
+                "bbox": {"center": {"position": {"x": u, "y": v}}, "size_x": 20, "size_y": 40},
+            }
+            for u, v in centres
+        ],
+    }
+
+
+def camera_info(
+    ns: int, frame: str, width: int, height: int, fx: float, cx: float, cy: float
+) -> dict[str, Any]:
+    """A ``sensor_msgs/CameraInfo`` dict (pinhole, fy = fx)."""
+    k = [fx, 0.0, cx, 0.0, fx, cy, 0.0, 0.0, 1.0]
+    return {
+        "header": header(ns, frame),
+        "width": width,
+        "height": height,
+        "distortion_model": "plumb_bob",
+        "k": k,
+        "p": [fx, 0.0, cx, 0.0, 0.0, fx, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+    }
+
+
+def depth_image(ns: int, frame: str, depth_m: np.ndarray, encoding: str) -> dict[str, Any]:
+    """A ``sensor_msgs/Image`` dict of depths in metres, as ``16UC1`` mm or ``32FC1``."""
+    height, width = depth_m.shape
+    if encoding == "16UC1":
+        pixels = np.where(np.isfinite(depth_m), depth_m * 1000.0, 0).astype("<u2")
+    else:
+        pixels = depth_m.astype("<f4")
+    return {
+        "header": header(ns, frame),
+        "height": height,
+        "width": width,
+        "encoding": encoding,
+        "is_bigendian": 0,
+        "step": width * pixels.itemsize,
+        "data": np.frombuffer(pixels.tobytes(), dtype=np.uint8),
+    }
+
+
+def ssl(ns: int, frame: str, sources: list[tuple[float, float, float, float]]) -> dict[str, Any]:
+    """An ``odas_ros_msgs/OdasSslArrayStamped`` dict of ``(x, y, z, e)`` sources."""
+    return {
+        "header": header(ns, frame),
+        "sources": [{"x": x, "y": y, "z": z, "e": e} for x, y, z, e in sources],
+    }
+
+
+def sst(ns: int, frame: str, sources: list[tuple[float, float, float, float]]) -> dict[str, Any]:
+    """An ``odas_ros_msgs/OdasSstArrayStamped`` dict of ``(x, y, z, activity)`` sources."""
+    return {
+        "header": header(ns, frame),
+        "sources": [
+            {"id": i + 1, "x": x, "y": y, "z": z, "activity": a}
+            for i, (x, y, z, a) in enumerate(sources)
+        ],
+    }
+
+
+def hark(ns: int, frame: str, sources: list[tuple[float, float]]) -> dict[str, Any]:
+    """A ``hark_msgs/HarkSource`` dict of ``(azimuth_deg, power)`` sources."""
+    return {
+        "header": header(ns, frame),
+        "count": 1,
+        "exist_src_num": len(sources),
+        "src": [
+            {
+                "id": i,
+                "power": p,
+                "azimuth": a,
+                "x": math.cos(math.radians(a)),
+                "y": math.sin(math.radians(a)),
+            }
+            for i, (a, p) in enumerate(sources)
+        ],
+    }
+
+
+def occupancy_grid(
+    ns: int, frame: str, cells: np.ndarray, resolution: float, origin: tuple[float, float]
+) -> dict[str, Any]:
+    """A ``nav_msgs/OccupancyGrid`` dict of ``cells`` (rows, cols) int8 values."""
+    rows, cols = cells.shape
+    return {
+        "header": header(ns, frame),
+        "info": {
+            "map_load_time": stamp(ns),
+            "resolution": resolution,
+            "width": cols,
+            "height": rows,
+            "origin": {"position": {"x": origin[0], "y": origin[1]}, "orientation": quaternion(0)},
+        },
+        "data": cells.astype(np.int8).ravel().tolist(),
+    }
