@@ -1,0 +1,163 @@
+"""Reading a YAML mapping key by key, with errors that name the key and the value.
+
+:class:`Fields` wraps one mapping of a parsed YAML document together with its dotted
+path (``sensors.depth``). Each getter checks the type and range of one key and
+raises :class:`~evlog.errors.ConfigError` naming the full key, showing the bad value
+with ``!r`` and saying what is allowed; :meth:`Fields.finish` rejects the keys that
+nobody asked for, so a typo never passes silently.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Final
+
+from evlog.errors import ConfigError
+
+__all__ = ["REQUIRED", "Fields"]
+
+
+class _Required:
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+REQUIRED: Final = _Required()
+"""The default of a key that must be present."""
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+class Fields:
+    """One mapping of the document, read key by key."""
+
+    def __init__(self, data: object, path: str) -> None:
+        if not isinstance(data, dict):
+            raise ConfigError(f"{path or 'the scenario'} must be a mapping, got {data!r}")
+        self._data: dict[object, object] = data
+        self._path = path
+        self._seen: set[str] = set()
+
+    def key(self, name: str) -> str:
+        """The dotted name of ``name`` in this mapping."""
+        return f"{self._path}.{name}" if self._path else name
+
+    def has(self, name: str) -> bool:
+        """Whether the mapping holds ``name`` (with any value but null)."""
+        return self._data.get(name) is not None
+
+    def raw(self, name: str, default: object = REQUIRED) -> object:
+        """The value of ``name`` as parsed, or ``default`` when absent or null."""
+        self._seen.add(name)
+        value = self._data.get(name)
+        if value is None:
+            if default is REQUIRED:
+                raise ConfigError(f"{self.key(name)} is required")
+            return default
+        return value
+
+    def number(
+        self,
+        name: str,
+        default: float | _Required = REQUIRED,
+        *,
+        low: float | None = None,
+        high: float | None = None,
+        open_low: bool = False,
+    ) -> float:
+        """A finite number within ``[low, high]`` (``(low, high]`` with ``open_low``)."""
+        value = self.raw(name, default)
+        return self.check_number(self.key(name), value, low=low, high=high, open_low=open_low)
+
+    @staticmethod
+    def check_number(
+        key: str,
+        value: object,
+        *,
+        low: float | None = None,
+        high: float | None = None,
+        open_low: bool = False,
+    ) -> float:
+        """``value`` as a float, or a ConfigError naming ``key``."""
+        if not _is_number(value) or not math.isfinite(float(value)):  # type: ignore[arg-type]
+            raise ConfigError(f"{key} must be a finite number, got {value!r}")
+        number = float(value)  # type: ignore[arg-type]
+        too_low = low is not None and (number <= low if open_low else number < low)
+        if too_low or (high is not None and number > high):
+            left = "(" if open_low else "["
+            lo = "-inf" if low is None else f"{low:g}"
+            hi = "inf" if high is None else f"{high:g}"
+            raise ConfigError(f"{key} must be in {left}{lo}, {hi}], got {value!r}")
+        return number
+
+    def integer(
+        self,
+        name: str,
+        default: int | _Required = REQUIRED,
+        *,
+        low: int | None = None,
+        high: int | None = None,
+    ) -> int:
+        """An integer within ``[low, high]``."""
+        value = self.raw(name, default)
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise ConfigError(f"{self.key(name)} must be an integer, got {value!r}")
+        if (low is not None and value < low) or (high is not None and value > high):
+            lo = "-inf" if low is None else str(low)
+            hi = "inf" if high is None else str(high)
+            raise ConfigError(f"{self.key(name)} must be in [{lo}, {hi}], got {value!r}")
+        return value
+
+    def text(
+        self,
+        name: str,
+        default: str | _Required = REQUIRED,
+        *,
+        choices: Sequence[str] | None = None,
+    ) -> str:
+        """A non-empty string, one of ``choices`` when given."""
+        value = self.raw(name, default)
+        if not isinstance(value, str) or not value:
+            raise ConfigError(f"{self.key(name)} must be a non-empty string, got {value!r}")
+        if choices is not None and value not in choices:
+            allowed = ", ".join(repr(choice) for choice in choices)
+            raise ConfigError(f"{self.key(name)} must be one of {allowed}, got {value!r}")
+        return value
+
+    def numbers(self, name: str, count: int, default: object = REQUIRED) -> tuple[float, ...]:
+        """A list of exactly ``count`` finite numbers."""
+        value = self.raw(name, default)
+        return self.check_numbers(self.key(name), value, count)
+
+    @staticmethod
+    def check_numbers(key: str, value: object, count: int) -> tuple[float, ...]:
+        """``value`` as ``count`` floats, or a ConfigError naming ``key``."""
+        if not isinstance(value, list | tuple) or len(value) != count:
+            raise ConfigError(f"{key} must be a list of {count} numbers, got {value!r}")
+        return tuple(
+            Fields.check_number(f"{key}[{index}]", item) for index, item in enumerate(value)
+        )
+
+    def section(self, name: str, *, required: bool = False) -> Fields:
+        """The nested mapping ``name`` (an empty one when absent and not required)."""
+        value = self.raw(name, REQUIRED if required else {})
+        return Fields(value, self.key(name))
+
+    def sections(self, name: str, *, required: bool = False) -> list[Fields]:
+        """The list of mappings ``name`` (empty when absent and not required)."""
+        value = self.raw(name, REQUIRED if required else [])
+        if not isinstance(value, list):
+            raise ConfigError(f"{self.key(name)} must be a list, got {value!r}")
+        return [Fields(item, f"{self.key(name)}[{index}]") for index, item in enumerate(value)]
+
+    def finish(self) -> None:
+        """Raise if the mapping holds a key that no getter asked for."""
+        unknown = [key for key in self._data if key not in self._seen]
+        if unknown:
+            allowed = ", ".join(sorted(self._seen)) or "none"
+            raise ConfigError(
+                f"{self.key(str(unknown[0]))} is not a known key (allowed here: {allowed})"
+            )
