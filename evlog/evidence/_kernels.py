@@ -42,6 +42,11 @@ def _compiled(function: _F) -> _F:
     return cast(_F, numba.njit(cache=True, nogil=True, error_model="numpy")(function))
 
 
+_ZERO: Final = np.float32(0.0)
+_ONE: Final = np.float32(1.0)
+_TINY: Final = np.float32(TINY_MASS)
+
+
 @_compiled
 def fuse_simple(
     audio_focal: NDArray[np.uint8],
@@ -50,37 +55,44 @@ def fuse_simple(
     video_mass: NDArray[np.float32],
     slot: NDArray[np.int8],
     out: NDArray[np.float32],
-) -> tuple[float, int]:
+    conflict: NDArray[np.float32],
+) -> int:
     """Eqs (1)-(2) for two flat grids of simple support functions.
 
     ``*_focal``: ``(n,)`` Omega bitmasks, ``*_mass``: ``(n,)`` their masses; ``slot``:
-    ``(8,)`` the index in ``out``'s last axis of each Omega subset (-1: not held);
-    ``out``: ``(n, 4)`` float32, the perception masses, Omega last. Returns the total
-    conflict moved onto F by eq (2) and the index of a cell whose result had no slot
-    (-1 if none).
+    ``(8,)`` the plane of ``out`` that holds each Omega subset (-1: none); ``out``:
+    ``(4, n)`` float32 perception planes, Omega last; ``conflict``: ``(n,)`` receives
+    the mass that eq (2) moves onto F. Returns the index of a cell whose result has
+    no plane, or -1.
     """
-    conflict = 0.0
+    planes = out.shape[0]
+    omega_plane = planes - 1
     for i in range(audio_focal.shape[0]):
         fa = np.int64(audio_focal[i])
         fv = np.int64(video_focal[i])
-        a = np.float32(0.0) if fa == 7 else audio_mass[i]
-        b = np.float32(0.0) if fv == 7 else video_mass[i]
-        for k in range(out.shape[1]):
-            out[i, k] = 0.0
+        a = _ZERO if fa == 7 else audio_mass[i]
+        b = _ZERO if fv == 7 else video_mass[i]
         meet = fa & fv
-        if meet == 0:
-            # (2) the conflict a.b goes to F
-            meet = np.int64(4)
-            conflict += float(a * b)
-        sm, sa, sv = slot[meet], slot[fa], slot[fv]
+        # (2) an empty intersection goes to F
+        conflict[i] = a * b if meet == 0 else _ZERO
+        meet = np.int64(4) if meet == 0 else meet
+        sm = slot[meet]
+        sa = slot[fa]
+        sv = slot[fv]
         if sm < 0 or sa < 0 or sv < 0:
-            return conflict, i
+            return i
         # (1) unnormalized conjunctive combination of two simple support functions
-        out[i, sm] += a * b
-        out[i, sa] += a * (1 - b)
-        out[i, sv] += (1 - a) * b
-        out[i, out.shape[1] - 1] += (1 - a) * (1 - b)
-    return conflict, -1
+        both = a * b
+        only_a = a * (_ONE - b)
+        only_v = (_ONE - a) * b
+        neither = (_ONE - a) * (_ONE - b)
+        for k in range(planes):
+            m = both if sm == k else _ZERO
+            m += only_a if sa == k else _ZERO
+            m += only_v if sv == k else _ZERO
+            m += neither if k == omega_plane else _ZERO
+            out[k, i] = m
+    return -1
 
 
 @_compiled
@@ -92,79 +104,91 @@ def filter_step(  # noqa: PLR0915  (one fused pass: the equations in a row)
     delta: float,
     delta_t: float,
     dtau: float,
-    conflict: NDArray[np.float64],
+    conflict: NDArray[np.float32],
+    start: int,
+    stop: int,
 ) -> None:
-    """One step of the temporal filter on a flat grid, in place, eqs (7)-(19).
+    """One step of the temporal filter, in place, on cells ``start:stop``: eqs (7)-(19).
 
-    ``state``: ``(n, 8)`` float32 masses in :data:`FILTER_SETS` order; ``counter``:
-    ``(n,)`` float64 staticity counters; ``perception``: ``(n, 4)`` float32 masses of
-    H, {H,O}, F, Omega (refined by eq (4) on the fly: {Hs,Hm}, {Hs,Hm,Os,Om}, {F},
-    Theta); ``alpha``: the discount factor ``e^-gamma``; ``dtau``: what the counter
-    adds when the cell is occupied. ``conflict``: ``(2,)`` float64, adds the mass moved
-    by eq (13) (free, now seen occupied) and by eq (14) (occupied, now seen free).
+    ``state``: ``(8, n)`` float32 mass planes in :data:`FILTER_SETS` order;
+    ``counter``: ``(n,)`` float64 staticity counters; ``perception``: ``(4, n)``
+    float32 planes of H, {H,O}, F, Omega (refined by eq (4) on the fly: {Hs,Hm},
+    {Hs,Hm,Os,Om}, {F}, Theta); ``alpha``: the discount factor; ``dtau``: what the
+    counter adds when the cell is occupied. ``conflict``: ``(2, stop - start)``
+    float32, receives per cell the mass moved by eq (13) (free, now seen occupied) and
+    by eq (14) (occupied, now seen free).
+
+    Written without branches (selects only) and in float32 throughout, so that the
+    compiler vectorizes the loop: a step costs about one copy of the state.
     """
     a = np.float32(alpha)
-    for i in range(state.shape[0]):
-        h = perception[i, 0]
-        ho = perception[i, 1]
-        f = perception[i, 2]
-        om = perception[i, 3]
+    threshold = np.float32(delta)
+    # unsigned indices: no negative-index wraparound, so the loop vectorizes
+    first = np.uint64(start)
+    for j in range(np.uint64(stop - start)):
+        i = first + j
+        h = perception[0, i]
+        ho = perception[1, i]
+        f = perception[2, i]
+        om = perception[3, i]
         # (7) every focal set but Theta is discounted by alpha ...
-        p_hs = a * state[i, 0]
-        p_hm = a * state[i, 1]
-        p_hshm = a * state[i, 2]
-        p_hsos = a * state[i, 3]
-        p_hmom = a * state[i, 4]
-        p_occ = a * state[i, 5]
-        p_f = a * state[i, 6]
+        p_hs = a * state[0, i]
+        p_hm = a * state[1, i]
+        p_hshm = a * state[2, i]
+        p_hsos = a * state[3, i]
+        p_hmom = a * state[4, i]
+        p_occ = a * state[5, i]
+        p_f = a * state[6, i]
         # (8) ... and Theta takes what they lose
-        p_theta = 1 - a + a * state[i, 7]
+        p_theta = _ONE - a + a * state[7, i]
         not_f = h + ho + om
+        ho_om = ho + om
         # (15) plain conjunctive products, A & B non-empty
         m_hs = p_hs * not_f + p_hsos * h
         m_hm = p_hm * not_f + p_hmom * h
         m_hshm = p_hshm * not_f + (p_occ + p_theta) * h
-        m_hsos = p_hsos * (ho + om)
-        m_hmom = p_hmom * (ho + om)
-        m_occ = p_occ * (ho + om) + p_theta * ho
+        m_hsos = p_hsos * ho_om
+        m_hmom = p_hmom * ho_om
+        m_occ = p_occ * ho_om + p_theta * ho
         m_f = p_f * om
         # (13) believed free, seen occupied: to the mobile part of B
         m_hm += p_f * h
         m_hmom += p_f * ho
-        # (14) believed occupied, seen free: to F (with F & F, Theta & F)
+        # (14) believed occupied, seen free: to F (with F & F and Theta & F)
         m_f += f
-        conflict[0] += p_f * (h + ho)
-        conflict[1] += f * (1 - p_f - p_theta)
+        conflict[0, j] = p_f * (h + ho)
+        conflict[1, j] = f * (_ONE - p_f - p_theta)
         # (16) occupancy is the belief of Theta minus F
         occupied = m_hs + m_hm + m_hshm + m_hsos + m_hmom + m_occ
-        c = counter[i] + dtau if occupied > delta else 0.0
+        c = counter[i] + dtau
+        c = c if occupied > threshold else 0.0
         counter[i] = c
-        if c > delta_t:
-            # (17)-(19) mobile hypotheses go to their static images
-            m_hs += m_hm + m_hshm
-            m_hm = np.float32(0.0)
-            m_hshm = np.float32(0.0)
-            m_hsos += m_hmom + m_occ
-            m_hmom = np.float32(0.0)
-            m_occ = np.float32(0.0)
-        m_hs = m_hs if m_hs >= TINY_MASS else np.float32(0.0)
-        m_hm = m_hm if m_hm >= TINY_MASS else np.float32(0.0)
-        m_hshm = m_hshm if m_hshm >= TINY_MASS else np.float32(0.0)
-        m_hsos = m_hsos if m_hsos >= TINY_MASS else np.float32(0.0)
-        m_hmom = m_hmom if m_hmom >= TINY_MASS else np.float32(0.0)
-        m_occ = m_occ if m_occ >= TINY_MASS else np.float32(0.0)
-        m_f = m_f if m_f >= TINY_MASS else np.float32(0.0)
-        state[i, 0] = m_hs
-        state[i, 1] = m_hm
-        state[i, 2] = m_hshm
-        state[i, 3] = m_hsos
-        state[i, 4] = m_hmom
-        state[i, 5] = m_occ
-        state[i, 6] = m_f
+        # (17)-(19) occupied longer than delta_t: mobile hypotheses go static
+        fire = c > delta_t
+        m_hs = m_hs + m_hm + m_hshm if fire else m_hs
+        m_hm = _ZERO if fire else m_hm
+        m_hshm = _ZERO if fire else m_hshm
+        m_hsos = m_hsos + m_hmom + m_occ if fire else m_hsos
+        m_hmom = _ZERO if fire else m_hmom
+        m_occ = _ZERO if fire else m_occ
+        # masses too small to matter leave before they turn denormal
+        m_hs = m_hs if m_hs >= _TINY else _ZERO
+        m_hm = m_hm if m_hm >= _TINY else _ZERO
+        m_hshm = m_hshm if m_hshm >= _TINY else _ZERO
+        m_hsos = m_hsos if m_hsos >= _TINY else _ZERO
+        m_hmom = m_hmom if m_hmom >= _TINY else _ZERO
+        m_occ = m_occ if m_occ >= _TINY else _ZERO
+        m_f = m_f if m_f >= _TINY else _ZERO
+        state[0, i] = m_hs
+        state[1, i] = m_hm
+        state[2, i] = m_hshm
+        state[3, i] = m_hsos
+        state[4, i] = m_hmom
+        state[5, i] = m_occ
+        state[6, i] = m_f
         # Theta holds the rest, so that every cell sums to 1 however long the run
-        state[i, 7] = max(
-            np.float32(0.0), 1 - (m_hs + m_hm + m_hshm + m_hsos + m_hmom + m_occ + m_f)
-        )
+        rest = _ONE - (m_hs + m_hm + m_hshm + m_hsos + m_hmom + m_occ + m_f)
+        state[7, i] = rest if rest > _ZERO else _ZERO
 
 
 @_compiled
@@ -181,29 +205,29 @@ def read_cells(
 ) -> None:
     """Max-mass label, decision and occupancy of every cell in one pass (spec 6).
 
-    ``state``: ``(n, k)`` masses; ``label_order``: the ``k`` slots from most to least
+    ``state``: ``(k, n)`` mass planes; ``label_order``: the ``k`` slots from most to least
     preferred in a tie, ``label_masks``: their bitmasks; ``class_weights``: ``(k, 3)``
     pignistic weights of human, object and free per slot. Writes ``label``,
     ``decision`` (0 unknown, 1 human, 2 object, 3 free) and ``occupancy`` (-1..100).
     """
-    k = state.shape[1]
-    for i in range(state.shape[0]):
-        top = state[i, 0]
+    k = state.shape[0]
+    for i in range(state.shape[1]):
+        top = state[0, i]
         for j in range(1, k):
-            top = max(top, state[i, j])
+            top = max(top, state[j, i])
         for j in range(k):
-            if state[i, label_order[j]] >= top - tie:
+            if state[label_order[j], i] >= top - tie:
                 label[i] = label_masks[j]
                 break
         human = 0.0
         thing = 0.0
         free = 0.0
         for j in range(k):
-            m = np.float64(state[i, j])
+            m = np.float64(state[j, i])
             human += m * class_weights[j, 0]
             thing += m * class_weights[j, 1]
             free += m * class_weights[j, 2]
-        if state[i, theta_slot] > 0.5:
+        if state[theta_slot, i] > 0.5:
             decision[i] = 0
             occupancy[i] = -1
         else:

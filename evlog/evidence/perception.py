@@ -63,19 +63,19 @@ def fuse_perception(
 class PerceptionGrid:
     """A perception grid stored compactly: the masses of H, {H,O}, F and Omega.
 
-    ``masses``: ``(rows, cols, 4)`` float32, last axis in :data:`PERCEPTION_SETS`
-    order (``m:H``, ``m:H+O``, ``m:F``, ``m:Omega``), each cell summing to 1. This is
-    also the cell layout of the ``/evlog/perception`` grid that evlog writes.
+    ``planes``: ``(4, rows, cols)`` float32, one plane per set in
+    :data:`PERCEPTION_SETS` order (``m:H``, ``m:H+O``, ``m:F``, ``m:Omega``); each
+    cell sums to 1. Planes, not interleaved cells, so that kernels vectorize.
     """
 
-    masses: NDArray[np.float32]
+    planes: NDArray[np.float32]
 
     @classmethod
     def vacuous(cls, shape: tuple[int, int]) -> PerceptionGrid:
         """A grid that says nothing: ``m(Omega) = 1`` everywhere."""
-        masses = np.zeros((*shape, len(PERCEPTION_SETS)), np.float32)
-        masses[..., -1] = 1.0
-        return cls(masses)
+        planes = np.zeros((len(PERCEPTION_SETS), *shape), np.float32)
+        planes[-1] = 1.0
+        return cls(planes)
 
     @classmethod
     def from_masses(cls, masses: NDArray[np.floating], name: str = "m_p") -> PerceptionGrid:
@@ -101,19 +101,24 @@ class PerceptionGrid:
                     f"{tuple(int(i) for i in bad)}; the filter takes perception focal sets "
                     f"{allowed}"
                 )
-        return cls(np.ascontiguousarray(array[..., list(PERCEPTION_SETS)], dtype=np.float32))
+        planes = np.moveaxis(array[..., list(PERCEPTION_SETS)], -1, 0)
+        return cls(np.ascontiguousarray(planes, dtype=np.float32))
 
     @property
     def shape(self) -> tuple[int, int]:
         """``(rows, cols)``."""
-        rows, cols, _ = self.masses.shape
+        _, rows, cols = self.planes.shape
         return rows, cols
 
     def to_masses(self) -> NDArray[np.float64]:
         """The grid in the interchange layout: ``(rows, cols, 8)`` float64 over Omega."""
         out = np.zeros((*self.shape, OMEGA_SIZE))
-        out[..., list(PERCEPTION_SETS)] = self.masses
+        out[..., list(PERCEPTION_SETS)] = np.moveaxis(self.planes, 0, -1)
         return out
+
+    def interleaved(self) -> NDArray[np.float32]:
+        """``(rows, cols, 4)`` float32: the cell layout of the ``/evlog/perception`` grid."""
+        return np.ascontiguousarray(np.moveaxis(self.planes, 0, -1))
 
 
 def fuse_sensor_grids(
@@ -130,14 +135,16 @@ def fuse_sensor_grids(
         raise EvidenceError(
             f"the audio and video grids must have one shape, got {audio.shape} and {video.shape}"
         )
-    masses = np.empty((*audio.shape, len(PERCEPTION_SETS)), np.float32)
-    conflict, bad = _kernels.fuse_simple(
+    planes = np.empty((len(PERCEPTION_SETS), *audio.shape), np.float32)
+    conflict = np.empty(audio.shape, np.float32)
+    bad = _kernels.fuse_simple(
         np.ascontiguousarray(audio.focal).ravel(),
         np.ascontiguousarray(audio.mass, dtype=np.float32).ravel(),
         np.ascontiguousarray(video.focal).ravel(),
         np.ascontiguousarray(video.mass, dtype=np.float32).ravel(),
         _SLOT,
-        masses.reshape(-1, len(PERCEPTION_SETS)),
+        planes.reshape(len(PERCEPTION_SETS), -1),
+        conflict.reshape(-1),
     )
     if bad >= 0:
         cell = tuple(int(i) for i in np.unravel_index(bad, audio.shape))
@@ -148,4 +155,4 @@ def fuse_sensor_grids(
             + ", ".join(omega_name(s) for s in PERCEPTION_SETS)
             + ")"
         )
-    return PerceptionGrid(masses), conflict
+    return PerceptionGrid(planes), float(conflict.sum(dtype=np.float64))

@@ -92,6 +92,9 @@ _LABEL_ORDER: Final = np.array(
 )
 _LABEL_MASKS: Final = np.array([FILTER_SETS[s] for s in _LABEL_ORDER], dtype=np.uint8)
 _THETA_SLOT: Final = FILTER_SETS.index(THETA)
+_CHUNK: Final = 1 << 14
+"""Cells per kernel call: the conflict sums need a scratch buffer this long, not one
+as long as the grid."""
 
 
 class EvidentialFilter:
@@ -102,8 +105,8 @@ class EvidentialFilter:
     >>> f.masses()           # (rows, cols, 32) masses over Theta, a copy
 
     The state starts vacuous (``m(Theta) = 1``, counters 0). Internally each cell
-    holds the eight focal sets of :data:`FILTER_SETS` as float32 and a float64
-    staticity counter: 40 bytes per cell.
+    holds the eight focal sets of :data:`FILTER_SETS` as float32 planes and a
+    float64 staticity counter: 40 bytes per cell.
     """
 
     def __init__(
@@ -123,10 +126,10 @@ class EvidentialFilter:
         self.params: Final = FilterParams(gamma, delta, delta_t, decay)
         self.shape: Final = (int(shape[0]), int(shape[1]))
         cells = self.shape[0] * self.shape[1]
-        self._state = np.zeros((cells, len(FILTER_SETS)), np.float32)
-        self._state[:, _THETA_SLOT] = 1.0
+        self._state = np.zeros((len(FILTER_SETS), cells), np.float32)
+        self._state[_THETA_SLOT] = 1.0
         self._counter = np.zeros(cells, np.float64)
-        self._conflict = np.zeros(2, np.float64)
+        self._conflict = np.zeros((2, min(cells, _CHUNK)), np.float32)
         self._last_stamp: float | None = None
         self.frames = 0
         """How many steps the filter has taken."""
@@ -168,32 +171,41 @@ class EvidentialFilter:
                 f"m_p covers a {grid.shape} grid but the filter's grid is {self.shape}"
             )
         alpha, dtau = self._time_step(stamp)
-        perception = grid.masses.reshape(-1, grid.masses.shape[-1])
-        self._conflict[:] = 0.0
-        _kernels.filter_step(
-            self._state,
-            self._counter,
-            perception,
-            alpha,
-            self.params.delta,
-            float(self.params.delta_t),
-            dtau,
-            self._conflict,
-        )
+        perception = grid.planes.reshape(grid.planes.shape[0], -1)
+        moved = np.zeros(2)
+        cells = self._counter.size
+        for start in range(0, cells, _CHUNK):
+            stop = min(start + _CHUNK, cells)
+            _kernels.filter_step(
+                self._state,
+                self._counter,
+                perception,
+                alpha,
+                self.params.delta,
+                float(self.params.delta_t),
+                dtau,
+                self._conflict,
+                start,
+                stop,
+            )
+            moved += self._conflict[:, : stop - start].sum(axis=1, dtype=np.float64)
         if stamp is not None:
             self._last_stamp = stamp
         self.frames += 1
-        return StepReport(float(self._conflict[0]), float(self._conflict[1]))
+        return StepReport(float(moved[0]), float(moved[1]))
 
     def masses(self) -> NDArray[np.float64]:
         """The estimate: ``(rows, cols, 32)`` float64 masses over Theta, a copy."""
         out = np.zeros((self._counter.size, THETA_SIZE))
-        out[:, list(FILTER_SETS)] = self._state
+        out[:, list(FILTER_SETS)] = self._state.T
         return out.reshape(*self.shape, THETA_SIZE)
 
-    def compact_masses(self) -> NDArray[np.float32]:
-        """The estimate as stored: ``(rows, cols, 8)`` float32 in FILTER_SETS order, a copy."""
-        return self._state.reshape(*self.shape, len(FILTER_SETS)).copy()
+    def planes(self) -> NDArray[np.float32]:
+        """The estimate as stored: ``(8, rows, cols)`` float32 planes, a copy.
+
+        One plane per focal set of :data:`FILTER_SETS`, in that order.
+        """
+        return self._state.reshape(len(FILTER_SETS), *self.shape).copy()
 
     def counter(self) -> NDArray[np.int64] | NDArray[np.float64]:
         """Staticity counters ``(rows, cols)``: frames (int64) or seconds (float64)."""

@@ -1,0 +1,7 @@
+"""``make bench``: evlog's benchmarks, each against a reference measured in the same run."""
+
+from __future__ import annotations
+
+from bench import filter_step
+
+filter_step.main()
