@@ -2,8 +2,27 @@
 
 Everything that knows about ROS messages, TF and time lives here; what leaves the
 package are the plain records of :mod:`evlog.measurements`.
+
+Typical use::
+
+    with open_recording("run.mcap") as recording:
+        stats = ReadingStats()
+        for frame in frames(recording, RecordingOptions(), stats):
+            ...
+        print(stats.lines())
 """
 
+from evlog.recording.frames import ReadingStats, frames
+from evlog.recording.options import RecordingOptions
+from evlog.recording.reader import (
+    RecordedMessage,
+    Recording,
+    RecordingFormat,
+    TopicInfo,
+    open_recording,
+)
+from evlog.recording.roles import Role, RoleAssignment, assign_roles, detect_roles
+from evlog.recording.static_map import load_map_yaml, occupancy_grid_map
 from evlog.recording.typestore import (
     ros1_msgdef,
     ros1_typestore,
@@ -14,6 +33,20 @@ from evlog.recording.typestore import (
 )
 
 __all__ = [
+    "ReadingStats",
+    "RecordedMessage",
+    "Recording",
+    "RecordingFormat",
+    "RecordingOptions",
+    "Role",
+    "RoleAssignment",
+    "TopicInfo",
+    "assign_roles",
+    "detect_roles",
+    "frames",
+    "load_map_yaml",
+    "occupancy_grid_map",
+    "open_recording",
     "ros1_msgdef",
     "ros1_typestore",
     "ros2_msgdef",

@@ -1,0 +1,174 @@
+"""Depth messages to planar beams in the sensor's frame.
+
+``sensor_msgs/LaserScan`` gives its beams directly. A depth ``sensor_msgs/Image``
+(``16UC1`` millimetres, 0 = no data; ``32FC1`` metres) with its
+``sensor_msgs/CameraInfo`` becomes one beam per image column:
+
+- rows: a band of ``depth_image_rows`` rows centred on the principal point's row
+  ``cy`` (the horizontal plane through the optical centre, for a level camera);
+- reduction: per column, the nearest valid (finite, > 0) depth of the band; a column
+  with none is ``+inf`` (no return) when the band holds ``+inf``, else NaN (invalid);
+- geometry: column ``u`` looks along bearing ``atan2(-(u - cx), fx)`` in a planar
+  frame whose ``x`` is the optical ``z`` (forward) and ``y`` the optical ``-x``
+  (left); the range is the depth along the ray, ``z * sqrt(1 + ((u - cx) / fx)^2)``;
+  columns are reversed so that bearings increase; the field of view spans the outer
+  pixel edges.
+
+Ranges are kept raw (NaN, inf, negative): the sensor model decides, and the frame
+assembler counts the invalid ones.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from evlog.recording._common import InvalidMessageError, stamp_ns
+
+__all__ = ["BeamReading", "PinholeCamera", "depth_image_beams", "laser_scan_beams"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class BeamReading:
+    """Planar beams of one depth message, in its sensor's frame."""
+
+    frame_id: str
+    stamp_ns: int
+    angles: FloatArray
+    """``(n,)`` bearings, strictly increasing."""
+    ranges: FloatArray
+    """``(n,)`` ranges in metres, raw."""
+    range_min: float
+    range_max: float
+    angle_min: float
+    angle_max: float
+    optical: bool
+    """True for a camera optical frame (forward is ``+z``), False for ``+x`` forward."""
+
+
+@dataclass(frozen=True, slots=True)
+class PinholeCamera:
+    """The intrinsics of a ``sensor_msgs/CameraInfo`` that evlog uses."""
+
+    frame_id: str
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    @classmethod
+    def from_msg(cls, msg: Any) -> PinholeCamera:
+        """From a CameraInfo message (its ``k`` matrix; ROS 1's ``K``)."""
+        k = np.asarray(getattr(msg, "k", None) if hasattr(msg, "k") else msg.K, dtype=np.float64)
+        fx, fy, cx, cy = float(k[0]), float(k[4]), float(k[2]), float(k[5])
+        if not (math.isfinite(fx) and fx > 0 and math.isfinite(fy) and fy > 0):
+            raise InvalidMessageError("camera info without focal length", f"fx={fx!r}, fy={fy!r}")
+        return cls(msg.header.frame_id, int(msg.width), int(msg.height), fx, fy, cx, cy)
+
+    def bearing(self, u: FloatArray | float) -> FloatArray:
+        """Planar bearing (x forward, y left) of pixel column(s) ``u``."""
+        return np.arctan2(-(np.asarray(u, dtype=np.float64) - self.cx), self.fx)
+
+
+def laser_scan_beams(msg: Any) -> BeamReading:
+    """The beams of a ``sensor_msgs/LaserScan``.
+
+    Raises:
+        InvalidMessageError: no beams, or an angle increment of 0 or not finite.
+
+    """
+    ranges = np.asarray(msg.ranges, dtype=np.float64)
+    increment = float(msg.angle_increment)
+    if ranges.size == 0:
+        raise InvalidMessageError("empty scan")
+    if not math.isfinite(increment) or (increment == 0.0 and ranges.size > 1):
+        raise InvalidMessageError("bad angle_increment", f"{increment!r}")
+    angles = float(msg.angle_min) + increment * np.arange(ranges.size, dtype=np.float64)
+    if increment < 0:  # clockwise scans: present them counter-clockwise
+        angles, ranges = angles[::-1].copy(), ranges[::-1].copy()
+    return BeamReading(
+        msg.header.frame_id,
+        stamp_ns(msg.header.stamp),
+        angles,
+        ranges,
+        float(msg.range_min),
+        float(msg.range_max),
+        float(angles[0]),
+        float(angles[-1]),
+        optical=False,
+    )
+
+
+def _pixels(msg: Any) -> FloatArray:
+    """The image as ``(height, width)`` float64 metres (16UC1 zeros become NaN)."""
+    encoding = str(msg.encoding).upper()
+    height, width, step = int(msg.height), int(msg.width), int(msg.step)
+    order = ">" if int(msg.is_bigendian) else "<"
+    if encoding in {"16UC1", "MONO16"}:
+        dtype, scale = np.dtype(f"{order}u2"), 1e-3
+    elif encoding == "32FC1":
+        dtype, scale = np.dtype(f"{order}f4"), 1.0
+    else:
+        raise InvalidMessageError(
+            "not a depth image", f"encoding {msg.encoding!r} (expected 16UC1 or 32FC1)"
+        )
+    data = np.asarray(msg.data, dtype=np.uint8)
+    if step < width * dtype.itemsize or data.size < step * height:
+        raise InvalidMessageError(
+            "truncated image", f"{data.size} bytes for {height}x{width}, step {step}"
+        )
+    rows = data[: step * height].reshape(height, step)[:, : width * dtype.itemsize]
+    values = np.ascontiguousarray(rows).view(dtype).astype(np.float64)
+    if scale != 1.0:
+        values = np.where(values == 0, np.nan, values * scale)
+    return values
+
+
+def depth_image_beams(
+    msg: Any, camera: PinholeCamera, rows: int, range_min: float, range_max: float
+) -> BeamReading:
+    """One beam per column of a depth image (see the module docstring).
+
+    Raises:
+        InvalidMessageError: not a depth encoding, a truncated buffer, or a size that
+            differs from the camera info's.
+
+    """
+    depth = _pixels(msg)
+    height, width = depth.shape
+    if (width, height) != (camera.width, camera.height) and camera.width and camera.height:
+        raise InvalidMessageError(
+            "image and camera info disagree",
+            f"image {width}x{height}, camera info {camera.width}x{camera.height}",
+        )
+    if width == 0 or height == 0:
+        raise InvalidMessageError("empty image")
+    centre = min(max(round(camera.cy), 0), height - 1)
+    first = max(centre - rows // 2, 0)
+    band = depth[first : min(first + rows, height)]
+    valid = np.isfinite(band) & (band > 0)
+    nearest = np.where(valid, band, np.inf).min(axis=0)
+    no_return = np.isposinf(band).any(axis=0)
+    z = np.where(valid.any(axis=0), nearest, np.where(no_return, np.inf, np.nan))
+    u = np.arange(width, dtype=np.float64)
+    ranges = z * np.sqrt(1.0 + ((u - camera.cx) / camera.fx) ** 2)
+    angles = camera.bearing(u)
+    return BeamReading(
+        msg.header.frame_id or camera.frame_id,
+        stamp_ns(msg.header.stamp),
+        angles[::-1].copy(),
+        ranges[::-1].copy(),
+        range_min,
+        range_max,
+        float(camera.bearing(width - 0.5)),
+        float(camera.bearing(-0.5)),
+        optical=True,
+    )

@@ -1,0 +1,75 @@
+"""Pose messages into the frame tree: TF, odometry and stamped poses.
+
+- ``tf2_msgs/TFMessage`` on ``/tf_static``: constant links; on any other topic
+  (``/tf``): timed links, at each transform's own stamp;
+- ``nav_msgs/Odometry``: the timed link ``header.frame_id -> child_frame_id``;
+- ``geometry_msgs/PoseStamped``: the timed link ``header.frame_id -> base_frame``
+  (``RecordingOptions.base_frame``; the message names no child frame).
+
+Odometry and stamped poses are the robot's pose by choice (a configured or the only
+pose topic), so they take precedence over TF for the child frame they feed. Frame
+ids lose a leading ``/`` (ROS 1 tf's ``/map`` is ``map``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from evlog.recording._common import InvalidMessageError, stamp_ns
+from evlog.recording.transforms import Transform, TransformBuffer
+
+__all__ = ["POSE_AUTHORITY", "add_pose", "add_tf", "frame_name"]
+
+POSE_AUTHORITY = 1
+"""Authority of odometry and stamped poses over TF (0) in the buffer."""
+
+
+def frame_name(frame_id: str) -> str:
+    """A frame id without ROS 1's leading slash."""
+    return frame_id.lstrip("/")
+
+
+def _transform(translation: Any, rotation: Any) -> Transform:
+    try:
+        return Transform.from_msg(translation, rotation)
+    except ValueError as err:
+        raise InvalidMessageError("bad transform", str(err)) from err
+
+
+def add_tf(buffer: TransformBuffer, msg: Any, *, static: bool) -> int:
+    """Add the transforms of a TFMessage; the number of unusable ones skipped."""
+    bad = 0
+    for stamped in msg.transforms:
+        try:
+            transform = _transform(stamped.transform.translation, stamped.transform.rotation)
+        except InvalidMessageError:
+            bad += 1
+            continue
+        buffer.add(
+            frame_name(stamped.header.frame_id),
+            frame_name(stamped.child_frame_id),
+            stamp_ns(stamped.header.stamp),
+            transform,
+            static=static,
+        )
+    return bad
+
+
+def add_pose(buffer: TransformBuffer, msg: Any, typename: str, base_frame: str) -> None:
+    """Add an Odometry or PoseStamped message as a link of higher authority.
+
+    Raises:
+        InvalidMessageError: the pose is not a rigid transform.
+
+    """
+    if typename.endswith("/Odometry"):
+        pose, child = msg.pose.pose, frame_name(msg.child_frame_id) or base_frame
+    else:
+        pose, child = msg.pose, base_frame
+    buffer.add(
+        frame_name(msg.header.frame_id),
+        child,
+        stamp_ns(msg.header.stamp),
+        _transform(pose.position, pose.orientation),
+        authority=POSE_AUTHORITY,
+    )

@@ -1,0 +1,87 @@
+"""Sound-source localization messages to bearings and energies in ``[0, 1]``.
+
+- ``odas_ros_msgs/OdasSslArrayStamped`` (SSL potentials): bearing of the direction
+  ``(x, y)``, energy ``e`` (ROS 1 ``odas_ros``: ``E``);
+- ``odas_ros_msgs/OdasSstArrayStamped`` (tracked sources): bearing of ``(x, y)``,
+  energy = ``activity``;
+- ``hark_msgs/HarkSource``: bearing = ``azimuth`` (degrees; older HARK: ``theta``),
+  energy = ``clip(power / hark_power_full, 0, 1)``: HARK's power is a MUSIC
+  spectrum value, not a probability, so it is scaled by the power that counts as a
+  sure detection (``RecordingOptions.hark_power_full``, default 30).
+
+Bearings are azimuths in the array's frame (``x`` forward, counter-clockwise);
+energies are clipped into ``[0, 1]``. Directions of zero or non-finite length and
+non-finite energies are left out and counted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from evlog.recording._common import stamp_ns
+
+__all__ = ["SoundReading", "hark_sources", "odas_ssl_sources", "odas_sst_sources"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class SoundReading:
+    """The localized sources of one message, in the array's frame."""
+
+    frame_id: str
+    stamp_ns: int
+    bearings: FloatArray
+    """``(k,)`` azimuths in radians."""
+    energies: FloatArray
+    """``(k,)`` strengths in ``[0, 1]``."""
+    dropped: int = 0
+    """Sources without a usable direction or energy."""
+
+
+def _reading(msg: Any, directions: FloatArray, energies: FloatArray) -> SoundReading:
+    """From ``(k, 2)`` planar directions and ``(k,)`` raw energies."""
+    length = np.hypot(directions[:, 0], directions[:, 1])
+    usable = np.isfinite(length) & (length > 1e-9) & np.isfinite(energies)
+    bearings = np.arctan2(directions[usable, 1], directions[usable, 0])
+    return SoundReading(
+        msg.header.frame_id,
+        stamp_ns(msg.header.stamp),
+        bearings,
+        np.clip(energies[usable], 0.0, 1.0),
+        int((~usable).sum()),
+    )
+
+
+def odas_ssl_sources(msg: Any) -> SoundReading:
+    """The potentials of an ODAS SSL array."""
+    sources = msg.sources
+    directions = np.array([(s.x, s.y) for s in sources], dtype=np.float64).reshape(-1, 2)
+    energies = np.array(
+        [s.e if hasattr(s, "e") else s.E for s in sources], dtype=np.float64
+    ).reshape(-1)
+    return _reading(msg, directions, energies)
+
+
+def odas_sst_sources(msg: Any) -> SoundReading:
+    """The tracked sources of an ODAS SST array."""
+    sources = msg.sources
+    directions = np.array([(s.x, s.y) for s in sources], dtype=np.float64).reshape(-1, 2)
+    energies = np.array([s.activity for s in sources], dtype=np.float64).reshape(-1)
+    return _reading(msg, directions, energies)
+
+
+def hark_sources(msg: Any, power_full: float) -> SoundReading:
+    """The sources of a HARK ``HarkSource`` message."""
+    azimuths = np.radians(
+        np.array(
+            [s.azimuth if hasattr(s, "azimuth") else s.theta for s in msg.src], dtype=np.float64
+        ).reshape(-1)
+    )
+    directions = np.stack([np.cos(azimuths), np.sin(azimuths)], axis=1)
+    energies = np.array([s.power for s in msg.src], dtype=np.float64).reshape(-1) / power_full
+    return _reading(msg, directions, energies)

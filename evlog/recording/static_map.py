@@ -1,0 +1,138 @@
+"""The static map: a ``nav_msgs/OccupancyGrid`` or a map_server ``map.yaml`` + image.
+
+Both give the grid's geometry (:class:`~evlog.measurements.GridGeometry`, the
+OccupancyGrid convention: row = y, col = x from the origin) and the cells holding
+static structure (:class:`~evlog.measurements.StaticMap`):
+
+- OccupancyGrid: a cell is occupied when its value is at least 65 (map_server's
+  default ``occupied_thresh`` of 0.65); -1 (unknown) is not occupied;
+- map.yaml: map_server's rules (``negate``, ``occupied_thresh``; ``mode`` trinary or
+  scale) on a PGM image (P2 or P5, read with numpy), whose first row is the top of
+  the map, so rows are flipped to run along +y.
+
+The grid is axis-aligned with its frame: an origin with a yaw is refused.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+
+from evlog.errors import RecordingError
+from evlog.measurements import GridGeometry, StaticMap
+
+__all__ = ["OCCUPIED_VALUE", "load_map_yaml", "occupancy_grid_map", "read_pgm"]
+
+OCCUPIED_VALUE = 65
+"""OccupancyGrid values at or above this are obstacles."""
+
+
+def _yaw(q: Any) -> float:
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def occupancy_grid_map(msg: Any, where: str) -> StaticMap:
+    """The static map of an OccupancyGrid message; ``where`` names it in errors.
+
+    Raises:
+        RecordingError: a rotated origin, a bad resolution or a data size mismatch.
+
+    """
+    info = msg.info
+    rows, cols, resolution = int(info.height), int(info.width), float(info.resolution)
+    yaw = _yaw(info.origin.orientation)
+    if abs(yaw) > 1e-6:
+        raise RecordingError(f"{where}: map origin is rotated by {yaw!r} rad; evlog needs 0")
+    if not (math.isfinite(resolution) and resolution > 0) or rows <= 0 or cols <= 0:
+        raise RecordingError(
+            f"{where}: map of {rows}x{cols} cells at resolution {resolution!r} is empty"
+        )
+    data = np.asarray(msg.data, dtype=np.int8)
+    if data.size != rows * cols:
+        raise RecordingError(f"{where}: map data holds {data.size} cells, not {rows}x{cols}")
+    geometry = GridGeometry(
+        rows, cols, resolution, float(info.origin.position.x), float(info.origin.position.y)
+    )
+    return StaticMap(geometry, data.reshape(rows, cols) >= OCCUPIED_VALUE)
+
+
+def _pgm_tokens(data: bytes, count: int) -> tuple[list[int], int]:
+    """The first ``count`` header integers of a PGM and the offset after them."""
+    tokens: list[int] = []
+    pos = 2
+    while len(tokens) < count:
+        while pos < len(data) and data[pos : pos + 1].isspace():
+            pos += 1
+        if data[pos : pos + 1] == b"#":
+            pos = data.index(b"\n", pos) + 1
+            continue
+        start = pos
+        while pos < len(data) and not data[pos : pos + 1].isspace():
+            pos += 1
+        tokens.append(int(data[start:pos]))
+    return tokens, pos + 1
+
+
+def read_pgm(path: Path) -> NDArray[np.uint16]:
+    """A PGM image (P2 ASCII or P5 binary) as ``(height, width)`` values, top row first.
+
+    Raises:
+        RecordingError: not a PGM image.
+
+    """
+    try:
+        data = path.read_bytes()
+        magic = data[:2]
+        if magic not in {b"P2", b"P5"}:
+            raise RecordingError(
+                f"{path}: not a PGM image (magic {magic!r}); evlog reads map images in "
+                "PGM only: convert others, e.g. `convert map.png map.pgm`"
+            )
+        (width, height, maxval), offset = _pgm_tokens(data, 3)
+        if magic == b"P5":
+            dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
+            values = np.frombuffer(data, dtype=dtype, count=width * height, offset=offset)
+        else:
+            values = np.array(data[offset:].split()[: width * height], dtype=np.int64)
+        return values.reshape(height, width).astype(np.uint16)
+    except (ValueError, IndexError) as err:
+        raise RecordingError(f"{path}: damaged PGM image: {err}") from err
+
+
+def load_map_yaml(path: str | Path) -> StaticMap:
+    """The static map of a map_server ``map.yaml`` and its PGM image.
+
+    Raises:
+        RecordingError: a missing key, a rotated origin, an unreadable image.
+
+    """
+    path = Path(path)
+    try:
+        spec = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as err:
+        raise RecordingError(f"{path}: not a readable map.yaml: {err}") from err
+    if not isinstance(spec, dict):
+        raise RecordingError(f"{path}: a map.yaml holds a mapping, got {spec!r}")
+    missing = [key for key in ("image", "resolution", "origin") if key not in spec]
+    if missing:
+        raise RecordingError(f"{path}: map.yaml lacks {', '.join(missing)}")
+    origin = spec["origin"]
+    if not (isinstance(origin, list) and len(origin) == 3):
+        raise RecordingError(f"{path}: origin must be [x, y, yaw], got {origin!r}")
+    if abs(float(origin[2])) > 1e-6:
+        raise RecordingError(f"{path}: map origin is rotated by {origin[2]!r} rad; evlog needs 0")
+    resolution = float(spec["resolution"])
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise RecordingError(f"{path}: resolution must be > 0, got {spec['resolution']!r}")
+    pixels = read_pgm(path.parent / str(spec["image"])).astype(np.float64)
+    maxval = 65535.0 if pixels.max(initial=0) > 255 else 255.0
+    occupancy = pixels / maxval if int(spec.get("negate", 0)) else (maxval - pixels) / maxval
+    occupied = occupancy > float(spec.get("occupied_thresh", 0.65))
+    rows, cols = occupied.shape
+    geometry = GridGeometry(rows, cols, resolution, float(origin[0]), float(origin[1]))
+    return StaticMap(geometry, occupied[::-1].copy())
