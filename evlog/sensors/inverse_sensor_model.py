@@ -67,22 +67,28 @@ class DepthReadingCounts:
 class BeamTable:
     """A scan's beams made ready for the cells' questions, in the sensor frame.
 
-    Angles are measured from ``angle_min``. ``offsets``: ``(n,)`` float64 beam bearings
-    minus ``angle_min``, increasing. ``z``: ``(n,)`` float64 range each beam answers
-    with (``max_range`` for no return, 0 for an invalid reading). ``hit``: ``(n,)``
-    bool, a return inside ``[range_min, range_max]``. ``valid``: ``(n,)`` bool, not
-    NaN, negative or below ``range_min``.
+    Per beam, in scan order: ``z``: ``(n,)`` float64, the range the beam answers with
+    (``max_range`` for no return, 0 for an invalid reading); ``hit``: ``(n,)`` bool, a
+    return inside ``[range_min, range_max]``; ``valid``: ``(n,)`` bool, not NaN,
+    negative or below ``range_min``.
+
+    For the nearest-beam look-up: ``directions``: ``(m,)`` float64, increasing, the
+    beams' bearings measured from ``angle_min``; ``beam_of``: ``(m,)`` intp, the beam
+    each direction belongs to. Over a full circle of view the directions are taken
+    modulo a turn and a direction repeated by a later beam (a scan from 0 to 2 pi
+    holds 0 twice) keeps its first beam, so ``m <= n``; otherwise ``m = n``.
     """
 
-    offsets: FloatArray
     z: FloatArray
     hit: NDArray[np.bool_]
     valid: NDArray[np.bool_]
+    directions: FloatArray
+    beam_of: IndexArray
     span: float
-    """``angle_max - angle_min``: the field of view's width, in radians."""
+    """``angle_max - angle_min``, at most a turn: the field of view's width, in radians."""
     max_range: float
     step: float | None
-    """The spacing of uniformly spaced beams (index arithmetic), None otherwise (search)."""
+    """The spacing of evenly spaced ``directions`` (index arithmetic); None: search."""
 
     @property
     def full_circle(self) -> bool:
@@ -125,21 +131,22 @@ def beam_table(scan: DepthScan, max_range: float) -> tuple[BeamTable, DepthReadi
     hit = valid & ~no_return
     z = np.where(hit, ranges, np.where(no_return, max_range, 0.0))
 
+    span = min(scan.angle_max - scan.angle_min, math.tau)
+    full_circle = span >= math.tau - ANGLE_TOLERANCE
     offsets = angles - scan.angle_min
-    steps = np.diff(offsets)
-    step: float | None = None
-    if offsets.size == 1:
-        step = math.tau
-    elif float(np.max(np.abs(steps - steps.mean()))) <= ANGLE_TOLERANCE:
-        step = float(offsets[-1] - offsets[0]) / (offsets.size - 1)
+    if full_circle:
+        directions, beam_of = _round_the_circle(offsets)
+    else:
+        directions, beam_of = offsets, np.arange(offsets.size, dtype=np.intp)
     table = BeamTable(
-        offsets=offsets,
         z=z,
         hit=hit,
         valid=valid,
-        span=min(scan.angle_max - scan.angle_min, math.tau),
+        directions=directions,
+        beam_of=beam_of,
+        span=span,
         max_range=max_range,
-        step=step,
+        step=_even_step(directions, full_circle),
     )
     counts = DepthReadingCounts(
         beams=int(ranges.size),
@@ -151,42 +158,68 @@ def beam_table(scan: DepthScan, max_range: float) -> tuple[BeamTable, DepthReadi
     return table, counts
 
 
+def _round_the_circle(offsets: FloatArray) -> tuple[FloatArray, IndexArray]:
+    """Directions modulo a turn, sorted, each repeated direction kept for its first beam."""
+    turned = np.mod(offsets, math.tau)
+    turned[turned >= math.tau - ANGLE_TOLERANCE] -= math.tau  # a hair short of a turn is 0
+    order = np.argsort(turned, kind="stable")
+    ordered = turned[order]
+    # Runs of directions within the tolerance of each other are one direction.
+    starts = np.flatnonzero(np.concatenate(([True], np.diff(ordered) > ANGLE_TOLERANCE)))
+    first_beam = np.minimum.reduceat(order, starts).astype(np.intp)
+    return turned[first_beam], first_beam
+
+
+def _even_step(directions: FloatArray, full_circle: bool) -> float | None:
+    """The spacing of evenly spaced directions, or None.
+
+    Over a full circle they must also close the turn evenly (``m * step = 2 pi``),
+    for index arithmetic modulo ``m``.
+    """
+    m = directions.size
+    if m == 1:
+        return math.tau
+    steps = np.diff(directions)
+    if float(np.max(np.abs(steps - steps.mean()))) > ANGLE_TOLERANCE:
+        return None
+    step = float(directions[-1] - directions[0]) / (m - 1)
+    if full_circle and abs(m * step - math.tau) > ANGLE_TOLERANCE:
+        return None
+    return step
+
+
 def nearest_beam(table: BeamTable, phi: FloatArray) -> IndexArray:
     """The index of the beam nearest to each bearing ``phi`` (from ``angle_min``).
 
-    Ties (within :data:`ANGLE_TOLERANCE`) go to the beam of larger angle. For a full
-    circle of view, nearness is measured round the circle. Uniformly spaced beams
-    use index arithmetic; others a binary search (``np.searchsorted``).
+    ``phi``: float64 of any shape; over a full circle of view, within
+    ``[-tol, 2 pi)`` as :func:`~evlog.sensors.geometry.angle_from` gives it.
+
+    A tie (within :data:`ANGLE_TOLERANCE`) goes to the beam counter-clockwise of
+    ``phi``. Over a full circle of view nearness is measured round the circle.
+    Evenly spaced beams use index arithmetic; others a binary search
+    (``np.searchsorted``) and a comparison of the two neighbours.
     """
-    n = table.offsets.size
-    first = table.offsets[0]
-    wraps = table.full_circle
-    if table.step is not None and (
-        n == 1 or not wraps or abs(n * table.step - math.tau) <= ANGLE_TOLERANCE
-    ):
-        if n == 1:
-            return np.zeros(phi.shape, dtype=np.intp)
+    directions = table.directions
+    m = directions.size
+    if m == 1:
+        return np.full(phi.shape, table.beam_of[0], dtype=np.intp)
+    first = directions[0]
+    if table.step is not None:
         position = (phi - first) / table.step + (0.5 + ANGLE_TOLERANCE / table.step)
         index = np.floor(position).astype(np.intp)
-        if wraps:
-            wrapped: IndexArray = np.mod(index, n)
-            return wrapped
-        clipped: IndexArray = np.clip(index, 0, n - 1)
-        return clipped
+        index = np.mod(index, m) if table.full_circle else np.clip(index, 0, m - 1)
+        evenly: IndexArray = table.beam_of[index]
+        return evenly
 
-    # Non-uniform beams: search the sorted bearings, then pick the nearer neighbour.
-    # A full circle gets the last beam copied before the first and the first after
-    # the last, one turn away, so that nearness wraps.
-    bearings = table.offsets
-    beam_of = np.arange(n, dtype=np.intp)
-    if wraps:
-        bearings = np.concatenate(([bearings[-1] - math.tau], bearings, [first + math.tau]))
-        beam_of = np.concatenate(([n - 1], beam_of, [0]))
-    if bearings.size == 1:
-        return np.zeros(phi.shape, dtype=np.intp)
-    right = np.clip(np.searchsorted(bearings, phi), 1, bearings.size - 1)
-    after = bearings[right] - phi
-    before = phi - bearings[right - 1]
+    beam_of = table.beam_of
+    if table.full_circle:
+        # The last direction copied a turn before the first, the first a turn after
+        # the last, so that nearness wraps.
+        directions = np.concatenate(([directions[-1] - math.tau], directions, [first + math.tau]))
+        beam_of = np.concatenate(([beam_of[-1]], beam_of, [beam_of[0]]))
+    right = np.clip(np.searchsorted(directions, phi), 1, directions.size - 1)
+    after = directions[right] - phi
+    before = phi - directions[right - 1]
     chosen = np.where(after <= before + 2.0 * ANGLE_TOLERANCE, right, right - 1)
     nearest: IndexArray = beam_of[chosen]
     return nearest

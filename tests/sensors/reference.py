@@ -1,0 +1,131 @@
+"""Plain, cell-by-cell versions of the sensor models: slow and obviously right.
+
+The production models (:mod:`evlog.sensors`) are vectorised over cells and beams;
+these walk every cell and, for each, every beam, straight from the table of spec
+section 2, so that the two can be compared on random scenes. Boundaries follow the
+documented rule: comparisons are inclusive up to the geometry tolerances, and a tie
+between two beams goes to the one counter-clockwise of the cell's bearing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from evlog.evidence.frames import OMEGA, F, H, O
+from evlog.measurements import DepthScan, GridGeometry, HumanDetections, SoundSources
+from evlog.sensors import AudioParams, VideoParams
+from evlog.sensors.geometry import ANGLE_TOLERANCE, LENGTH_TOLERANCE
+
+__all__ = ["reference_audio", "reference_video"]
+
+
+def _nearest_beam(phi: float, offsets: list[float], full_circle: bool) -> int:
+    """The beam nearest to ``phi``; a tie goes to the one counter-clockwise of it.
+
+    Over a full circle, angles are compared round the circle and a beam whose
+    direction an earlier beam already has (0 and 2 pi) is not asked.
+    """
+    beams: list[tuple[int, float]] = []  # (beam, signed angle from phi to it)
+    for i, a in enumerate(offsets):
+        if full_circle:
+            if any(
+                abs(math.remainder(a - offsets[j], math.tau)) <= ANGLE_TOLERANCE for j, _ in beams
+            ):
+                continue
+            beams.append((i, math.remainder(a - phi, math.tau)))
+        else:
+            beams.append((i, a - phi))
+    nearest = min(abs(s) for _, s in beams)
+    candidates = [(i, s) for i, s in beams if abs(s) <= nearest + 2 * ANGLE_TOLERANCE]
+    counter_clockwise = [(s, i) for i, s in candidates if s >= 0.0]
+    if counter_clockwise:
+        return min(counter_clockwise)[1]
+    return max((s, i) for i, s in candidates)[1]
+
+
+def _depth_verdict(r: float, z: float, scan: DepthScan, half: float) -> int:
+    if math.isnan(z) or z < 0 or z < scan.range_min:
+        return OMEGA  # invalid reading: vacuous
+    if z > scan.range_max:  # no return: free up to max_range
+        return F
+    if abs(r - z) <= half:
+        return H | O
+    return F if r < z else OMEGA
+
+
+def reference_video(
+    geometry: GridGeometry,
+    scan: DepthScan,
+    humans: HumanDetections,
+    params: VideoParams,
+    walls: NDArray[np.bool_] | None = None,
+) -> NDArray[np.uint8]:
+    """``(rows, cols)`` focal bitmasks of ``m_v``, one cell and one beam at a time."""
+    max_range = params.max_range if params.max_range is not None else scan.range_max
+    span = scan.angle_max - scan.angle_min
+    full_circle = span >= math.tau - ANGLE_TOLERANCE
+    offsets = [float(a) - scan.angle_min for a in scan.angles]
+    own = geometry.cell_of(scan.pose.x, scan.pose.y)
+    half = geometry.resolution / 2 + LENGTH_TOLERANCE
+    focal = np.full(geometry.shape, OMEGA, dtype=np.uint8)
+    in_view = np.zeros(geometry.shape, dtype=bool)
+    for row in range(geometry.rows):
+        for col in range(geometry.cols):
+            if (row, col) == own:
+                continue
+            x, y = geometry.centre_of(row, col)
+            r = math.hypot(x - scan.pose.x, y - scan.pose.y)
+            bearing = math.atan2(y - scan.pose.y, x - scan.pose.x)
+            phi = (bearing - scan.pose.yaw - scan.angle_min) % math.tau
+            if phi > math.tau - ANGLE_TOLERANCE:
+                phi -= math.tau
+            if r > max_range + LENGTH_TOLERANCE:
+                continue
+            if not full_circle and phi > span + ANGLE_TOLERANCE:
+                continue
+            in_view[row, col] = True
+            z = float(scan.ranges[_nearest_beam(phi, offsets, full_circle)])
+            focal[row, col] = _depth_verdict(r, z, scan, half)
+    for x, y in humans.positions:
+        if not (math.isfinite(x) and math.isfinite(y)):
+            continue
+        cell = geometry.cell_of(x, y)
+        if cell is None or not in_view[cell]:
+            continue
+        if walls is not None and walls[cell]:
+            continue
+        focal[cell] = H
+    return focal
+
+
+def reference_audio(
+    geometry: GridGeometry,
+    sound: SoundSources | None,
+    params: AudioParams,
+    walls: NDArray[np.bool_] | None = None,
+) -> NDArray[np.uint8]:
+    """``(rows, cols)`` focal bitmasks of ``m_a``, one cell and one source at a time."""
+    focal = np.full(geometry.shape, OMEGA, dtype=np.uint8)
+    if sound is None:
+        return focal
+    half = math.radians(params.cone) / 2
+    own = geometry.cell_of(sound.pose.x, sound.pose.y)
+    for row in range(geometry.rows):
+        for col in range(geometry.cols):
+            if (row, col) == own or (walls is not None and walls[row, col]):
+                continue
+            x, y = geometry.centre_of(row, col)
+            r = math.hypot(x - sound.pose.x, y - sound.pose.y)
+            if params.max_range is not None and r > params.max_range + LENGTH_TOLERANCE:
+                continue
+            bearing = math.atan2(y - sound.pose.y, x - sound.pose.x)
+            for theta, energy in zip(sound.bearings, sound.energies, strict=True):
+                if not math.isfinite(theta) or not energy >= params.min_energy:
+                    continue
+                off = math.remainder(bearing - (theta + sound.pose.yaw), math.tau)
+                if abs(off) <= half + ANGLE_TOLERANCE:
+                    focal[row, col] = H
+    return focal
