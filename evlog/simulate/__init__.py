@@ -10,5 +10,14 @@ scenario and seed always give the same bytes.
 
 from evlog.simulate.scenario import Scenario
 from evlog.simulate.scenario_file import load_scenario, parse_scenario
+from evlog.simulate.simulation import SimulationSummary, simulate
+from evlog.simulate.writers import RecordingFormat
 
-__all__ = ["Scenario", "load_scenario", "parse_scenario"]
+__all__ = [
+    "RecordingFormat",
+    "Scenario",
+    "SimulationSummary",
+    "load_scenario",
+    "parse_scenario",
+    "simulate",
+]

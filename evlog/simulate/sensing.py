@@ -71,6 +71,8 @@ class FrameReadings:
     """Laser: ``(beams,)`` measured ranges (+inf: no return). Depth camera:
     ``(width,)`` depth along the optical axis per column (+inf: no return or too far,
     -inf: too close, NaN: a dropped pixel)."""
+    in_view: tuple[bool, ...]
+    """Per agent: within the depth sensor's field of view and range, in line of sight."""
     detections: tuple[Detection, ...]
     sound: tuple[SoundSource, ...]
 
@@ -112,13 +114,18 @@ class SensorSimulator:
             ranges = self._laser(scenario.depth, true_ranges)
         else:
             ranges = self._camera(scenario.depth, true_ranges)
+        depth = scenario.depth
+        in_view = tuple(
+            self._visible(depth.fov, depth.range_max, sensor, index, discs)[0]
+            for index in range(len(agents))
+        )
         detections: tuple[Detection, ...] = ()
         if scenario.detector is not None:
             detections = self._detect(scenario.detector, sensor, agents, discs)
         sound: tuple[SoundSource, ...] = ()
         if scenario.sound is not None:
             sound = self._localize(scenario.sound, mount_pose(body, scenario.sound.mount), agents)
-        return FrameReadings(index, t, body, agents, ranges, detections, sound)
+        return FrameReadings(index, t, body, agents, ranges, in_view, detections, sound)
 
     def _laser(self, spec: LaserSpec, true_ranges: FloatArray) -> FloatArray:
         noise = self._depth_rng.normal(0.0, 1.0, true_ranges.shape) * spec.range_noise
@@ -139,14 +146,14 @@ class SensorSimulator:
         return depth
 
     def _visible(
-        self, spec: DetectorSpec, sensor: Pose2D, agent: int, discs: list[Disc]
+        self, fov: float, range_max: float, sensor: Pose2D, agent: int, discs: list[Disc]
     ) -> tuple[bool, float, float]:
         """Whether agent ``agent`` is seen, and its centre in the sensor frame."""
         disc = discs[agent]
         local_x, local_y = sensor.inverse().to_parent(np.array([[disc.x, disc.y]]))[0]
         bearing = math.atan2(local_y, local_x)
         distance = math.hypot(local_x, local_y)
-        if abs(bearing) > spec.fov / 2 or distance > spec.range_max:
+        if abs(bearing) > fov / 2 or distance > range_max:
             return False, local_x, local_y
         hits = cast_rays(
             (sensor.x, sensor.y),
@@ -165,7 +172,7 @@ class SensorSimulator:
         for index, agent in enumerate(agents):
             if agent.spec.kind != "human":
                 continue
-            seen, x, y = self._visible(spec, sensor, index, discs)
+            seen, x, y = self._visible(spec.fov, spec.range_max, sensor, index, discs)
             noise_x, noise_y = rng.normal(0.0, 1.0, 2) * spec.position_noise
             missed = rng.random() < spec.miss
             score = float(rng.uniform(0.6, 0.99))
