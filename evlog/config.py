@@ -1,0 +1,367 @@
+"""Configuration: defaults, a YAML file and ``--set`` overrides, to frozen records.
+
+Every key evlog knows is declared once in :data:`KEYS` with its type, default and
+meaning; from that table come the defaults (``evlog process --print-config``), the
+JSON schema in ``schemas/config.schema.json`` and the checks. Loading merges the
+defaults, then the file, then each ``--set KEY=VALUE`` (values parsed as YAML), and
+refuses an unknown key (with a did-you-mean), a wrong type or a value out of range
+with a :class:`~evlog.errors.ConfigError` that names the key, the value and what is
+allowed. Ranges are checked by the records themselves (``FilterParams``,
+``VideoParams``, ...), so the rules live beside the code that relies on them.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Final
+
+import yaml
+
+from evlog.errors import ConfigError, EvlogError
+from evlog.evidence import FilterParams
+from evlog.output.params import OutputParams, TimelineParams
+from evlog.recording.options import RecordingOptions
+from evlog.sensors import AudioParams, MapParams, VideoParams
+
+__all__ = ["KEYS", "Config", "Key", "defaults", "json_schema", "load_config", "to_yaml"]
+
+
+@dataclass(frozen=True, slots=True)
+class Key:
+    """One configuration key: its dotted name, type, default and meaning."""
+
+    name: str
+    kind: str
+    """``number``, ``integer``, ``boolean``, ``string``, ``cells`` (a list of
+    ``[row, col]``), ``points`` (a list of ``[x, y]``), ``pair`` (one ``[a, b]``),
+    ``strings`` (a list of strings), or ``one of a|b|c``; a trailing ``?`` allows
+    null."""
+    default: Any
+    doc: str
+
+
+KEYS: Final = (
+    Key("inputs.depth", "string?", None, "depth topic (LaserScan or depth Image); null: by type"),
+    Key("inputs.camera_info", "string?", None, "CameraInfo topic of the depth camera"),
+    Key("inputs.humans", "string?", None, "detections topic; null: by type; '': none"),
+    Key("inputs.sound", "string?", None, "sound-localization topic; null: by type; '': none"),
+    Key("inputs.pose", "string?", None, "pose topic (Odometry, PoseStamped); null: TF"),
+    Key("inputs.map", "string?", None, "OccupancyGrid topic; null: by type; '': none"),
+    Key("inputs.world_frame", "string?", None, "the grid's frame; null: the map's frame"),
+    Key("inputs.base_frame", "string", "base_link", "child frame of PoseStamped poses"),
+    Key("inputs.depth_image_rows", "integer", 5, "rows around cy reduced to one beam"),
+    Key("inputs.detection_classes", "strings", [], "class_ids counted as humans; []: all"),
+    Key("grid.resolution", "number?", None, "metres per cell; null: the static map's"),
+    Key("grid.size", "pair?", None, "[width, height] in metres; null: the map's"),
+    Key("grid.origin", "pair?", None, "[x, y] of the grid's corner; null: the map's"),
+    Key("grid.map_yaml", "string?", None, "a map_server map.yaml used as the static map"),
+    Key("video.human", "number", 0.9, "mass on H in a cell holding a detection"),
+    Key("video.occupied", "number", 0.9, "mass on {H,O} at a depth hit"),
+    Key("video.free", "number", 0.9, "mass on F before the hit"),
+    Key("video.max_range", "number?", None, "metres; null: the sensor's range_max"),
+    Key("audio.human", "number", 0.6, "mass on H inside a sound cone"),
+    Key("audio.cone", "number", 20.0, "the cone's full width in degrees, (0, 360]"),
+    Key("audio.max_range", "number?", None, "metres; null: to the grid's edge"),
+    Key("audio.min_energy", "number", 0.1, "sources weaker than this are ignored"),
+    Key("audio.hark_power_full", "number", 30.0, "HARK power that counts as energy 1"),
+    Key("map.walls_exclude_humans", "boolean", False, "wall cells never hold mass on H"),
+    Key("filter.gamma", "number", 0.4, "discount rate toward ignorance, eq (7)"),
+    Key("filter.delta", "number", 0.5, "occupancy threshold of the staticity check, eq (16)"),
+    Key("filter.delta_t", "number", 6, "frames (or seconds) occupied before static"),
+    Key("filter.decay", "one of per_frame|per_second", "per_frame", "what gamma and delta_t count"),
+    Key("sync.tolerance", "number", 0.05, "seconds: detections and sound join a depth frame"),
+    Key("sync.reorder_window", "number", 0.5, "seconds a header stamp may lag log time"),
+    Key("sync.pose_timeout", "number", 2.0, "seconds a frame waits for a pose sample"),
+    Key("output.every", "integer", 1, "write every Nth frame's grids (the filter sees all)"),
+    Key("output.compression", "one of zstd|lz4|none", "zstd", "MCAP chunk compression"),
+    Key("output.chunk_size", "integer", 4 * 1024 * 1024, "MCAP chunk size in bytes"),
+    Key("output.perception", "boolean", True, "write /evlog/perception (replay needs it)"),
+    Key("output.occupancy", "boolean", True, "write /evlog/occupancy for RViz and Nav2"),
+    Key("timeline.cells", "cells", [], "cells [[row, col], ...] to track every frame"),
+    Key("timeline.points", "points", [], "world points [[x, y], ...] to track"),
+)
+
+_BY_NAME: Final = {key.name: key for key in KEYS}
+
+
+def defaults() -> dict[str, Any]:
+    """The default configuration as a nested mapping (a fresh copy)."""
+    tree: dict[str, Any] = {}
+    for key in KEYS:
+        section, name = key.name.split(".")
+        tree.setdefault(section, {})[name] = copy.deepcopy(key.default)
+    return tree
+
+
+def _pair(value: Any, number: type | tuple[type, ...] = (int, float)) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == 2
+        and all(isinstance(v, number) and not isinstance(v, bool) for v in value)
+    )
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+_SIMPLE_KINDS: Final[dict[str, Callable[[Any], bool]]] = {
+    "number": _is_number,
+    "integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
+    "boolean": lambda v: isinstance(v, bool),
+    "string": lambda v: isinstance(v, str),
+    "strings": lambda v: isinstance(v, list) and all(isinstance(s, str) for s in v),
+    "pair": _pair,
+    "cells": lambda v: isinstance(v, list) and all(_pair(p, int) for p in v),
+    "points": lambda v: isinstance(v, list) and all(_pair(p) for p in v),
+}
+
+
+def _type_ok(value: Any, kind: str) -> bool:
+    if kind.endswith("?"):
+        return value is None or _type_ok(value, kind[:-1])
+    if kind.startswith("one of "):
+        return value in kind.removeprefix("one of ").split("|")
+    return _SIMPLE_KINDS[kind](value)
+
+
+def _describe(kind: str) -> str:
+    nullable = kind.endswith("?")
+    kind = kind.removesuffix("?")
+    text = {
+        "number": "a number",
+        "integer": "an integer",
+        "boolean": "true or false",
+        "string": "a string",
+        "strings": "a list of strings",
+        "pair": "a pair [a, b] of numbers",
+        "cells": "a list of [row, col] integer pairs",
+        "points": "a list of [x, y] number pairs",
+    }.get(kind, kind)
+    return f"{text} or null" if nullable else text
+
+
+def _unknown(name: str, where: str) -> ConfigError:
+    close = difflib.get_close_matches(name, list(_BY_NAME), n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return ConfigError(f"{where}: unknown key {name!r}{hint}")
+
+
+def _flatten(tree: Mapping[str, Any], where: str) -> dict[str, Any]:
+    """``{'filter': {'gamma': 1}}`` -> ``{'filter.gamma': 1}``, refusing unknown keys."""
+    flat: dict[str, Any] = {}
+    for section, body in tree.items():
+        if not isinstance(body, Mapping):
+            if f"{section}" in _BY_NAME:
+                flat[section] = body
+                continue
+            raise ConfigError(f"{where}: section {section!r} must be a mapping, got {body!r}")
+        for name, value in body.items():
+            dotted = f"{section}.{name}"
+            if dotted not in _BY_NAME:
+                raise _unknown(dotted, where)
+            flat[dotted] = value
+    return flat
+
+
+def _apply(tree: dict[str, Any], flat: Mapping[str, Any], where: str) -> None:
+    for dotted, value in flat.items():
+        key = _BY_NAME.get(dotted)
+        if key is None:
+            raise _unknown(dotted, where)
+        if not _type_ok(value, key.kind):
+            raise ConfigError(
+                f"{where}: {dotted} must be {_describe(key.kind)}, got {value!r}"
+                + (f" ({key.doc})" if key.doc else "")
+            )
+        section, name = dotted.split(".")
+        tree[section][name] = value
+
+
+def _read_file(path: Path) -> Mapping[str, Any]:
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read the config file ({err.strerror})") from err
+    try:
+        loaded = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML: {err}") from err
+    if loaded is None:
+        return {}
+    if not isinstance(loaded, Mapping):
+        raise ConfigError(f"{path}: a config file must be a mapping of sections, got {loaded!r}")
+    return loaded
+
+
+def _parse_set(assignment: str) -> tuple[str, Any]:
+    dotted, sep, text = assignment.partition("=")
+    if not sep or not dotted.strip():
+        raise ConfigError(f"--set {assignment!r}: expected KEY=VALUE, e.g. filter.gamma=0.2")
+    try:
+        value = yaml.safe_load(text) if text.strip() else None
+    except yaml.YAMLError as err:
+        raise ConfigError(f"--set {assignment!r}: the value is not valid YAML: {err}") from err
+    return dotted.strip(), value
+
+
+@dataclass(frozen=True, slots=True)
+class GridParams:
+    """Where the grid lies (config section ``grid``); None: from the static map."""
+
+    resolution: float | None
+    size: tuple[float, float] | None
+    origin: tuple[float, float] | None
+    map_yaml: str | None
+
+    def __post_init__(self) -> None:
+        if self.resolution is not None and not (
+            math.isfinite(self.resolution) and self.resolution > 0
+        ):
+            raise ConfigError(f"grid.resolution must be > 0 metres, got {self.resolution!r}")
+        if self.size is not None and not all(math.isfinite(v) and v > 0 for v in self.size):
+            raise ConfigError(f"grid.size must be two lengths > 0 metres, got {list(self.size)!r}")
+        explicit = (self.resolution, self.size, self.origin)
+        if any(v is not None for v in explicit) and any(v is None for v in explicit):
+            raise ConfigError(
+                "grid.resolution, grid.size and grid.origin go together: give all three "
+                "(or none, to take the grid from the static map)"
+            )
+
+
+@dataclass(frozen=True, slots=True)
+class Config:
+    """The effective configuration, as the records each layer takes."""
+
+    tree: Mapping[str, Any]
+    """The effective configuration as nested plain data (what ``--print-config`` shows
+    and the output's metadata records)."""
+    recording: RecordingOptions
+    grid: GridParams
+    video: VideoParams
+    audio: AudioParams
+    map: MapParams
+    filter: FilterParams
+    output: OutputParams
+    timeline: TimelineParams
+
+
+def _pair_of(value: list[float] | None) -> tuple[float, float] | None:
+    return None if value is None else (float(value[0]), float(value[1]))
+
+
+def _build(tree: Mapping[str, Any]) -> Config:
+    i, s, a = tree["inputs"], tree["sync"], tree["audio"]
+    roles = ("depth", "camera_info", "humans", "sound", "pose", "map")
+    topics = {role: i[role] for role in roles if i[role] is not None}
+    g = tree["grid"]
+    return Config(
+        tree=tree,
+        recording=RecordingOptions(
+            topics=topics,
+            sync_tolerance_s=float(s["tolerance"]),
+            reorder_window_s=float(s["reorder_window"]),
+            pose_timeout_s=float(s["pose_timeout"]),
+            world_frame=i["world_frame"],
+            base_frame=i["base_frame"],
+            depth_image_rows=i["depth_image_rows"],
+            hark_power_full=float(a["hark_power_full"]),
+            detection_classes=tuple(i["detection_classes"]),
+        ),
+        grid=GridParams(
+            resolution=g["resolution"],
+            size=_pair_of(g["size"]),
+            origin=_pair_of(g["origin"]),
+            map_yaml=g["map_yaml"],
+        ),
+        video=VideoParams(**tree["video"]),
+        audio=AudioParams(**{k: v for k, v in a.items() if k != "hark_power_full"}),
+        map=MapParams(**tree["map"]),
+        filter=FilterParams(**tree["filter"]),
+        output=OutputParams(**tree["output"]),
+        timeline=TimelineParams(
+            cells=tuple((int(r), int(c)) for r, c in tree["timeline"]["cells"]),
+            points=tuple((float(x), float(y)) for x, y in tree["timeline"]["points"]),
+        ),
+    )
+
+
+def load_config(path: Path | None = None, overrides: Iterable[str] = ()) -> Config:
+    """The defaults, then the YAML file at ``path``, then each ``KEY=VALUE`` override."""
+    tree = defaults()
+    if path is not None:
+        _apply(tree, _flatten(_read_file(path), str(path)), str(path))
+    for assignment in overrides:
+        dotted, value = _parse_set(assignment)
+        _apply(tree, {dotted: value}, f"--set {assignment}")
+    try:
+        return _build(tree)
+    except ConfigError:
+        raise
+    except EvlogError as err:  # the records' own range checks
+        raise ConfigError(str(err)) from err
+
+
+def to_yaml(tree: Mapping[str, Any]) -> str:
+    """The configuration as YAML, sections and keys in :data:`KEYS` order, documented."""
+    lines: list[str] = []
+    section = ""
+    for key in KEYS:
+        head, name = key.name.split(".")
+        if head != section:
+            section = head
+            lines.append(f"{head}:")
+        value = yaml.safe_dump(tree[head][name], default_flow_style=True).strip()
+        value = value.removesuffix("\n...").removesuffix("...").strip()
+        lines.append(f"  {name}: {value}  # {key.doc}")
+    return "\n".join(lines) + "\n"
+
+
+def json_schema() -> dict[str, Any]:
+    """A JSON schema (draft 2020-12) of the configuration file, from :data:`KEYS`."""
+
+    def schema_of(kind: str) -> dict[str, Any]:
+        if kind.endswith("?"):
+            return {"anyOf": [schema_of(kind[:-1]), {"type": "null"}]}
+        if kind.startswith("one of "):
+            return {"enum": kind.removeprefix("one of ").split("|")}
+        pair_item = {"type": "integer" if kind == "cells" else "number"}
+        schemas: dict[str, dict[str, Any]] = {
+            "number": {"type": "number"},
+            "integer": {"type": "integer"},
+            "boolean": {"type": "boolean"},
+            "string": {"type": "string"},
+            "strings": {"type": "array", "items": {"type": "string"}},
+            "pair": _pair_schema({"type": "number"}),
+            "cells": {"type": "array", "items": _pair_schema(pair_item)},
+            "points": {"type": "array", "items": _pair_schema(pair_item)},
+        }
+        return schemas[kind]
+
+    sections: dict[str, Any] = {}
+    for key in KEYS:
+        head, name = key.name.split(".")
+        body = sections.setdefault(
+            head, {"type": "object", "additionalProperties": False, "properties": {}}
+        )
+        body["properties"][name] = {
+            **schema_of(key.kind),
+            "default": key.default,
+            "description": key.doc,
+        }
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "evlog configuration",
+        "type": "object",
+        "additionalProperties": False,
+        "properties": sections,
+    }
+
+
+def _pair_schema(item: dict[str, str]) -> dict[str, Any]:
+    return {"type": "array", "items": item, "minItems": 2, "maxItems": 2}

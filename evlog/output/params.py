@@ -1,0 +1,51 @@
+"""The output's parameters: config sections ``output`` and ``timeline``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal, get_args
+
+from evlog.errors import ConfigError
+
+__all__ = ["Compression", "OutputParams", "TimelineParams"]
+
+Compression = Literal["zstd", "lz4", "none"]
+
+
+@dataclass(frozen=True, slots=True)
+class OutputParams:
+    """What goes into the output MCAP and how it is packed."""
+
+    every: int = 1
+    """Write the grids of every Nth frame (the filter still runs on every frame)."""
+    compression: Compression = "zstd"
+    chunk_size: int = 4 * 1024 * 1024
+    """Target MCAP chunk size in bytes."""
+    perception: bool = True
+    """Write ``/evlog/perception`` (``evlog replay`` re-runs the filter from it)."""
+    occupancy: bool = True
+    """Write ``/evlog/occupancy`` as ``nav_msgs/OccupancyGrid``."""
+
+    def __post_init__(self) -> None:
+        if self.every < 1:
+            raise ConfigError(f"output.every must be an integer >= 1, got {self.every!r}")
+        if self.compression not in get_args(Compression):
+            allowed = ", ".join(get_args(Compression))
+            raise ConfigError(
+                f"output.compression must be one of {allowed}, got {self.compression!r}"
+            )
+        if not 1024 <= self.chunk_size <= 1 << 30:
+            raise ConfigError(
+                f"output.chunk_size must be between 1024 and {1 << 30} bytes, "
+                f"got {self.chunk_size!r}"
+            )
+
+
+@dataclass(frozen=True, slots=True)
+class TimelineParams:
+    """The cells whose masses are recorded at every frame (``/evlog/timeline``, CSV)."""
+
+    cells: tuple[tuple[int, int], ...] = ()
+    """``(row, col)`` of grid cells."""
+    points: tuple[tuple[float, float], ...] = ()
+    """World ``(x, y)`` points, each tracked in the cell that holds it."""

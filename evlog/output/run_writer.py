@@ -1,0 +1,189 @@
+"""The output MCAP of a run: grids, perception, occupancy and timelines, per frame.
+
+Profile ``ros2``, CDR messages serialized by rosbags with their ``ros2msg`` schemas
+embedded, written by mcap's writer in zstd or lz4 chunks, a metadata record
+``evlog`` (version, effective config, inputs' names and SHA-256). Log times are
+the frames' stamps and nothing depends on the wall clock: the same input and
+config give the same bytes. The file is written under a temporary name and renamed
+when complete (:func:`~evlog.output.atomic.atomic_output`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Any, Final, cast
+
+import numpy as np
+from mcap.writer import CompressionType, Writer
+from numpy.typing import NDArray
+
+from evlog import __version__
+from evlog.errors import OutputError
+from evlog.evidence import CellReadings, PerceptionGrid
+from evlog.measurements import GridGeometry
+from evlog.output.messages import (
+    GRID_CELL,
+    GRID_FIELDS,
+    GRID_TYPE,
+    OCCUPANCY_TYPE,
+    PERCEPTION_CELL,
+    PERCEPTION_FIELDS,
+    TIMELINE_TYPE,
+    grid_message,
+    occupancy_message,
+    timeline_message,
+)
+from evlog.output.params import OutputParams
+from evlog.recording.typestore import ros2_msgdef, ros2_typestore
+
+__all__ = ["METADATA_NAME", "TOPICS", "RunWriter"]
+
+METADATA_NAME: Final = "evlog"
+TOPICS: Final = {
+    "grid": "/evlog/grid",
+    "perception": "/evlog/perception",
+    "occupancy": "/evlog/occupancy",
+    "timeline": "/evlog/timeline",
+}
+_COMPRESSION: Final = {
+    "zstd": CompressionType.ZSTD,
+    "lz4": CompressionType.LZ4,
+    "none": CompressionType.NONE,
+}
+
+
+class RunWriter:
+    """Writes one run's MCAP to an open binary stream (use with ``atomic_output``)."""
+
+    def __init__(
+        self,
+        stream: IO[bytes],
+        geometry: GridGeometry,
+        frame_id: str,
+        params: OutputParams,
+        metadata: Mapping[str, str],
+        timeline_cells: Sequence[tuple[int, int]] = (),
+    ) -> None:
+        self.geometry = geometry
+        self.frame_id = frame_id
+        self.params = params
+        self.timeline_cells = tuple(timeline_cells)
+        self._flat_cells = np.array(
+            [r * geometry.cols + c for r, c in self.timeline_cells], dtype=np.intp
+        )
+        self._writer = Writer(
+            stream,
+            chunk_size=params.chunk_size,
+            compression=_COMPRESSION[params.compression],
+        )
+        self._writer.start(profile="ros2", library=f"evlog {__version__}")
+        self._channels: dict[str, tuple[int, str]] = {}
+        layers = {"grid": GRID_TYPE, "timeline": TIMELINE_TYPE}
+        if params.perception:
+            layers["perception"] = GRID_TYPE
+        if params.occupancy:
+            layers["occupancy"] = OCCUPANCY_TYPE
+        schemas: dict[str, int] = {}
+        for layer in ("grid", "perception", "occupancy", "timeline"):
+            if layer not in layers:
+                continue
+            typename = layers[layer]
+            if typename not in schemas:
+                schemas[typename] = self._writer.register_schema(
+                    typename, "ros2msg", ros2_msgdef(typename).encode()
+                )
+            channel = self._writer.register_channel(TOPICS[layer], "cdr", schemas[typename])
+            self._channels[layer] = (channel, typename)
+        self._writer.add_metadata(METADATA_NAME, dict(metadata))
+        self._cells = np.empty(geometry.rows * geometry.cols, GRID_CELL)
+        self._cells["pad"] = 0
+        self._perception = np.empty(geometry.rows * geometry.cols, PERCEPTION_CELL)
+        self.messages = 0
+
+    def _write(self, layer: str, message: Any, stamp_ns: int) -> None:
+        channel, typename = self._channels[layer]
+        # a memoryview: mcap's writer takes any buffer, and a copy of a grid costs time
+        data = cast(bytes, ros2_typestore().serialize_cdr(message, typename))
+        self._writer.add_message(channel, log_time=stamp_ns, data=data, publish_time=stamp_ns)
+        self.messages += 1
+
+    def write_perception(self, stamp_ns: int, perception: PerceptionGrid) -> None:
+        """Write ``/evlog/perception`` for a frame (every frame: replay needs them all)."""
+        if "perception" not in self._channels:
+            return
+        self._perception["masses"] = perception.planes.reshape(len(PERCEPTION_FIELDS), -1).T
+        message = grid_message(
+            self._perception, PERCEPTION_FIELDS, self.geometry, self.frame_id, stamp_ns
+        )
+        self._write("perception", message, stamp_ns)
+
+    def write_estimate(
+        self, stamp_ns: int, planes: NDArray[np.float32], readings: CellReadings
+    ) -> None:
+        """Write ``/evlog/grid`` (and ``/evlog/occupancy``) for a frame.
+
+        ``planes``: ``(8, rows, cols)`` float32 masses in FILTER_SETS order.
+        """
+        cells = self._cells
+        cells["masses"] = planes.reshape(planes.shape[0], -1).T
+        cells["label"] = readings.label.reshape(-1)
+        cells["decision"] = readings.decision.reshape(-1)
+        cells["occupancy"] = readings.occupancy.reshape(-1)
+        message = grid_message(cells, GRID_FIELDS, self.geometry, self.frame_id, stamp_ns)
+        self._write("grid", message, stamp_ns)
+        if "occupancy" in self._channels:
+            occupancy = occupancy_message(
+                readings.occupancy, self.geometry, self.frame_id, stamp_ns
+            )
+            self._write("occupancy", occupancy, stamp_ns)
+
+    def write_timeline(
+        self,
+        frame: int,
+        stamp_ns: int,
+        planes: NDArray[np.float32],
+        label: NDArray[np.uint8],
+        counter: NDArray[np.float64],
+    ) -> None:
+        """Write ``/evlog/timeline``: the tracked cells' masses at this frame."""
+        if not self.timeline_cells:
+            return
+        flat = self._flat_cells
+        masses = planes.reshape(planes.shape[0], -1)[:, flat].T
+        message = timeline_message(
+            frame,
+            stamp_ns,
+            self.frame_id,
+            self.timeline_cells,
+            self.geometry,
+            masses,
+            label.reshape(-1)[flat],
+            counter.reshape(-1)[flat],
+        )
+        self._write("timeline", message, stamp_ns)
+
+    def finish(self) -> None:
+        """Write the summary section and the footer."""
+        self._writer.finish()  # type: ignore[no-untyped-call]  (mcap leaves it unannotated)
+
+    def __enter__(self) -> RunWriter:
+        return self
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        error: BaseException | None,
+        trace: TracebackType | None,
+    ) -> None:
+        if kind is None:
+            self.finish()
+
+
+def open_run_file(path: Path) -> IO[bytes]:
+    """Open ``path`` for writing a run, with a clear error when that fails."""
+    try:
+        return path.open("wb")
+    except OSError as err:
+        raise OutputError(f"{path}: cannot write the output ({err.strerror})") from err
