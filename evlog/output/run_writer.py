@@ -166,7 +166,7 @@ class RunWriter:
 
     def finish(self) -> None:
         """Write the summary section and the footer."""
-        self._writer.finish()  # type: ignore[no-untyped-call]  (mcap leaves it unannotated)
+        self._writer.finish()  # type: ignore[no-untyped-call]
 
     def __enter__(self) -> RunWriter:
         return self

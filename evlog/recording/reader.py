@@ -144,7 +144,7 @@ class Recording:
         """The topics whose type is one of ``typenames``, sorted."""
         return [name for name, info in self.topics.items() if info.typename in typenames]
 
-    def _check_topics(self, topics: Collection[str]) -> None:
+    def _check_topics(self, topics: Collection[str], *, decoding: bool = True) -> None:
         for topic in topics:
             info = self.topics.get(topic)
             if info is None:
@@ -152,7 +152,7 @@ class Recording:
                 raise RecordingError(
                     f"{self.path}: no topic {topic!r} in the recording (topics: {known})"
                 )
-            if not info.decodable:
+            if decoding and not info.decodable:
                 raise RecordingError(
                     f"{self.path}: topic {topic!r} has type {info.typename!r}, which the file "
                     "does not define and evlog does not know: add its .msg under schemas/"
@@ -173,7 +173,7 @@ class Recording:
     ) -> Iterator[tuple[str, str, int, bytes | memoryview]]:
         """``(topic, typename, log_time_ns, raw bytes)`` in log order, undecoded."""
         wanted = list(self.topics) if topics is None else list(topics)
-        self._check_topics(wanted)
+        self._check_topics(wanted, decoding=False)
         if self._mcap is not None:
             yield from self._mcap.messages(set(wanted))
             return
@@ -188,7 +188,14 @@ class Recording:
             raise RecordingError(f"{self.path}: cannot read on: {err}") from err
 
     def messages(self, topics: Collection[str] | None = None) -> Iterator[RecordedMessage]:
-        """The messages of ``topics`` (all when None), decoded, in log-time order."""
+        """The messages of ``topics`` (all when None), decoded, in log-time order.
+
+        Raises:
+            RecordingError: a topic is missing or has no known definition; a message
+                does not decode; the file is damaged.
+
+        """
+        self._check_topics(list(self.topics) if topics is None else topics)
         for topic, typename, log_time, raw in self.raw_messages(topics):
             yield RecordedMessage(topic, typename, log_time, self._decode(topic, typename, raw))
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
@@ -26,7 +26,17 @@ from numpy.typing import NDArray
 from evlog.errors import RecordingError
 from evlog.measurements import GridGeometry, StaticMap
 
-__all__ = ["OCCUPIED_VALUE", "load_map_yaml", "occupancy_grid_map", "read_pgm"]
+if TYPE_CHECKING:
+    from evlog.recording.reader import Recording
+    from evlog.recording.roles import RoleAssignment
+
+__all__ = [
+    "OCCUPIED_VALUE",
+    "load_map_yaml",
+    "occupancy_grid_map",
+    "read_pgm",
+    "recording_map",
+]
 
 OCCUPIED_VALUE = 65
 """OccupancyGrid values at or above this are obstacles."""
@@ -136,3 +146,18 @@ def load_map_yaml(path: str | Path) -> StaticMap:
     rows, cols = occupied.shape
     geometry = GridGeometry(rows, cols, resolution, float(origin[0]), float(origin[1]))
     return StaticMap(geometry, occupied[::-1].copy())
+
+
+def recording_map(recording: Recording, roles: RoleAssignment) -> StaticMap | None:
+    """The static map of the recording's map topic (its first message), or None.
+
+    Raises:
+        RecordingError: the map message is unusable.
+
+    """
+    if roles.map is None:
+        return None
+    first = recording.first_message(roles.map)
+    if first is None:
+        return None
+    return occupancy_grid_map(first.message, f"{recording.path}: topic {roles.map!r}")
