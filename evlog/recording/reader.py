@@ -86,6 +86,8 @@ def _definitions(connections: Collection[Connection]) -> Typesdict:
     types: Typesdict = {}
     for connection in connections:
         text = connection.msgdef.data
+        if not text.strip():
+            continue  # an empty schema record is no definition
         if connection.msgdef.format == MessageDefinitionFormat.MSG:
             types.update(get_types_from_msg(text, connection.msgtype))
         elif connection.msgdef.format == MessageDefinitionFormat.IDL:
@@ -208,7 +210,9 @@ def _topic_infos(connections: Collection[Connection], typestore: Typestore) -> d
     infos: dict[str, TopicInfo] = {}
     for connection in sorted(connections, key=lambda c: c.topic):
         have = infos.get(connection.topic)
-        embedded = connection.msgdef.format != MessageDefinitionFormat.NONE
+        embedded = connection.msgdef.format != MessageDefinitionFormat.NONE and bool(
+            connection.msgdef.data.strip()
+        )
         infos[connection.topic] = TopicInfo(
             connection.topic,
             connection.msgtype,
