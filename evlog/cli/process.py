@@ -1,0 +1,164 @@
+"""``evlog process``: recordings in, run MCAPs and CSV summaries out."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from evlog.cli._progress import FrameProgress, human_bytes
+from evlog.config import Config, load_config, to_yaml
+from evlog.errors import ConfigError
+from evlog.pipeline import RunSummary, process_recording
+
+__all__ = ["process"]
+
+
+def _pairs(values: tuple[str, ...], option: str, kind: type) -> list[list[float]]:
+    pairs = []
+    for value in values:
+        parts = value.split(",")
+        try:
+            if len(parts) != 2:
+                raise ValueError(value)
+            pairs.append([kind(p) for p in parts])
+        except ValueError:
+            name = "ROW,COL" if kind is int else "X,Y"
+            raise click.BadParameter(f"{value!r} is not {name}", param_hint=option) from None
+    return pairs
+
+
+def _config(
+    config_file: Path | None,
+    settings: tuple[str, ...],
+    cells: tuple[str, ...],
+    points: tuple[str, ...],
+) -> Config:
+    overrides = list(settings)
+    base = load_config(config_file, overrides)
+    extra_cells = [list(p) for p in base.timeline.cells] + _pairs(cells, "--cell", int)
+    extra_points = [list(p) for p in base.timeline.points] + _pairs(points, "--point", float)
+    if cells:
+        overrides.append(f"timeline.cells={extra_cells}")
+    if points:
+        overrides.append(f"timeline.points={extra_points}")
+    return load_config(config_file, overrides) if (cells or points) else base
+
+
+def _targets(inputs: tuple[Path, ...], output: Path) -> list[Path]:
+    if len(inputs) == 1 and output.suffix == ".mcap":
+        return [output]
+    if output.suffix == ".mcap":
+        raise ConfigError(
+            f"-o {output}: several inputs write one run each into a folder; give a folder"
+        )
+    stems = [p.name.removesuffix(".mcap").removesuffix(".bag") for p in inputs]
+    if len(set(stems)) != len(stems):
+        raise ConfigError("several inputs have the same name; their runs would collide")
+    return [output / f"{stem}.run.mcap" for stem in stems]
+
+
+def _report(summary: RunSummary, quiet: bool) -> None:
+    speed = summary.frames / summary.seconds if summary.seconds else 0.0
+    real = summary.recording_seconds / summary.seconds if summary.seconds else 0.0
+    if not quiet:
+        for note in summary.notes:
+            click.echo(f"  {note}", err=True)
+        for reason, n in sorted(summary.skipped.items()):
+            click.echo(f"  skipped {n} frame(s): {reason}", err=True)
+        for (topic, reason), n in sorted(summary.invalid.items()):
+            click.echo(f"  {topic}: {n} x {reason}", err=True)
+    skipped = sum(summary.skipped.values())
+    click.echo(
+        f"{summary.input}: {summary.frames} frames ({skipped} skipped) in "
+        f"{summary.seconds:.1f} s ({speed:.0f} frames/s, {real:.1f}x real time) -> "
+        f"{summary.output} ({human_bytes(summary.output_bytes)})"
+    )
+
+
+@click.command()
+@click.argument("inputs", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.option(
+    "-o",
+    "--output",
+    required=False,
+    type=click.Path(path_type=Path),
+    help="The run MCAP to write (one input), or a folder (several inputs).",
+)
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="A YAML config file.",
+)
+@click.option(
+    "--set",
+    "settings",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override a config key (repeatable).",
+)
+@click.option(
+    "--csv",
+    "csv_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Also write frames.csv and timeline.csv here.",
+)
+@click.option(
+    "--cell",
+    "cells",
+    multiple=True,
+    metavar="ROW,COL",
+    help="Track a cell in the timeline (repeatable).",
+)
+@click.option(
+    "--point",
+    "points",
+    multiple=True,
+    metavar="X,Y",
+    help="Track the cell holding a world point (repeatable).",
+)
+@click.option("--print-config", is_flag=True, help="Print the effective config as YAML and exit.")
+@click.option("--force", is_flag=True, help="Replace existing outputs.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress bar, only the closing line.")
+def process(
+    inputs: tuple[Path, ...],
+    output: Path | None,
+    config_file: Path | None,
+    settings: tuple[str, ...],
+    csv_dir: Path | None,
+    cells: tuple[str, ...],
+    points: tuple[str, ...],
+    print_config: bool,
+    force: bool,
+    quiet: bool,
+) -> None:
+    """Process recordings into evidential grids: MCAP, plus CSV summaries.
+
+    Each INPUT is an MCAP file, a ROS 2 bag folder or a ROS 1 .bag. The run MCAP
+    holds /evlog/grid and /evlog/perception (foxglove_msgs/Grid), /evlog/occupancy
+    (nav_msgs/OccupancyGrid) and /evlog/timeline, with the config and the inputs'
+    SHA-256 in its metadata. Outputs are written atomically.
+
+    \b
+    Examples:
+      evlog process sample_data/paper.mcap -o out/paper.run.mcap
+      evlog process rec.mcap -o run.mcap --set filter.gamma=0.2 --csv out/ --cell 25,30
+      evlog process a.mcap b.bag -o runs/
+      evlog process rec.mcap --print-config > evlog.yaml
+    """
+    config = _config(config_file, settings, cells, points)
+    if print_config:
+        click.echo(to_yaml(config.tree), nl=False)
+        return
+    if output is None:
+        raise click.UsageError("missing option -o/--output (or use --print-config)")
+    targets = _targets(inputs, output)
+    for source, target in zip(inputs, targets, strict=True):
+        csv_target = csv_dir if csv_dir is None or len(inputs) == 1 else csv_dir / target.stem
+        with FrameProgress(f"{source.name}", enabled=not quiet and sys.stderr.isatty()) as bar:
+            summary = process_recording(
+                source, target, config, csv_dir=csv_target, force=force, progress=bar.update
+            )
+        _report(summary, quiet)

@@ -1,0 +1,302 @@
+"""``evlog process``: a recording in, the run's MCAP and CSV summaries out, in one pass.
+
+Frames (:mod:`evlog.recording`) become sensor grids (:mod:`evlog.sensors`), fused
+into perception grids by eqs (1)-(2), stepped through the evidential filter, eqs
+(7)-(19), and written (:mod:`evlog.output`) frame by frame: memory does not grow
+with the recording. Outputs are written under temporary names and renamed only
+when the run is complete, so a failed or interrupted run leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import time
+from collections import Counter
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from evlog import __version__
+from evlog.config import Config, to_yaml
+from evlog.errors import ConfigError, RecordingError, SensorError
+from evlog.evidence import EvidentialFilter, PerceptionGrid, fuse_sensor_grids
+from evlog.measurements import Frame, GridGeometry, StaticMap
+from evlog.output.atomic import atomic_output
+from evlog.output.csv_tables import FramesTable, TimelineTable
+from evlog.output.run_writer import RunWriter
+from evlog.recording.frames import ReadingStats, frames
+from evlog.recording.reader import Recording, open_recording
+from evlog.recording.roles import assign_roles
+from evlog.recording.static_map import load_map_yaml, recording_map
+from evlog.sensors import AudioModel, VideoDepthModel
+
+__all__ = ["FilterRun", "RunSummary", "file_digest", "process_recording", "run_metadata"]
+
+Progress = Callable[[int, float], None]
+"""Called after each frame with the frames done and the frame's stamp in seconds."""
+
+
+@dataclass(slots=True)
+class RunSummary:
+    """What a run did: for the closing summary and for ``--jobs`` reports."""
+
+    input: Path
+    output: Path
+    frames: int = 0
+    written: int = 0
+    """Frames whose grids were written (``output.every``)."""
+    skipped: Counter[str] = field(default_factory=Counter)
+    """Reason -> frames skipped."""
+    invalid: Counter[tuple[str, str]] = field(default_factory=Counter)
+    """(topic, reason) -> bad readings."""
+    seconds: float = 0.0
+    recording_seconds: float = 0.0
+    """Span of the frames' stamps."""
+    output_bytes: int = 0
+    notes: list[str] = field(default_factory=list)
+    """What evlog chose on its own (roles, grid source), for the log."""
+
+
+def file_digest(path: Path) -> str:
+    """SHA-256 of a recording: of the file, or of a bag folder's files in name order."""
+    digest = hashlib.sha256()
+    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
+    for item in files:
+        if path.is_dir():
+            digest.update(item.relative_to(path).as_posix().encode() + b"\0")
+        with item.open("rb") as stream:
+            for block in iter(lambda: stream.read(1 << 20), b""):
+                digest.update(block)
+    return digest.hexdigest()
+
+
+def run_metadata(config: Config, inputs: Sequence[Path]) -> dict[str, str]:
+    """The ``evlog`` metadata record: version, effective config, inputs and digests."""
+    return {
+        "version": __version__,
+        "config": to_yaml(config.tree),
+        "inputs": json.dumps([{"name": p.name, "sha256": file_digest(p)} for p in inputs]),
+    }
+
+
+def _grid_source(
+    recording: Recording, config: Config
+) -> tuple[GridGeometry, StaticMap | None, str]:
+    """The grid's geometry and static map, and where they came from."""
+    grid = config.grid
+    static_map = None
+    if grid.map_yaml is not None:
+        static_map = load_map_yaml(grid.map_yaml)
+        source = f"static map {grid.map_yaml}"
+    else:
+        static_map = recording_map(recording, assign_roles(recording, config.recording))
+        source = "the recording's map topic"
+    if grid.resolution is not None and grid.size is not None and grid.origin is not None:
+        cols = round(grid.size[0] / grid.resolution)
+        rows = round(grid.size[1] / grid.resolution)
+        geometry = GridGeometry(rows, cols, grid.resolution, grid.origin[0], grid.origin[1])
+        if static_map is not None and static_map.geometry != geometry:
+            static_map = None  # the map's walls only apply on its own grid
+        return geometry, static_map, "config grid.*"
+    if static_map is None:
+        raise ConfigError(
+            f"{recording.path}: no static map to take the grid from; set grid.resolution, "
+            "grid.size and grid.origin, or grid.map_yaml"
+        )
+    return static_map.geometry, static_map, source
+
+
+class FilterRun:
+    """Perception grids in, filter steps and outputs out: shared by process and replay."""
+
+    def __init__(
+        self,
+        geometry: GridGeometry,
+        config: Config,
+        writer: RunWriter,
+        frames_table: FramesTable | None,
+        timeline_table: TimelineTable | None,
+    ) -> None:
+        self.geometry = geometry
+        self.config = config
+        self.filter = EvidentialFilter(geometry.shape, **_filter_kwargs(config))
+        self.writer = writer
+        self.frames_table = frames_table
+        self.timeline_table = timeline_table
+        self.cells = writer.timeline_cells
+        self.centres = [geometry.centre_of(r, c) for r, c in self.cells]
+        self.frames = 0
+        self.written = 0
+
+    def step(
+        self,
+        stamp_ns: int,
+        perception: PerceptionGrid,
+        conflict_eq2: float,
+        counts: dict[str, int],
+    ) -> None:
+        """Run one frame through the filter and write what this frame gets written."""
+        index = self.frames
+        report = self.filter.step(perception, stamp=stamp_ns * 1e-9)
+        self.writer.write_perception(stamp_ns, perception)
+        readings = self.filter.readings()
+        planes = self.filter.planes()
+        if index % self.config.output.every == 0:
+            self.writer.write_estimate(stamp_ns, planes, readings)
+            self.written += 1
+        counter = self.filter.counter().astype(np.float64)
+        if self.cells:
+            self.writer.write_timeline(index, stamp_ns, planes, readings.label, counter)
+            if self.timeline_table is not None:
+                flat = [r * self.geometry.cols + c for r, c in self.cells]
+                self.timeline_table.write(
+                    index,
+                    stamp_ns,
+                    self.cells,
+                    self.centres,
+                    planes.reshape(planes.shape[0], -1)[:, flat].T,
+                    readings.label.reshape(-1)[flat],
+                    counter.reshape(-1)[flat],
+                )
+        if self.frames_table is not None:
+            self.frames_table.write(
+                index,
+                stamp_ns,
+                readings.label,
+                planes[-1],
+                (conflict_eq2, report.conflict_to_mobile, report.conflict_to_free),
+                counts,
+            )
+        self.frames += 1
+
+
+def _filter_kwargs(config: Config) -> dict[str, Any]:
+    f = config.filter
+    return {"gamma": f.gamma, "delta": f.delta, "delta_t": f.delta_t, "decay": f.decay}
+
+
+def timeline_cells(geometry: GridGeometry, config: Config, where: str) -> list[tuple[int, int]]:
+    """The tracked cells: ``timeline.cells`` and the cells of ``timeline.points``."""
+    cells: list[tuple[int, int]] = []
+    for row, col in config.timeline.cells:
+        if not (0 <= row < geometry.rows and 0 <= col < geometry.cols):
+            raise ConfigError(
+                f"{where}: timeline cell ({row}, {col}) is outside the "
+                f"{geometry.rows} x {geometry.cols} grid"
+            )
+        cells.append((row, col))
+    for x, y in config.timeline.points:
+        cell = geometry.cell_of(x, y)
+        if cell is None:
+            raise ConfigError(f"{where}: timeline point ({x}, {y}) is outside the grid")
+        cells.append(cell)
+    return list(dict.fromkeys(cells))
+
+
+@contextlib.contextmanager
+def _csv_tables(
+    csv_dir: Path | None, force: bool, tracked: bool
+) -> Iterator[tuple[FramesTable | None, TimelineTable | None]]:
+    if csv_dir is None:
+        yield None, None
+        return
+    with contextlib.ExitStack() as stack:
+        streams: list[IO[str]] = []
+        for name in ("frames.csv", "timeline.csv") if tracked else ("frames.csv",):
+            path = stack.enter_context(atomic_output(csv_dir / name, force=force))
+            streams.append(stack.enter_context(path.open("w", newline="")))
+        yield FramesTable(streams[0]), TimelineTable(streams[1]) if tracked else None
+
+
+def _sensor_counts(video: Any, audio: Any) -> dict[str, int]:
+    readings, detections = video.readings, video.detections
+    return {
+        "depth_beams": readings.beams,
+        "invalid_ranges": readings.invalid,
+        "no_return_ranges": readings.no_return,
+        "detections_placed": detections.placed,
+        "detections_ignored": detections.ignored,
+        "sound_sources_kept": audio.kept,
+        "sound_sources_ignored": audio.faint + audio.not_finite,
+    }
+
+
+def process_recording(
+    source: Path,
+    target: Path,
+    config: Config,
+    *,
+    csv_dir: Path | None = None,
+    force: bool = False,
+    progress: Progress | None = None,
+) -> RunSummary:
+    """Process the recording at ``source`` into the run MCAP ``target`` (and CSVs)."""
+    started = time.perf_counter()
+    summary = RunSummary(source, target)
+    with open_recording(source) as recording:
+        geometry, static_map, grid_from = _grid_source(recording, config)
+        summary.notes.append(
+            f"grid {geometry.rows} x {geometry.cols} cells of {geometry.resolution:g} m "
+            f"from {grid_from}"
+        )
+        cells = timeline_cells(geometry, config, str(source))
+        video_model = VideoDepthModel(geometry, config.video, static_map, config.map)
+        audio_model = AudioModel(geometry, config.audio, static_map, config.map)
+        stats = ReadingStats()
+        metadata = run_metadata(config, [source])
+        first_stamp: int | None = None
+        with (
+            atomic_output(target, force=force) as scratch,
+            scratch.open("wb") as stream,
+            _csv_tables(csv_dir, force, bool(cells)) as (frames_table, timeline_table),
+        ):
+            run: FilterRun | None = None
+            writer: RunWriter | None = None
+            for frame in frames(recording, config.recording, stats):
+                if run is None:
+                    writer = RunWriter(
+                        stream,
+                        geometry,
+                        stats.world_frame or "map",
+                        config.output,
+                        metadata,
+                        cells,
+                    )
+                    run = FilterRun(geometry, config, writer, frames_table, timeline_table)
+                    first_stamp = frame.stamp_ns
+                try:
+                    perception, conflict, counts = _perceive(frame, video_model, audio_model)
+                except SensorError as err:
+                    summary.skipped[f"sensor model: {err}"] += 1
+                    continue
+                run.step(frame.stamp_ns, perception, conflict, counts)
+                summary.recording_seconds = (frame.stamp_ns - (first_stamp or 0)) * 1e-9
+                if progress is not None:
+                    progress(run.frames, frame.stamp)
+            if run is None or writer is None:
+                reasons = "; ".join(stats.lines()[1:]) or "no depth message"
+                raise RecordingError(f"{source}: no frame could be made ({reasons})")
+            writer.finish()
+        summary.frames = run.frames
+        summary.written = run.written
+    summary.skipped.update(stats.skipped)
+    summary.invalid.update(stats.invalid)
+    if stats.roles is not None:
+        summary.notes += [f"{role}: {how}" for role, how in stats.roles.chosen.items()]
+    summary.seconds = time.perf_counter() - started
+    summary.output_bytes = target.stat().st_size
+    return summary
+
+
+def _perceive(
+    frame: Frame, video_model: VideoDepthModel, audio_model: AudioModel
+) -> tuple[PerceptionGrid, float, dict[str, int]]:
+    video = video_model.grid(frame.depth, frame.humans)
+    audio = audio_model.grid(frame.sound)
+    perception, conflict = fuse_sensor_grids(audio.grid, video.grid)
+    return perception, conflict, _sensor_counts(video, audio)
