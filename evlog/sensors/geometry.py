@@ -57,12 +57,17 @@ def wrap(angles: FloatArray) -> FloatArray:
 def angle_from(bearings: FloatArray, start: float) -> FloatArray:
     """Bearings measured counter-clockwise from ``start``, in ``[-tol, 2 pi - tol)``.
 
+    ``bearings``: float64 of any shape, in ``[-pi, pi]`` (as ``np.arctan2`` gives them).
+
     A bearing a hair clockwise of ``start`` (rounding) comes out a hair below 0,
     not near ``2 pi``, so a cell on the first edge of a field of view stays in it.
     """
-    turned: FloatArray = (
-        np.remainder(bearings - start + ANGLE_TOLERANCE, math.tau) - ANGLE_TOLERANCE
-    )
+    # bearings in [-pi, pi] (atan2), start wrapped into [-pi, pi]: one turn at most
+    # to add or remove (cheaper than np.remainder over every cell).
+    turned: FloatArray = bearings - (math.remainder(start, math.tau) - ANGLE_TOLERANCE)
+    np.add(turned, math.tau, out=turned, where=turned < 0.0)
+    np.subtract(turned, math.tau, out=turned, where=turned >= math.tau)
+    turned -= ANGLE_TOLERANCE
     return turned
 
 

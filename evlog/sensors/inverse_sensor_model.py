@@ -67,10 +67,10 @@ class DepthReadingCounts:
 class BeamTable:
     """A scan's beams made ready for the cells' questions, in the sensor frame.
 
-    Per beam, in scan order: ``z``: ``(n,)`` float64, the range the beam answers with
-    (``max_range`` for no return, 0 for an invalid reading); ``hit``: ``(n,)`` bool, a
-    return inside ``[range_min, range_max]``; ``valid``: ``(n,)`` bool, not NaN,
-    negative or below ``range_min``.
+    ``z``: ``(n,)`` float64 per beam in scan order, the range it answers the cells
+    with: its reading for a hit; ``+inf`` for no return (every cell within
+    ``max_range`` is before it: free, as the spec's ``z = max_range`` with no hit);
+    NaN for an invalid reading (no comparison with it holds: vacuous).
 
     For the nearest-beam look-up: ``directions``: ``(m,)`` float64, increasing, the
     beams' bearings measured from ``angle_min``; ``beam_of``: ``(m,)`` intp, the beam
@@ -80,8 +80,6 @@ class BeamTable:
     """
 
     z: FloatArray
-    hit: NDArray[np.bool_]
-    valid: NDArray[np.bool_]
     directions: FloatArray
     beam_of: IndexArray
     span: float
@@ -129,7 +127,7 @@ def beam_table(scan: DepthScan, max_range: float) -> tuple[BeamTable, DepthReadi
     valid = ~(nan | negative | below_min)
     no_return = valid & (ranges > scan.range_max)
     hit = valid & ~no_return
-    z = np.where(hit, ranges, np.where(no_return, max_range, 0.0))
+    z = np.where(hit, ranges, np.where(no_return, np.inf, np.nan))
 
     span = min(scan.angle_max - scan.angle_min, math.tau)
     full_circle = span >= math.tau - ANGLE_TOLERANCE
@@ -140,8 +138,6 @@ def beam_table(scan: DepthScan, max_range: float) -> tuple[BeamTable, DepthReadi
         directions, beam_of = offsets, np.arange(offsets.size, dtype=np.intp)
     table = BeamTable(
         z=z,
-        hit=hit,
-        valid=valid,
         directions=directions,
         beam_of=beam_of,
         span=span,
@@ -205,11 +201,15 @@ def nearest_beam(table: BeamTable, phi: FloatArray) -> IndexArray:
         return np.full(phi.shape, table.beam_of[0], dtype=np.intp)
     first = directions[0]
     if table.step is not None:
-        position = (phi - first) / table.step + (0.5 + ANGLE_TOLERANCE / table.step)
-        index = np.floor(position).astype(np.intp)
-        index = np.mod(index, m) if table.full_circle else np.clip(index, 0, m - 1)
-        evenly: IndexArray = table.beam_of[index]
-        return evenly
+        position = (phi - first) * (1.0 / table.step) + (0.5 + ANGLE_TOLERANCE / table.step)
+        if table.full_circle:
+            # Shifted by a turn so that truncation is the floor; take wraps modulo m.
+            index = (position + m).astype(np.intp)
+            wrapped: IndexArray = np.take(table.beam_of, index, mode="wrap")
+            return wrapped
+        # Truncation differs from the floor only below 0, which clips to 0 anyway.
+        clipped: IndexArray = np.take(table.beam_of, position.astype(np.intp), mode="clip")
+        return clipped
 
     beam_of = table.beam_of
     if table.full_circle:
@@ -239,15 +239,14 @@ def depth_verdict(
     in_view = r <= table.max_range + LENGTH_TOLERANCE
     if not table.full_circle:
         in_view &= phi <= table.span + ANGLE_TOLERANCE
-    beam = nearest_beam(table, phi)
     half_cell = resolution / 2.0 + LENGTH_TOLERANCE
-    # d = r - z: the cell's centre before (< 0), at (~ 0) or behind (> 0) the hit.
-    d = r - table.z[beam]
-    hit = table.hit[beam]
-    seen = in_view & table.valid[beam]
-    occupied = seen & hit & (np.abs(d) <= half_cell)
-    free = seen & ~occupied & (~hit | (d < 0.0))
+    # d = r - z: the centre before the hit (d < -res/2), at it, or behind it
+    # (d > res/2); -inf for no return (before it); NaN for an invalid reading.
+    d = r - table.z[nearest_beam(table, phi)]
+    occupied = (np.abs(d) <= half_cell) & in_view
+    free = (d < -half_cell) & in_view
+    # Omega = 7; minus 3 gives F = 4, minus 4 gives {H,O} = 3 (the two exclude each other).
     focal = np.full(r.shape, OMEGA, dtype=np.uint8)
-    focal[free] = F
-    focal[occupied] = OCCUPIED
+    focal -= free.view(np.uint8) * np.uint8(OMEGA - F)
+    focal -= occupied.view(np.uint8) * np.uint8(OMEGA - OCCUPIED)
     return focal, in_view

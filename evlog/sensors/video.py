@@ -147,10 +147,13 @@ class VideoDepthModel:
             focal_seen[own[0] - rows.start, own[1] - cols.start] = OMEGA
             in_view[own[0] - rows.start, own[1] - cols.start] = False
 
+        detections = self._place_humans(focal_seen, humans, window, in_view)
+        # Only the window can hold evidence: the rest of the grid stays vacuous.
         focal = np.full(geometry.shape, OMEGA, dtype=np.uint8)
         focal[window] = focal_seen
-        detections = self._place_humans(focal, humans, window, in_view)
-        return VideoGrid(SimpleSupportGrid(focal, self._mass_of[focal]), readings, detections)
+        mass = np.zeros(geometry.shape, dtype=np.float32)
+        mass[window] = self._mass_of[focal_seen]
+        return VideoGrid(SimpleSupportGrid(focal, mass), readings, detections)
 
     def _place_humans(
         self,
@@ -159,7 +162,11 @@ class VideoDepthModel:
         window: tuple[slice, slice],
         in_view: NDArray[np.bool_],
     ) -> DetectionCounts:
-        """Put H in the cells of the detections in view; count the others."""
+        """Put H in the cells of the detections in view; count the others.
+
+        ``focal`` and ``in_view``: ``(h, w)`` the window's focal sets (changed in
+        place) and cells in view; every cell in view lies in the window.
+        """
         positions = np.asarray(humans.positions, dtype=np.float64).reshape(-1, 2)
         if positions.shape[0] == 0:
             return DetectionCounts()
@@ -182,7 +189,7 @@ class VideoDepthModel:
         if self._no_humans is not None:
             on_wall[seen] = self._no_humans[row[seen], col[seen]]
         placed = seen & ~on_wall
-        focal[row[placed], col[placed]] = H
+        focal[row[placed] - rows.start, col[placed] - cols.start] = H
         return DetectionCounts(
             placed=int(placed.sum()),
             out_of_view=int((on_grid & ~seen).sum()),
