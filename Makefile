@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test lint typecheck pytest bench fuzz clean
+.PHONY: install run test lint typecheck pytest bench fuzz samples clean
 
 install: $(STAMP)
 
@@ -31,6 +31,10 @@ pytest: $(STAMP)
 	$(BIN)/pytest -q
 
 test: lint typecheck pytest
+
+# Regenerate the recordings of sample_data/ from the scenario files beside them.
+samples: $(STAMP)
+	$(BIN)/python -m evlog.simulate.samples
 
 bench: $(STAMP)
 	$(BIN)/python -m bench

@@ -37,7 +37,7 @@
 #   t = 12 the person arrives at (0.6, 2.2), bearing 15.3 deg right, and stands
 #          there (cell row 36, col 28) until the end.
 #   t = 14 silent since frame 14, standing since t = 12: its cell has been occupied
-#          3 frames, not enough for staticity (Hm). The wall cells that the cone
+#          3 frames, not enough for staticity (Hm or {Hs,Hm}, not Hs). The wall cells that the cone
 #          covered in the last frames (x from about 0 to 1.1) still hold {Hs}: the
 #          obstacle is not yet {H,O}-like all along.
 #   t = 18 the person's cell reaches its 7th occupied frame: Hs from here on.

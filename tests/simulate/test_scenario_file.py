@@ -1,0 +1,171 @@
+"""Scenario files: the samples parse; every bad value is named with its key."""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from evlog.errors import ConfigError
+from evlog.simulate import load_scenario, parse_scenario
+from evlog.simulate.samples import SAMPLES, sample_dir
+from evlog.simulate.scenario import DepthCameraSpec, LaserSpec, Rect
+
+SAMPLE_DIR = sample_dir()
+
+MINIMAL: dict[str, Any] = {
+    "time": {"rate": 2.0, "frames": 4},
+    "map": {"rows": 10, "cols": 10, "resolution": 0.5},
+    "robot": {"poses": [{"t": 0.0, "x": 2.5, "y": 2.5}]},
+    "sensors": {"depth": {"fov_deg": 90.0, "beams": 31, "range_max": 4.0}},
+}
+
+
+def with_change(path: str, value: Any) -> dict[str, Any]:
+    """MINIMAL with the value at dotted ``path`` replaced (``...`` deletes it)."""
+    document = copy.deepcopy(MINIMAL)
+    *parents, last = path.split(".")
+    node: Any = document
+    for key in parents:
+        node = node[int(key)] if isinstance(node, list) else node.setdefault(key, {})
+    if value is ...:
+        del node[last]
+    elif isinstance(node, list):
+        node[int(last)] = value
+    else:
+        node[last] = value
+    return document
+
+
+@pytest.mark.parametrize("name", sorted({sample.scenario for sample in SAMPLES}))
+def test_every_sample_scenario_loads(name: str) -> None:
+    scenario = load_scenario(SAMPLE_DIR / f"{name}.yaml")
+    assert scenario.name == name
+    assert scenario.timing.frames >= 1
+
+
+def test_minimal_scenario_gets_the_documented_defaults() -> None:
+    scenario = parse_scenario(MINIMAL)
+    assert scenario.seed == 0
+    assert scenario.timing.start_ns == 1_700_000_000 * 10**9
+    assert scenario.map.frame_id == "map"
+    assert scenario.map.topic == "/map"
+    assert isinstance(scenario.depth, LaserSpec)
+    assert scenario.depth.topic == "/scan"
+    assert scenario.depth.fov == pytest.approx(math.pi / 2)
+    assert scenario.detector is None
+    assert scenario.sound is None
+    assert scenario.ground_truth.static_after == 6.0
+    assert scenario.agents == ()
+
+
+def test_seed_override_wins_over_the_file() -> None:
+    assert parse_scenario(with_change("seed", 4)).seed == 4
+    assert parse_scenario(with_change("seed", 4), seed=9).seed == 9
+
+
+def test_paper_geometry_is_as_its_comments_say() -> None:
+    scenario = load_scenario(SAMPLE_DIR / "paper.yaml")
+    geometry = scenario.map.geometry
+    assert geometry.cell_of(0.0, 0.0) == (25, 25)
+    assert scenario.map.obstacles == (Rect(-0.7, 2.95, 3.9, 3.05),)
+    assert scenario.depth.fov == pytest.approx(math.radians(45.0))
+    assert scenario.robot.poses[0].yaw == pytest.approx(math.pi / 2)
+
+
+def test_depth_camera_sample_is_a_camera() -> None:
+    scenario = load_scenario(SAMPLE_DIR / "depth_camera.yaml")
+    assert isinstance(scenario.depth, DepthCameraSpec)
+    assert scenario.detector is not None
+    assert scenario.detector.kind == "detection2d"
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "expected"),
+    [
+        ("time", ..., "time is required"),
+        ("time.rate", 0, "time.rate must be in (0, 1000], got 0"),
+        ("time.rate", "fast", "time.rate must be a finite number, got 'fast'"),
+        ("time.frames", 2.5, "time.frames must be an integer, got 2.5"),
+        ("time.frames", True, "time.frames must be an integer, got True"),
+        ("time.stamp_jitter", -0.1, "time.stamp_jitter must be in [0, 0.125], got -0.1"),
+        ("time.rattle", 1, "time.rattle is not a known key (allowed here: frames, rate,"),
+        ("map.resolution", -1, "map.resolution must be in (0, 100], got -1"),
+        ("map.origin", [1.0], "map.origin must be a list of 2 numbers, got [1.0]"),
+        ("map.obstacles", [{"rect": [1, 1, 0, 2]}], "map.obstacles[0].rect must be"),
+        ("map.obstacles", [{"cells": [[10, 0]]}], "map.obstacles[0].cells[0] must lie"),
+        ("map.obstacles", [{"rect": [0, 0, 1, 1], "cells": [[0, 0]]}], "exactly one of"),
+        ("map.obstacles", [{}], "needs exactly one of 'rect' or 'cells'"),
+        ("robot.poses", [], "robot.poses needs at least one pose"),
+        (
+            "robot.poses",
+            [{"t": 1.0, "x": 0, "y": 0}, {"t": 1.0, "x": 1, "y": 0}],
+            "robot.poses[1].t must be later than the one before, got 1.0 after 1.0",
+        ),
+        ("robot.odom_frame", 3, "robot.odom_frame must be a frame name or null, got 3"),
+        ("sensors.depth.type", "sonar", "sensors.depth.type must be one of 'laser_scan',"),
+        ("sensors.depth.beams", 1, "sensors.depth.beams must be in [2, 100000], got 1"),
+        ("sensors.depth.range_max", 0.01, "sensors.depth.range_max must be in (0.05, inf]"),
+        ("sensors.depth.dropout", 1.5, "sensors.depth.dropout must be in [0, 1], got 1.5"),
+        ("sensors.depth.latency", [0.2, 0.1], "sensors.depth.latency must be [low, high]"),
+        ("sensors.detector", {"type": "detection2d"}, "sensors.detector.type must be one of"),
+        ("sensors.detector", {"fov_deg": 120}, "sensors.detector.fov_deg must be in (0, 90]"),
+        ("sensors.sound", {"energy": [0.5, 1.5]}, "sensors.sound.energy must be [low, high]"),
+        ("sensors.sound", {"candidates": 0}, "sensors.sound.candidates must be in [1, 64]"),
+        ("sensors.lidar", {}, "sensors.lidar is not a known key"),
+        ("humans", [{"path": [{"t": 0, "x": 1, "y": 1}]}], "humans[0].name is required"),
+        (
+            "humans",
+            [{"name": "a", "path": [{"t": 0, "x": 1, "y": 1}], "talking": [[3, 2]]}],
+            "humans[0].talking[0] must be [start, end] with start < end, got [3, 2]",
+        ),
+        (
+            "humans",
+            [{"name": "a", "path": [{"t": 0, "x": 1, "y": 1}], "radius": 0}],
+            "humans[0].radius must be in (0, 10], got 0",
+        ),
+        (
+            "objects",
+            [{"name": "cart", "path": [{"t": 0, "x": 1, "y": 1}], "talking": [[0, 1]]}],
+            "objects[0].talking is not a known key",
+        ),
+        (
+            "humans",
+            [
+                {"name": "a", "path": [{"t": 0, "x": 1, "y": 1}]},
+                {"name": "a", "path": [{"t": 0, "x": 2, "y": 1}]},
+            ],
+            "agent names must be unique, 'a' is used twice",
+        ),
+        ("ground_truth.static_after", -1, "ground_truth.static_after must be in [0, 1e+06]"),
+        ("seed", -3, "seed must be in [0, 9223372036854775807], got -3"),
+    ],
+)
+def test_bad_values_are_named_with_key_value_and_what_is_allowed(
+    path: str, value: Any, expected: str
+) -> None:
+    with pytest.raises(ConfigError) as caught:
+        parse_scenario(with_change(path, value))
+    assert expected in str(caught.value)
+
+
+def test_a_document_that_is_not_a_mapping_is_refused() -> None:
+    with pytest.raises(ConfigError, match="the scenario must be a mapping, got"):
+        parse_scenario([1, 2])
+
+
+def test_file_errors_name_the_file(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(with_change("time.rate", -2)))
+    with pytest.raises(ConfigError, match=r"bad\.yaml: time\.rate must be in"):
+        load_scenario(bad)
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("time: [unclosed\n")
+    with pytest.raises(ConfigError, match=r"broken\.yaml: not valid YAML"):
+        load_scenario(broken)
+    with pytest.raises(ConfigError, match="cannot read the scenario"):
+        load_scenario(tmp_path / "missing.yaml")
