@@ -13,7 +13,8 @@ per frame (median):
 - the floor: ``hypot`` and ``arctan2`` over every cell of the sensor's reach, the
   least a per-cell model must compute;
 - the video grid on a 2000 x 2000 grid (100 m): the window keeps the cost that of
-  the 10 m reach, plus filling the full-size output arrays.
+  the 10 m reach, plus filling the full-size output arrays; the audio grid there,
+  whose cones run 50 m to the grid's edge.
 """
 
 from __future__ import annotations
@@ -87,6 +88,7 @@ def main(repeats: int = 30) -> dict[str, float]:
         )
 
     big = VideoDepthModel(centred_geometry(2000))
+    big_audio = AudioModel(centred_geometry(2000), AudioParams(cone=20.0))
     figures = {
         "video_even_ms": _median_ms(lambda t: video.grid(scans[t], humans), repeats),
         "video_uneven_ms": _median_ms(lambda t: video.grid(uneven[t], humans), repeats),
@@ -95,6 +97,7 @@ def main(repeats: int = 30) -> dict[str, float]:
         "audio_2_sources_ms": _median_ms(lambda t: audio.grid(sounds2[t]), repeats),
         "floor_hypot_arctan2_ms": _median_ms(floor, repeats),
         "video_2000x2000_ms": _median_ms(lambda t: big.grid(scans[t], humans), 10),
+        "audio_2000x2000_ms": _median_ms(lambda t: big_audio.grid(sounds2[t]), 10),
     }
     labels = {
         "video_even_ms": f"video + depth, {BEAMS} beams over 270 deg, 10 m, even",
@@ -104,6 +107,7 @@ def main(repeats: int = 30) -> dict[str, float]:
         "audio_2_sources_ms": "audio, two cones",
         "floor_hypot_arctan2_ms": "floor: hypot + arctan2 over the 400 x 400 cells",
         "video_2000x2000_ms": "video + depth on 2000 x 2000 cells (same 10 m scan)",
+        "audio_2000x2000_ms": "audio on 2000 x 2000 cells, two cones to the edge (50 m)",
     }
     print(f"sensor grids, {geometry.rows} x {geometry.cols} cells of {RESOLUTION} m:")
     for key, label in labels.items():

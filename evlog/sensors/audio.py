@@ -27,9 +27,9 @@ from evlog.sensors.geometry import (
     ANGLE_TOLERANCE,
     LENGTH_TOLERANCE,
     CellCentres,
+    Window,
     farthest_corner,
     sector_bounds,
-    wrap,
 )
 from evlog.sensors.params import AudioParams, MapParams
 from evlog.sensors.static_map import cells_without_humans
@@ -101,17 +101,19 @@ class AudioModel:
         finite = np.isfinite(bearings)
         loud = energies >= self.params.min_energy
         kept = finite & loud
-        cones = np.zeros(geometry.shape, dtype=np.bool_)
+        focal = np.full(geometry.shape, OMEGA, dtype=np.uint8)
+        mass = np.zeros(geometry.shape, dtype=np.float32)
         for bearing in bearings[kept]:  # one pass per source, each over its cone's cells
-            self._add_cone(cones, pose.x, pose.y, float(bearing) + pose.yaw)
-
+            window, inside = self._cone(pose.x, pose.y, float(bearing) + pose.yaw)
+            if self._no_humans is not None:
+                inside &= ~self._no_humans[window]
+            # The union of the cones: a cell in two cones gets the one bba once.
+            focal[window][inside] = H
+            mass[window][inside] = self.params.human
         own = geometry.cell_of(pose.x, pose.y)
         if own is not None:
-            cones[own] = False
-        if self._no_humans is not None:
-            cones &= ~self._no_humans
-        focal = np.where(cones, np.uint8(H), np.uint8(OMEGA))
-        mass = np.where(cones, np.float32(self.params.human), np.float32(0.0))
+            focal[own] = OMEGA
+            mass[own] = 0.0
         return AudioGrid(
             SimpleSupportGrid(focal, mass),
             kept=int(kept.sum()),
@@ -119,8 +121,12 @@ class AudioModel:
             not_finite=int((~finite).sum()),
         )
 
-    def _add_cone(self, cones: NDArray[np.bool_], x: float, y: float, direction: float) -> None:
-        """Mark the cells of one cone, pointing at world bearing ``direction``."""
+    def _cone(self, x: float, y: float, direction: float) -> tuple[Window, NDArray[np.bool_]]:
+        """The cells of one cone from ``(x, y)`` pointing at world bearing ``direction``.
+
+        Returns the window of the cone's bounding box and ``inside``: ``(h, w)`` bool,
+        the window's cells whose centre is in the cone (and within ``audio.max_range``).
+        """
         half = self.params.half_cone
         max_range = self.params.max_range
         reach = max_range if max_range is not None else farthest_corner(self.geometry, x, y)
@@ -128,7 +134,12 @@ class AudioModel:
             sector_bounds(x, y, direction - half, 2.0 * half, reach + LENGTH_TOLERANCE)
         )
         dx, dy = self._centres.offsets(window, x, y)
-        inside = np.abs(wrap(np.arctan2(dy, dx) - direction)) <= half + ANGLE_TOLERANCE
+        # |wrap(bearing - direction)| <= half, with bearing in [-pi, pi] and direction
+        # wrapped into [-pi, pi]: the difference a is within a turn, so |wrap(a)| is
+        # |a| or 2 pi - |a|.
+        a = np.abs(np.arctan2(dy, dx) - math.remainder(direction, math.tau))
+        limit = half + ANGLE_TOLERANCE
+        inside = (a <= limit) | (a >= math.tau - limit)
         if max_range is not None:
             inside &= np.hypot(dx, dy) <= max_range + LENGTH_TOLERANCE
-        cones[window] |= inside
+        return window, inside

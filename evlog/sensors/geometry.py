@@ -30,7 +30,6 @@ __all__ = [
     "angle_from",
     "farthest_corner",
     "sector_bounds",
-    "wrap",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -42,16 +41,6 @@ LENGTH_TOLERANCE: Final = 1e-9
 
 Window = tuple[slice, slice]
 """``(rows, cols)`` slices of the grid: the cells a sensor can reach in this frame."""
-
-
-def wrap(angles: FloatArray) -> FloatArray:
-    """Angles wrapped into ``[-pi, pi)``, for the cone test ``|wrap(a)| <= cone/2``.
-
-    The spec wraps into ``(-pi, pi]``; the two differ only at ``-pi``, whose magnitude
-    is that of ``pi``, so the test is the same.
-    """
-    wrapped: FloatArray = np.remainder(angles + math.pi, math.tau) - math.pi
-    return wrapped
 
 
 def angle_from(bearings: FloatArray, start: float) -> FloatArray:
