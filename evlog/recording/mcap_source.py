@@ -8,6 +8,7 @@ so that every format yields the same message classes.
 
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 from typing import TYPE_CHECKING, BinaryIO
 
@@ -26,7 +27,10 @@ if TYPE_CHECKING:
     from mcap.records import Channel, Schema
     from rosbags.interfaces.typing import Typesdict
 
-__all__ = ["McapSource", "mcap_profile"]
+__all__ = ["MCAP_ERRORS", "McapSource", "mcap_profile"]
+
+MCAP_ERRORS = (McapError, OSError, ValueError, EOFError, struct.error, KeyError, RuntimeError)
+"""What mcap's reader raises on damaged input (RuntimeError: lz4 / zstd frames)."""
 
 _MAGIC = b"\x89MCAP0\r\n"
 
@@ -46,7 +50,7 @@ def mcap_profile(path: Path) -> str:
                 )
             stream.seek(0)
             return make_reader(stream).get_header().profile
-    except (McapError, OSError, ValueError, EOFError) as err:
+    except MCAP_ERRORS as err:
         raise RecordingError(f"{path}: not a readable MCAP file: {err}") from err
 
 
@@ -63,7 +67,7 @@ class McapSource:
         try:
             self._reader: McapReader = make_reader(self._stream)
             summary = self._reader.get_summary()
-        except (McapError, OSError, ValueError, EOFError) as err:
+        except MCAP_ERRORS as err:
             self._stream.close()
             raise RecordingError(f"{path}: not a readable MCAP file: {err}") from err
         self._schemas: dict[int, Schema] = {}
@@ -95,7 +99,7 @@ class McapSource:
                 if schema is not None:
                     self._schemas.setdefault(schema.id, schema)
                 self._counts[channel.id] = self._counts.get(channel.id, 0) + 1
-        except (McapError, OSError, ValueError, EOFError):
+        except MCAP_ERRORS:
             pass  # keep what was read before the damage
         finally:
             self._stream.seek(0)
@@ -142,5 +146,5 @@ class McapSource:
         try:
             for schema, channel, message in self._reader.iter_messages(topics=list(topics)):
                 yield channel.topic, _typename(schema), message.log_time, message.data
-        except (McapError, OSError, ValueError, EOFError) as err:
+        except MCAP_ERRORS as err:
             raise RecordingError(f"{self.path}: cannot read on: {err}") from err

@@ -15,6 +15,7 @@ read-only and never modified.
 from __future__ import annotations
 
 import enum
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple, Self
@@ -165,7 +166,7 @@ class Recording:
             if self._ros1:
                 return self._typestore.deserialize_ros1(raw, typename)
             return self._typestore.deserialize_cdr(raw, typename)
-        except (SerdeError, ValueError, IndexError, KeyError, AssertionError) as err:
+        except (SerdeError, ValueError, IndexError, KeyError, AssertionError, struct.error) as err:
             raise RecordingError(
                 f"{self.path}: topic {topic!r}: a message does not decode as {typename!r}: {err}"
             ) from err
@@ -186,7 +187,7 @@ class Recording:
         try:
             for connection, log_time, raw in self._reader.messages(connections=connections):
                 yield connection.topic, connection.msgtype, log_time, raw
-        except (AnyReaderError, Rosbag1Error, Rosbag2Error, OSError) as err:
+        except (AnyReaderError, Rosbag1Error, Rosbag2Error, OSError, struct.error) as err:
             raise RecordingError(f"{self.path}: cannot read on: {err}") from err
 
     def messages(self, topics: Collection[str] | None = None) -> Iterator[RecordedMessage]:
@@ -229,7 +230,15 @@ def _open_with_rosbags(path: Path, fmt: RecordingFormat) -> Recording:
     reader = AnyReader([path], default_typestore=base)
     try:
         reader.open()
-    except (AnyReaderError, Rosbag1Error, Rosbag2Error, TypesysError, OSError) as err:
+    except (
+        AnyReaderError,
+        Rosbag1Error,
+        Rosbag2Error,
+        TypesysError,
+        OSError,
+        struct.error,
+        KeyError,
+    ) as err:
         raise RecordingError(f"{path}: not a readable {fmt.value}: {err}") from err
     try:
         typestore = typestore_with(base, _definitions(reader.connections))

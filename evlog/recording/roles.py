@@ -179,6 +179,11 @@ def _choose(
     return None
 
 
+def _moving(tf: tuple[str, ...]) -> tuple[str, ...]:
+    """The TF topics that carry timed links (all but ``.../tf_static``)."""
+    return tuple(topic for topic in tf if not topic.rstrip("/").endswith("tf_static"))
+
+
 def _ignore_reason(info: TopicInfo, have_tf: bool) -> str:
     roles = [role.value for role, types in ROLE_TYPES.items() if info.typename in types]
     if not info.decodable:
@@ -205,11 +210,11 @@ def detect_roles(recording: Recording, options: RecordingOptions) -> RoleAssignm
         pose: str | None = None
         tf = ()
         out["chosen"]["pose"] = "none: a fixed sensor (inputs.pose is empty)"
-    elif options.topic_for(Role.POSE.value) is not None or not tf:
+    elif options.topic_for(Role.POSE.value) is not None or not _moving(tf):
         pose = _choose(recording, Role.POSE, options, out)
         if pose in tf:
             pose = None
-        if pose is None and not tf and "pose" not in out["problems"]:
+        if pose is None and not _moving(tf) and "pose" not in out["problems"]:
             out["problems"]["pose"] = (
                 "no pose topic: expected tf2_msgs/msg/TFMessage (/tf, /tf_static), "
                 "nav_msgs/msg/Odometry or geometry_msgs/msg/PoseStamped; name one with "
@@ -235,7 +240,7 @@ def detect_roles(recording: Recording, options: RecordingOptions) -> RoleAssignm
     )
     for topic, info in recording.topics.items():
         if assignment.role_of(topic) is None:
-            assignment.ignored[topic] = _ignore_reason(info, bool(tf))
+            assignment.ignored[topic] = _ignore_reason(info, bool(_moving(tf)))
     return assignment
 
 

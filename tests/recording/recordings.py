@@ -71,10 +71,13 @@ def _default(kind: int, arg: Any) -> Any:
 
 
 def build(typestore: Typestore, typename: str, values: dict[str, Any]) -> Any:
-    """A message of ``typename`` from nested dicts; absent fields get defaults."""
+    """A message of ``typename`` from nested dicts; absent fields get defaults.
+
+    Field names match case-insensitively (ROS 1 CameraInfo's ``K`` is ROS 2's ``k``).
+    """
     kwargs: dict[str, Any] = {}
     for name, (kind, arg) in typestore.fielddefs[typename][1]:
-        value = values.get(name)
+        value = values.get(name, values.get(name.lower()))
         if kind == Nodetype.NAME:
             kwargs[name] = build(typestore, arg, value or {})
         elif kind == Nodetype.BASE:
@@ -91,7 +94,8 @@ def build(typestore: Typestore, typename: str, values: dict[str, Any]) -> Any:
                 kwargs[name] = list(items)
             else:
                 kwargs[name] = [build(typestore, subarg, item) for item in items]
-    unknown = set(values) - {name for name, _ in typestore.fielddefs[typename][1]}
+    unknown = set(values) - {name.lower() for name, _ in typestore.fielddefs[typename][1]}
+    unknown -= {name for name, _ in typestore.fielddefs[typename][1]}
     assert not unknown, f"{typename} has no fields {unknown}"
     return typestore.types[typename](**kwargs)
 
