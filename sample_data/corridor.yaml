@@ -73,6 +73,7 @@ humans:
     radius: 0.25
     height: 1.75
     path:
+      - {t: -1.0, x: 19.3, y: 9.3}  # already walking when the recording starts
       - {t: 0.0, x: 18.5, y: 9.3}
       - {t: 21.6, x: 1.2, y: 9.3}
       - {t: 25.6, x: 1.2, y: 9.3}

@@ -76,7 +76,8 @@ humans:
     radius: 0.05
     height: 1.75
     path:
-      - {t: 0.0, x: -1.8, y: 2.2}
+      # Walking already when the recording starts (else it would count as standing).
+      - {t: -1.0, x: -2.0, y: 2.2}
       - {t: 12.0, x: 0.6, y: 2.2}
     talking: [[0.0, 13.5]]
 sensors:
