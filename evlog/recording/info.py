@@ -41,6 +41,8 @@ class RecordingSummary:
     end_ns: int | None
     topics: tuple[TopicSummary, ...]
     roles: RoleAssignment
+    damage: str | None = None
+    """What is wrong with a damaged file (read up to the damage), or None."""
 
     @property
     def duration_s(self) -> float:
@@ -84,6 +86,7 @@ def summarize(path: str | Path, options: RecordingOptions | None = None) -> Reco
             max(ends, default=None),
             tuple(topics),
             roles,
+            recording.damage,
         )
 
 
@@ -102,6 +105,8 @@ def format_summary(summary: RecordingSummary) -> str:
         ),
         "",
     ]
+    if summary.damage:
+        lines[3:3] = [f"damaged:  {summary.damage}; read up to the damage", ""]
     header = ("topic", "type", "count", "first [s]", "last [s]", "role")
     rows = [
         (t.name, t.typename, str(t.count), _seconds(t.start_ns), _seconds(t.end_ns), t.role or "-")

@@ -1,7 +1,8 @@
 """MCAP files read with mcap's own reader: ROS 1 profile, and what rosbags refuses.
 
-mcap's reader recovers messages from files without a summary section (it scans
-the data section then), which rosbags' MCAP storage does not always do. Messages
+mcap's reader recovers messages from files without a summary section, or
+truncated ones (a robot that lost power): the data section is then read from the
+start, in file order, up to the damage, which :attr:`McapSource.damage` reports. Messages
 are handed on undecoded; :mod:`evlog.recording.reader` decodes them with rosbags
 so that every format yields the same message classes.
 """
@@ -13,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, BinaryIO
 
 from mcap.exceptions import McapError
-from mcap.reader import make_reader
+from mcap.reader import NonSeekingReader, make_reader
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from rosbags.typesys import get_types_from_msg
 from rosbags.typesys.msg import normalize_msgtype
@@ -51,7 +52,11 @@ def mcap_profile(path: Path) -> str:
             stream.seek(0)
             return make_reader(stream).get_header().profile
     except MCAP_ERRORS as err:
-        raise RecordingError(f"{path}: not a readable MCAP file: {err}") from err
+        raise RecordingError(f"{path}: not a readable MCAP file: {_describe(err)}") from err
+
+
+def _describe(err: BaseException) -> str:
+    return f"{type(err).__name__}: {err}" if str(err) else type(err).__name__
 
 
 def _typename(schema: Schema | None) -> str:
@@ -63,16 +68,21 @@ class McapSource:
 
     def __init__(self, path: Path) -> None:
         self.path = path
+        self.damage: str | None = None
+        """What was wrong where reading stopped, when the file is damaged."""
         self._stream: BinaryIO = path.open("rb")
+        self._seeking = True
+        self._schemas: dict[int, Schema] = {}
+        self._channels: dict[int, Channel] = {}
+        self._counts: dict[int, int] = {}
         try:
             self._reader: McapReader = make_reader(self._stream)
             summary = self._reader.get_summary()
         except MCAP_ERRORS as err:
-            self._stream.close()
-            raise RecordingError(f"{path}: not a readable MCAP file: {err}") from err
-        self._schemas: dict[int, Schema] = {}
-        self._channels: dict[int, Channel] = {}
-        self._counts: dict[int, int] = {}
+            # No usable summary or footer (a truncated file): read from the start.
+            self.damage = f"no usable summary section ({_describe(err)})"
+            self._seeking = False
+            summary = None
         if summary is not None and summary.channels:
             self._schemas = dict(summary.schemas)
             self._channels = dict(summary.channels)
@@ -80,6 +90,9 @@ class McapSource:
                 self._counts = dict(summary.statistics.channel_message_counts)
         else:
             self._scan()
+        if not self._channels and self.damage is not None:
+            self.close()
+            raise RecordingError(f"{path}: not a readable MCAP file: {self.damage}")
         encodings = {channel.message_encoding for channel in self._channels.values()}
         self.ros1 = MessageEncoding.ROS1 in encodings and MessageEncoding.CDR not in encodings
         """Whether messages are ROS 1 serialized (else CDR)."""
@@ -91,19 +104,24 @@ class McapSource:
                 "(expected 'cdr' or 'ros1')"
             )
 
+    def _reader_from_start(self) -> McapReader:
+        self._stream.seek(0)
+        if self._seeking:
+            return make_reader(self._stream)
+        return NonSeekingReader(self._stream, validate_crcs=False)
+
     def _scan(self) -> None:
         """Learn channels and counts from the data section (no summary to tell)."""
         try:
-            for schema, channel, _ in self._reader.iter_messages(log_time_order=False):
+            reader = self._reader_from_start()
+            for schema, channel, _ in reader.iter_messages(log_time_order=False):
                 self._channels.setdefault(channel.id, channel)
                 if schema is not None:
                     self._schemas.setdefault(schema.id, schema)
                 self._counts[channel.id] = self._counts.get(channel.id, 0) + 1
-        except MCAP_ERRORS:
-            pass  # keep what was read before the damage
-        finally:
-            self._stream.seek(0)
-            self._reader = make_reader(self._stream)
+        except MCAP_ERRORS as err:
+            read = sum(self._counts.values())
+            self.damage = f"damaged after {read} messages ({_describe(err)})"
 
     def close(self) -> None:
         """Close the file."""
@@ -142,9 +160,15 @@ class McapSource:
         """
         if not topics:
             return
-        self._stream.seek(0)
+        reader = self._reader_from_start()
         try:
-            for schema, channel, message in self._reader.iter_messages(topics=list(topics)):
+            if self._seeking:
+                records = reader.iter_messages(topics=list(topics))
+            else:  # file order: the reorder window absorbs what is out of order
+                records = reader.iter_messages(topics=list(topics), log_time_order=False)
+            for schema, channel, message in records:
                 yield channel.topic, _typename(schema), message.log_time, message.data
         except MCAP_ERRORS as err:
-            raise RecordingError(f"{self.path}: cannot read on: {err}") from err
+            if self._seeking:
+                raise RecordingError(f"{self.path}: cannot read on: {err}") from err
+            # damage already found (and reported) by the scan: stop where it is

@@ -125,6 +125,11 @@ class Recording:
         self._mcap = mcap
         self._ros1 = fmt in {RecordingFormat.ROS1_BAG, RecordingFormat.MCAP_ROS1}
 
+    @property
+    def damage(self) -> str | None:
+        """What is wrong with a damaged file that is still read up to the damage."""
+        return self._mcap.damage if self._mcap is not None else None
+
     def __enter__(self) -> Self:
         return self
 

@@ -107,6 +107,7 @@ def write(
     *,
     embed: bool = True,
     name: str = "rec",
+    chunk_size: int = 1024 * 1024,
 ) -> Path:
     """Write ``specs`` as a recording of format ``fmt`` in ``directory``; its path.
 
@@ -115,7 +116,7 @@ def write(
     specs = sorted(specs, key=lambda s: s.log_time_ns)
     if fmt in {"mcap", "mcap-ros1"}:
         path = directory / f"{name}.{fmt}.mcap"
-        _write_mcap(path, specs, ros1=fmt == "mcap-ros1", embed=embed)
+        _write_mcap(path, specs, ros1=fmt == "mcap-ros1", embed=embed, chunk_size=chunk_size)
     elif fmt in {"ros2-db3", "ros2-mcap"}:
         path = directory / f"{name}.{fmt}"
         plugin = StoragePlugin.SQLITE3 if fmt == "ros2-db3" else StoragePlugin.MCAP
@@ -148,10 +149,10 @@ def write(
     return path
 
 
-def _write_mcap(path: Path, specs: list[Spec], *, ros1: bool, embed: bool) -> None:
+def _write_mcap(path: Path, specs: list[Spec], *, ros1: bool, embed: bool, chunk_size: int) -> None:
     typestore = ros1_typestore() if ros1 else ros2_typestore()
     with path.open("wb") as stream:
-        writer = McapWriter(stream)
+        writer = McapWriter(stream, chunk_size=chunk_size)
         writer.start(profile="ros1" if ros1 else "ros2", library="evlog-tests")
         schemas: dict[str, int] = {}
         channels: dict[str, int] = {}

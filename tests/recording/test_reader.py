@@ -198,3 +198,28 @@ def test_inputs_are_not_modified(tmp_path: Path, fmt: str) -> None:
     before = digest()
     read_all(path)
     assert digest() == before
+
+
+@pytest.mark.parametrize("fmt", ["mcap", "mcap-ros1"])
+def test_a_truncated_mcap_is_read_up_to_the_damage(tmp_path: Path, fmt: str) -> None:
+    rng = np.random.default_rng(0)
+    big = [
+        Spec(
+            "/scan",
+            "sensor_msgs/msg/LaserScan",
+            t,
+            scan(t, "laser", rng.uniform(size=500).tolist()),
+        )
+        for t in range(1, 9)
+    ]
+    path = write(tmp_path, fmt, big, chunk_size=256)
+    whole = read_all(path)
+    data = path.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) // 2])
+    with open_recording(cut) as recording:
+        assert recording.damage is not None
+        assert "damaged after" in recording.damage
+    partial = read_all(cut)
+    assert 0 < len(partial) < len(whole)
+    assert partial == whole[: len(partial)]
