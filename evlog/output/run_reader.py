@@ -1,0 +1,180 @@
+"""Reading a run MCAP back: its metadata, grid geometry and per-frame layers.
+
+The inverse of :mod:`evlog.output.run_writer`, for ``replay``, ``export`` and
+``check``: frames are streamed in log order with their ``/evlog/grid`` estimate,
+``/evlog/perception`` grid and ``/evlog/timeline`` when present, decoded by rosbags
+from the file's own schemas.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+import yaml
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from numpy.typing import NDArray
+
+from evlog.errors import RecordingError
+from evlog.evidence import FILTER_SETS, PERCEPTION_SETS, PerceptionGrid
+from evlog.measurements import GridGeometry
+from evlog.output.messages import GRID_CELL, PERCEPTION_CELL
+from evlog.output.run_writer import METADATA_NAME, TOPICS
+from evlog.recording.typestore import ros2_typestore
+
+__all__ = ["RunFrame", "RunInfo", "read_run_info", "run_frames"]
+
+_LAYERS: Final = {topic: layer for layer, topic in TOPICS.items()}
+
+
+@dataclass(frozen=True, slots=True)
+class RunInfo:
+    """What a run file says about itself."""
+
+    path: Path
+    version: str
+    config: dict[str, Any]
+    """The effective configuration of the run, as nested plain data."""
+    inputs: list[dict[str, str]]
+    """``[{"name": ..., "sha256": ...}]`` of the recordings processed."""
+    geometry: GridGeometry
+    frame_id: str
+    frames: int
+    """Messages on ``/evlog/perception`` (every frame the filter saw)."""
+    grids: int
+    """Messages on ``/evlog/grid`` (frames written, ``output.every``)."""
+
+
+@dataclass(frozen=True, slots=True)
+class RunFrame:
+    """One frame of a run: what was written at its stamp."""
+
+    stamp_ns: int
+    perception: PerceptionGrid | None
+    masses: NDArray[np.float32] | None
+    """``(8, rows, cols)`` planes in FILTER_SETS order, or None (not written)."""
+    label: NDArray[np.uint8] | None
+    decision: NDArray[np.uint8] | None
+    occupancy: NDArray[np.int8] | None
+    timeline: Any | None
+    """The decoded ``evlog_msgs/msg/Timeline`` of the frame, if any."""
+
+
+def _open(path: Path) -> Any:
+    try:
+        return path.open("rb")
+    except OSError as err:
+        raise RecordingError(f"{path}: cannot open the run ({err.strerror})") from err
+
+
+def read_run_info(path: Path) -> RunInfo:
+    """The metadata, geometry and message counts of the run MCAP at ``path``."""
+    with _open(path) as stream:
+        try:
+            reader = make_reader(stream)
+            metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+            summary = reader.get_summary()
+        except (McapError, ValueError, OSError) as err:
+            raise RecordingError(f"{path}: not a readable MCAP file ({err})") from err
+        if METADATA_NAME not in metadata or summary is None or summary.statistics is None:
+            raise RecordingError(
+                f"{path}: not an evlog run (no {METADATA_NAME!r} metadata record); "
+                "make one with evlog process"
+            )
+        counts = {
+            summary.channels[cid].topic: n
+            for cid, n in summary.statistics.channel_message_counts.items()
+        }
+        first = next(_decoded(path, [TOPICS["perception"], TOPICS["grid"]]), None)
+    if first is None:
+        raise RecordingError(f"{path}: the run holds no grid")
+    record = metadata[METADATA_NAME]
+    grid = first[2]
+    rows = len(grid.data) // (grid.cell_stride * grid.column_count)
+    geometry = GridGeometry(
+        rows,
+        int(grid.column_count),
+        float(grid.cell_size.x),
+        float(grid.pose.position.x),
+        float(grid.pose.position.y),
+    )
+    return RunInfo(
+        path=path,
+        version=record.get("version", "?"),
+        config=yaml.safe_load(record.get("config", "{}")) or {},
+        inputs=json.loads(record.get("inputs", "[]")),
+        geometry=geometry,
+        frame_id=str(grid.frame_id),
+        frames=counts.get(TOPICS["perception"], 0),
+        grids=counts.get(TOPICS["grid"], 0),
+    )
+
+
+def _decoded(path: Path, topics: list[str]) -> Iterator[tuple[str, int, Any]]:
+    typestore = ros2_typestore()
+    with _open(path) as stream:
+        reader = make_reader(stream)
+        try:
+            for schema, channel, message in reader.iter_messages(topics=topics):
+                typename = schema.name if schema is not None else ""
+                yield (
+                    channel.topic,
+                    message.log_time,
+                    typestore.deserialize_cdr(message.data, typename),
+                )
+        except (McapError, ValueError) as err:
+            raise RecordingError(f"{path}: damaged run file ({err})") from err
+
+
+def _cells(grid: Any, dtype: np.dtype[np.void], shape: tuple[int, int]) -> NDArray[np.void]:
+    data = np.asarray(grid.data, dtype=np.uint8)
+    if grid.cell_stride != dtype.itemsize or data.size != dtype.itemsize * shape[0] * shape[1]:
+        raise RecordingError(
+            f"a grid of {grid.cell_stride}-byte cells does not match evlog's layout "
+            f"({dtype.itemsize} bytes, {shape[0]} x {shape[1]} cells)"
+        )
+    return data.view(dtype)
+
+
+def run_frames(info: RunInfo) -> Iterator[RunFrame]:
+    """The frames of the run ``info`` describes, in stamp order."""
+    shape = info.geometry.shape
+    pending: dict[str, Any] = {}
+    current: int | None = None
+
+    def frame() -> RunFrame:
+        perception = grid = None
+        if "perception" in pending:
+            cells = _cells(pending["perception"], PERCEPTION_CELL, shape)
+            planes = np.ascontiguousarray(cells["masses"].T.reshape(len(PERCEPTION_SETS), *shape))
+            perception = PerceptionGrid(planes)
+        if "grid" in pending:
+            grid = _cells(pending["grid"], GRID_CELL, shape)
+        return RunFrame(
+            stamp_ns=current or 0,
+            perception=perception,
+            masses=None
+            if grid is None
+            else np.ascontiguousarray(grid["masses"].T.reshape(len(FILTER_SETS), *shape)),
+            label=None if grid is None else grid["label"].reshape(shape),
+            decision=None if grid is None else grid["decision"].reshape(shape),
+            occupancy=None if grid is None else grid["occupancy"].reshape(shape),
+            timeline=pending.get("timeline"),
+        )
+
+    topics = [TOPICS[layer] for layer in ("perception", "grid", "timeline")]
+    for topic, stamp, message in _decoded(info.path, topics):
+        layer = _LAYERS[topic]
+        # a new stamp, or a layer seen twice at one stamp (duplicated frames), opens a frame
+        if current is not None and (stamp != current or layer in pending):
+            yield frame()
+            pending = {}
+        current = stamp
+        pending[layer] = message
+    if pending:
+        yield frame()
