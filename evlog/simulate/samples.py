@@ -2,20 +2,26 @@
 
 ``python -m evlog.simulate.samples`` (or ``make samples``) regenerates every
 recording of ``sample_data/`` from the scenario files beside them;
-``--check`` regenerates them in a temporary folder and fails when one differs
-from the committed bytes (the recordings are golden files: a change to the
-simulation that alters them must regenerate them in the same commit).
+``--check`` regenerates them in a temporary folder and fails when one holds other
+messages than the committed one (the recordings are golden files: a change to the
+simulation that alters them must regenerate them in the same commit). The check
+compares topics, types, log times and serialized messages, not container bytes,
+so that another zstd, sqlite or mcap version does not make a sample stale; the
+same code and libraries always write the same bytes.
 """
 
 from __future__ import annotations
 
 import argparse
-import filecmp
 import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from rosbags.highlevel import AnyReader, AnyReaderError
+
+from evlog.errors import EvlogError
+from evlog.recording.typestore import ros2_typestore
 from evlog.simulate.scenario_file import load_scenario
 from evlog.simulate.simulation import simulate
 from evlog.simulate.writers import RecordingFormat
@@ -57,15 +63,21 @@ def regenerate(scenarios: Path, out: Path) -> list[Path]:
     return written
 
 
+def _messages(path: Path) -> list[tuple[str, str, int, bytes]]:
+    """``(topic, type, log time, serialized message)`` of every message of ``path``."""
+    with AnyReader([path], default_typestore=ros2_typestore()) as reader:
+        return [
+            (connection.topic, connection.msgtype, timestamp, bytes(raw))
+            for connection, timestamp, raw in reader.messages()
+        ]
+
+
 def _same(left: Path, right: Path) -> bool:
-    if left.is_dir() != right.is_dir():
+    try:
+        return _messages(left) == _messages(right)
+    except (AnyReaderError, EvlogError, OSError) as err:  # a damaged sample
+        print(f"{right}: cannot be read: {err}", file=sys.stderr)
         return False
-    if not left.is_dir():
-        return filecmp.cmp(left, right, shallow=False)
-    names = sorted(item.name for item in left.iterdir())
-    if names != sorted(item.name for item in right.iterdir()):
-        return False
-    return all(_same(left / name, right / name) for name in names)
 
 
 def differences(directory: Path) -> list[str]:
