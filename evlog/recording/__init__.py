@@ -13,6 +13,7 @@ Typical use::
 """
 
 from evlog.recording.frames import ReadingStats, frames
+from evlog.recording.info import RecordingSummary, format_summary, summarize
 from evlog.recording.options import RecordingOptions
 from evlog.recording.reader import (
     RecordedMessage,
@@ -22,7 +23,7 @@ from evlog.recording.reader import (
     open_recording,
 )
 from evlog.recording.roles import Role, RoleAssignment, assign_roles, detect_roles
-from evlog.recording.static_map import load_map_yaml, occupancy_grid_map
+from evlog.recording.static_map import load_map_yaml, occupancy_grid_map, recording_map
 from evlog.recording.typestore import (
     ros1_msgdef,
     ros1_typestore,
@@ -38,19 +39,23 @@ __all__ = [
     "Recording",
     "RecordingFormat",
     "RecordingOptions",
+    "RecordingSummary",
     "Role",
     "RoleAssignment",
     "TopicInfo",
     "assign_roles",
     "detect_roles",
+    "format_summary",
     "frames",
     "load_map_yaml",
     "occupancy_grid_map",
     "open_recording",
+    "recording_map",
     "ros1_msgdef",
     "ros1_typestore",
     "ros2_msgdef",
     "ros2_typestore",
     "schema_dir",
     "schema_typenames",
+    "summarize",
 ]

@@ -188,6 +188,8 @@ def _ignore_reason(info: TopicInfo, have_tf: bool) -> str:
     roles = [role.value for role, types in ROLE_TYPES.items() if info.typename in types]
     if not info.decodable:
         return f"type {info.typename!r} has no definition (file and evlog lack one)"
+    if info.typename.startswith("evlog_msgs/"):
+        return "evlog's own message (ground truth or results), not a sensor input"
     if roles == ["pose"] and have_tf:
         return "TF gives the poses (name this topic in inputs.pose to use it instead)"
     if info.typename == IMAGE:

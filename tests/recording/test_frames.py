@@ -11,7 +11,14 @@ import pytest
 
 from evlog.errors import RecordingError
 from evlog.measurements import Frame
-from evlog.recording import ReadingStats, RecordingOptions, frames, open_recording
+from evlog.recording import (
+    ReadingStats,
+    RecordingOptions,
+    assign_roles,
+    frames,
+    open_recording,
+    recording_map,
+)
 from evlog.recording.frames import _Assembler
 from evlog.recording.roles import RoleAssignment
 from tests.recording.recordings import (
@@ -22,6 +29,7 @@ from tests.recording.recordings import (
     depth_image,
     detections_2d,
     detections_3d,
+    occupancy_grid,
     odometry,
     pose_stamped,
     scan,
@@ -293,3 +301,21 @@ def test_memory_does_not_grow_with_the_recording() -> None:
         biggest = max(biggest, len(assembler.pending) + len(assembler.humans) + samples)
     assert emitted > 2900
     assert biggest < 40
+
+
+def test_the_static_map_of_a_recording(tmp_path: Path) -> None:
+    cells = np.zeros((3, 4))
+    cells[1, 2] = 100
+    specs = [
+        *robot(),
+        Spec(
+            "/map", "nav_msgs/msg/OccupancyGrid", 0, occupancy_grid(0, "map", cells, 0.5, (-1, -1))
+        ),
+    ]
+    for fmt in ("mcap", "ros1"):
+        with open_recording(write(tmp_path, fmt, specs)) as recording:
+            static = recording_map(recording, assign_roles(recording, RecordingOptions()))
+        assert static is not None
+        assert static.geometry.shape == (3, 4)
+        assert static.occupied.sum() == 1
+        assert static.occupied[1, 2]
