@@ -14,13 +14,19 @@
 #           t = 14: static_after 2 s), then walks north to (1.2, 4.0) by t = 26.
 #           Silent.
 #   watcher stands still at (0.0, 3.0) all along, silent. It is in the field of
-#           view for t in about [6.7, 13.3] (and again a turn later), except while
+#           view for t in about [6.7, 13.3], except while
 #           the passer walks between it and the robot, t in about [8.4, 9.4]: the
 #           ground truth's in_view flags show the occlusion.
+#   vacuum  a robot vacuum (a moving object, radius 0.17 m, 0.1 m high) parked at
+#           (-1.0, -3.2) since before the recording (a static object), drives
+#           east from t = 30 to (2.2, -3.2) at t = 36 (a mobile object) and parks
+#           again (static from t = 38). The turning robot keeps it in view for t
+#           in about [25, 37]: a static object that starts to move.
 name: occlusion
 description: >-
   Turning robot; a talking person hidden behind a wall; a silent person passing
-  close to the robot and stopping in front of the wall; a silent bystander.
+  close to the robot and stopping in front of the wall; a silent bystander; a
+  parked robot vacuum that starts to move.
 seed: 3
 time:
   rate: 5.0
@@ -62,6 +68,13 @@ humans:
     radius: 0.2
     path:
       - {t: 0.0, x: 0.0, y: 3.0}
+objects:
+  - name: vacuum
+    radius: 0.17
+    height: 0.1
+    path:
+      - {t: 30.0, x: -1.0, y: -3.2}
+      - {t: 36.0, x: 2.2, y: -3.2}
 sensors:
   depth:
     type: laser_scan

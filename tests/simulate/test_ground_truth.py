@@ -96,3 +96,24 @@ def test_the_corridor_sitter_is_static_and_the_walker_moves() -> None:
         classes = _classes(truth)
         cell = (math.floor(agents["walker"].y / 0.05), math.floor(agents["walker"].x / 0.05))
         assert classes[cell] == agents["walker"].cell_class
+
+
+def test_the_occlusion_vacuum_is_an_object_that_moves_then_parks() -> None:
+    seen = []
+    for truth in _by_topic("occlusion.mcap", "/evlog/ground_truth"):
+        agents = {agent.name: agent for agent in truth.agents}
+        vacuum, watcher = agents["vacuum"], agents["watcher"]
+        t = truth.frame / 5
+        moving = 30.0 < t < 38.0 - 1e-9
+        expected = CellClass.MOBILE_OBJECT if moving else CellClass.STATIC_OBJECT
+        assert vacuum.kind == 1
+        assert vacuum.cell_class == expected, t
+        cell = (math.floor((vacuum.y + 5.0) / 0.1), math.floor((vacuum.x + 5.0) / 0.1))
+        assert _classes(truth)[cell] == expected
+        assert not agents["hidden"].in_view  # behind the wall all along
+        seen.append(watcher.in_view)
+    # The watcher is in view for t in about [6.7, 13.3] but hidden by the passer
+    # for t in about [8.4, 9.4].
+    assert seen[40]
+    assert not seen[45]
+    assert seen[60]
