@@ -28,7 +28,17 @@ from evlog.output.params import OutputParams, TimelineParams
 from evlog.recording.options import RecordingOptions
 from evlog.sensors import AudioParams, MapParams, VideoParams
 
-__all__ = ["KEYS", "Config", "Key", "defaults", "json_schema", "load_config", "to_yaml"]
+__all__ = [
+    "KEYS",
+    "Config",
+    "GridParams",
+    "Key",
+    "changed_keys",
+    "defaults",
+    "json_schema",
+    "load_config",
+    "to_yaml",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -291,9 +301,21 @@ def _build(tree: Mapping[str, Any]) -> Config:
     )
 
 
-def load_config(path: Path | None = None, overrides: Iterable[str] = ()) -> Config:
-    """The defaults, then the YAML file at ``path``, then each ``KEY=VALUE`` override."""
+def load_config(
+    path: Path | None = None,
+    overrides: Iterable[str] = (),
+    base: Mapping[str, Any] | None = None,
+    base_name: str = "base config",
+) -> Config:
+    """The defaults (or ``base``), then the YAML file at ``path``, then each override.
+
+    ``base``: a nested configuration to start from instead of the defaults (a run's
+    effective config, for ``evlog replay``); keys it lacks keep their defaults.
+    ``overrides``: ``KEY=VALUE`` strings, values parsed as YAML.
+    """
     tree = defaults()
+    if base is not None:
+        _apply(tree, _flatten(base, base_name), base_name)
     if path is not None:
         _apply(tree, _flatten(_read_file(path), str(path)), str(path))
     for assignment in overrides:
@@ -365,3 +387,15 @@ def json_schema() -> dict[str, Any]:
 
 def _pair_schema(item: dict[str, str]) -> dict[str, Any]:
     return {"type": "array", "items": item, "minItems": 2, "maxItems": 2}
+
+
+def changed_keys(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[str, tuple[Any, Any]]:
+    """Dotted key -> (old value, new value) for every key whose value differs."""
+    changes = {}
+    for key in KEYS:
+        section, name = key.name.split(".")
+        before = old.get(section, {}).get(name, key.default)
+        after = new.get(section, {}).get(name, key.default)
+        if before != after:
+            changes[key.name] = (before, after)
+    return changes

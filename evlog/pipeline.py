@@ -14,7 +14,7 @@ import hashlib
 import json
 import time
 from collections import Counter
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -35,7 +35,16 @@ from evlog.recording.roles import assign_roles
 from evlog.recording.static_map import load_map_yaml, recording_map
 from evlog.sensors import AudioModel, VideoDepthModel
 
-__all__ = ["FilterRun", "RunSummary", "file_digest", "process_recording", "run_metadata"]
+__all__ = [
+    "FilterRun",
+    "RunSummary",
+    "csv_tables",
+    "file_digest",
+    "input_records",
+    "process_recording",
+    "run_metadata",
+    "timeline_cells",
+]
 
 Progress = Callable[[int, float], None]
 """Called after each frame with the frames done and the frame's stamp in seconds."""
@@ -75,12 +84,17 @@ def file_digest(path: Path) -> str:
     return digest.hexdigest()
 
 
-def run_metadata(config: Config, inputs: Sequence[Path]) -> dict[str, str]:
+def input_records(paths: Sequence[Path]) -> list[dict[str, str]]:
+    """``[{"name": ..., "sha256": ...}]`` of the recordings at ``paths``."""
+    return [{"name": p.name, "sha256": file_digest(p)} for p in paths]
+
+
+def run_metadata(config: Config, inputs: Sequence[Mapping[str, str]]) -> dict[str, str]:
     """The ``evlog`` metadata record: version, effective config, inputs and digests."""
     return {
         "version": __version__,
         "config": to_yaml(config.tree),
-        "inputs": json.dumps([{"name": p.name, "sha256": file_digest(p)} for p in inputs]),
+        "inputs": json.dumps([dict(record) for record in inputs]),
     }
 
 
@@ -163,15 +177,11 @@ class FilterRun:
                     readings.label.reshape(-1)[flat],
                     counter.reshape(-1)[flat],
                 )
+        conflicts = (conflict_eq2, report.conflict_to_mobile, report.conflict_to_free)
+        ignorance = float(planes[-1].mean(dtype=np.float64))
+        self.writer.write_stats(index, stamp_ns, conflicts, ignorance, counts)
         if self.frames_table is not None:
-            self.frames_table.write(
-                index,
-                stamp_ns,
-                readings.label,
-                planes[-1],
-                (conflict_eq2, report.conflict_to_mobile, report.conflict_to_free),
-                counts,
-            )
+            self.frames_table.write(index, stamp_ns, readings.label, ignorance, conflicts, counts)
         self.frames += 1
 
 
@@ -199,9 +209,14 @@ def timeline_cells(geometry: GridGeometry, config: Config, where: str) -> list[t
 
 
 @contextlib.contextmanager
-def _csv_tables(
+def csv_tables(
     csv_dir: Path | None, force: bool, tracked: bool
 ) -> Iterator[tuple[FramesTable | None, TimelineTable | None]]:
+    """The CSV tables of a run under ``csv_dir``, written atomically.
+
+    ``frames.csv``, and ``timeline.csv`` when cells are ``tracked``; ``(None, None)``
+    without a folder.
+    """
     if csv_dir is None:
         yield None, None
         return
@@ -248,12 +263,12 @@ def process_recording(
         video_model = VideoDepthModel(geometry, config.video, static_map, config.map)
         audio_model = AudioModel(geometry, config.audio, static_map, config.map)
         stats = ReadingStats()
-        metadata = run_metadata(config, [source])
+        metadata = run_metadata(config, input_records([source]))
         first_stamp: int | None = None
         with (
             atomic_output(target, force=force) as scratch,
             scratch.open("wb") as stream,
-            _csv_tables(csv_dir, force, bool(cells)) as (frames_table, timeline_table),
+            csv_tables(csv_dir, force, bool(cells)) as (frames_table, timeline_table),
         ):
             run: FilterRun | None = None
             writer: RunWriter | None = None

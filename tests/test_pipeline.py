@@ -80,6 +80,7 @@ def test_rosbags_anyreader_decodes_every_message(paper_run: Path) -> None:
         "/evlog/perception": 26,
         "/evlog/occupancy": 26,
         "/evlog/timeline": 26,
+        "/evlog/frame_stats": 26,
     }
 
 

@@ -14,6 +14,7 @@ import click
 from evlog import __version__
 from evlog.cli.info import info
 from evlog.cli.process import process
+from evlog.cli.replay import replay_command
 from evlog.cli.simulate import simulate_command
 from evlog.errors import ConfigError, EvlogError
 
@@ -52,7 +53,7 @@ def cli() -> None:
 
 
 # Each command is a module of its own; add new ones here, in the order of --help.
-_COMMANDS: list[click.Command] = [process, info, simulate_command]
+_COMMANDS: list[click.Command] = [process, replay_command, info, simulate_command]
 for _command in _COMMANDS:
     cli.add_command(_command)
 

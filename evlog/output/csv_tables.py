@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.evidence import FILTER_SETS, theta_name, theta_set
+from evlog.output.messages import FRAME_COUNTS
 
 __all__ = [
     "FRAME_COUNT_COLUMNS",
@@ -30,16 +31,7 @@ _SET_NAMES: Final = tuple(theta_name(s) for s in FILTER_SETS)
 MAIN_SETS: Final = ("Hs", "Hm", "Hs+Hm", "Hs+Hm+Os+Om", "F")
 """The sets whose belief and plausibility ``timeline.csv`` reports."""
 
-FRAME_COUNT_COLUMNS: Final = (
-    "depth_beams",
-    "invalid_ranges",
-    "no_return_ranges",
-    "detections_placed",
-    "detections_ignored",
-    "sound_sources_kept",
-    "sound_sources_ignored",
-)
-"""Per-frame counts of what the sensor models made of the readings."""
+FRAME_COUNT_COLUMNS: Final = FRAME_COUNTS
 
 
 def _number(value: float) -> str:
@@ -70,18 +62,18 @@ class FramesTable:
         frame: int,
         stamp_ns: int,
         label: NDArray[np.uint8],
-        ignorance: NDArray[np.float32],
+        mean_ignorance: float,
         conflicts: tuple[float, float, float],
         counts: Mapping[str, int],
     ) -> None:
-        """One frame's row: ``label`` ``(rows, cols)``, ``ignorance`` its ``m(Theta)``."""
+        """One frame's row: ``label`` ``(rows, cols)``, the mean ``m(Theta)``."""
         per_label = np.bincount(label.reshape(-1), minlength=32)[self._masks]
         self._csv.writerow(
             [
                 frame,
                 f"{stamp_ns / 1e9:.9f}",
                 *(int(n) for n in per_label),
-                _number(float(ignorance.mean(dtype=np.float64))),
+                _number(mean_ignorance),
                 *(_number(c) for c in conflicts),
                 *(counts.get(column, 0) for column in FRAME_COUNT_COLUMNS),
             ]

@@ -8,7 +8,7 @@ little-endian record of the fields below. ``/evlog/occupancy`` is
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any, Final
 
 import numpy as np
@@ -19,11 +19,14 @@ from evlog.measurements import GridGeometry
 from evlog.recording.typestore import ros2_typestore
 
 __all__ = [
+    "FRAME_COUNTS",
+    "FRAME_STATS_TYPE",
     "GRID_CELL",
     "GRID_TYPE",
     "OCCUPANCY_TYPE",
     "PERCEPTION_CELL",
     "TIMELINE_TYPE",
+    "frame_stats_message",
     "grid_message",
     "occupancy_message",
     "timeline_message",
@@ -32,6 +35,18 @@ __all__ = [
 GRID_TYPE: Final = "foxglove_msgs/msg/Grid"
 OCCUPANCY_TYPE: Final = "nav_msgs/msg/OccupancyGrid"
 TIMELINE_TYPE: Final = "evlog_msgs/msg/Timeline"
+FRAME_STATS_TYPE: Final = "evlog_msgs/msg/FrameStats"
+
+FRAME_COUNTS: Final = (
+    "depth_beams",
+    "invalid_ranges",
+    "no_return_ranges",
+    "detections_placed",
+    "detections_ignored",
+    "sound_sources_kept",
+    "sound_sources_ignored",
+)
+"""Per-frame counts of what the sensor models made of the readings (FrameStats)."""
 
 FILTER_SET_NAMES: Final = tuple(theta_name(s) for s in FILTER_SETS)
 
@@ -156,4 +171,25 @@ def timeline_message(
         frame=frame,
         sets=list(FILTER_SET_NAMES),
         cells=entries,
+    )
+
+
+def frame_stats_message(
+    frame: int,
+    stamp_ns: int,
+    frame_id: str,
+    conflicts: tuple[float, float, float],
+    mean_ignorance: float,
+    counts: Mapping[str, int],
+) -> Any:
+    """An ``evlog_msgs/msg/FrameStats``: conflicts of eqs (2), (13), (14) and counts."""
+    types = ros2_typestore().types
+    return types[FRAME_STATS_TYPE](
+        header=types["std_msgs/msg/Header"](stamp=_time(stamp_ns), frame_id=frame_id),
+        frame=frame,
+        conflict_eq2=conflicts[0],
+        conflict_eq13=conflicts[1],
+        conflict_eq14=conflicts[2],
+        mean_ignorance=mean_ignorance,
+        **{name: int(counts.get(name, 0)) for name in FRAME_COUNTS},
     )

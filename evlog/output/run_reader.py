@@ -63,6 +63,8 @@ class RunFrame:
     occupancy: NDArray[np.int8] | None
     timeline: Any | None
     """The decoded ``evlog_msgs/msg/Timeline`` of the frame, if any."""
+    stats: Any | None
+    """The decoded ``evlog_msgs/msg/FrameStats`` of the frame, if any."""
 
 
 def _open(path: Path) -> Any:
@@ -165,9 +167,10 @@ def run_frames(info: RunInfo) -> Iterator[RunFrame]:
             decision=None if grid is None else grid["decision"].reshape(shape),
             occupancy=None if grid is None else grid["occupancy"].reshape(shape),
             timeline=pending.get("timeline"),
+            stats=pending.get("frame_stats"),
         )
 
-    topics = [TOPICS[layer] for layer in ("perception", "grid", "timeline")]
+    topics = [TOPICS[layer] for layer in ("perception", "grid", "timeline", "frame_stats")]
     for topic, stamp, message in _decoded(info.path, topics):
         layer = _LAYERS[topic]
         # a new stamp, or a layer seen twice at one stamp (duplicated frames), opens a frame

@@ -24,6 +24,7 @@ from evlog.errors import OutputError
 from evlog.evidence import CellReadings, PerceptionGrid
 from evlog.measurements import GridGeometry
 from evlog.output.messages import (
+    FRAME_STATS_TYPE,
     GRID_CELL,
     GRID_FIELDS,
     GRID_TYPE,
@@ -31,6 +32,7 @@ from evlog.output.messages import (
     PERCEPTION_CELL,
     PERCEPTION_FIELDS,
     TIMELINE_TYPE,
+    frame_stats_message,
     grid_message,
     occupancy_message,
     timeline_message,
@@ -46,6 +48,7 @@ TOPICS: Final = {
     "perception": "/evlog/perception",
     "occupancy": "/evlog/occupancy",
     "timeline": "/evlog/timeline",
+    "frame_stats": "/evlog/frame_stats",
 }
 _COMPRESSION: Final = {
     "zstd": CompressionType.ZSTD,
@@ -80,13 +83,13 @@ class RunWriter:
         )
         self._writer.start(profile="ros2", library=f"evlog {__version__}")
         self._channels: dict[str, tuple[int, str]] = {}
-        layers = {"grid": GRID_TYPE, "timeline": TIMELINE_TYPE}
+        layers = {"grid": GRID_TYPE, "timeline": TIMELINE_TYPE, "frame_stats": FRAME_STATS_TYPE}
         if params.perception:
             layers["perception"] = GRID_TYPE
         if params.occupancy:
             layers["occupancy"] = OCCUPANCY_TYPE
         schemas: dict[str, int] = {}
-        for layer in ("grid", "perception", "occupancy", "timeline"):
+        for layer in TOPICS:
             if layer not in layers:
                 continue
             typename = layers[layer]
@@ -163,6 +166,20 @@ class RunWriter:
             counter.reshape(-1)[flat],
         )
         self._write("timeline", message, stamp_ns)
+
+    def write_stats(
+        self,
+        frame: int,
+        stamp_ns: int,
+        conflicts: tuple[float, float, float],
+        mean_ignorance: float,
+        counts: Mapping[str, int],
+    ) -> None:
+        """Write ``/evlog/frame_stats``: the frame's conflicts and sensor counts."""
+        message = frame_stats_message(
+            frame, stamp_ns, self.frame_id, conflicts, mean_ignorance, counts
+        )
+        self._write("frame_stats", message, stamp_ns)
 
     def finish(self) -> None:
         """Write the summary section and the footer."""

@@ -1,0 +1,199 @@
+"""``evlog replay``: a run again with altered parameters, and what changed.
+
+The new configuration is the run's own (from its metadata) with the replay's
+``--config`` and ``--set`` on top. When only filter, output or timeline keys
+change, the filter re-runs from the run's ``/evlog/perception`` grids: no sensor
+work, no need for the recording. When a sensor-model key changes (``video``,
+``audio``, ``sync``, ``map``, ``inputs``, ``grid``), the original recording is read
+again (found by its name beside the run, or given with ``--input``) after checking
+its SHA-256 against the run's metadata. Either way the new run is then compared
+with the old one, frame by frame: cells whose max-mass label changed, and the
+largest mass difference.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import time
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any, Final
+
+import numpy as np
+
+from evlog.config import Config, changed_keys, load_config
+from evlog.errors import ConfigError, RecordingError
+from evlog.output.atomic import atomic_output
+from evlog.output.messages import FRAME_COUNTS
+from evlog.output.run_reader import RunFrame, RunInfo, read_run_info, run_frames
+from evlog.output.run_writer import RunWriter
+from evlog.pipeline import (
+    FilterRun,
+    RunSummary,
+    csv_tables,
+    file_digest,
+    process_recording,
+    run_metadata,
+    timeline_cells,
+)
+
+__all__ = ["FILTER_ONLY_SECTIONS", "FrameChange", "ReplayResult", "compare_runs", "replay"]
+
+FILTER_ONLY_SECTIONS: Final = frozenset({"filter", "output", "timeline"})
+"""Sections whose changes the stored perception grids suffice for."""
+
+
+@dataclass(frozen=True, slots=True)
+class FrameChange:
+    """How one frame of the new run differs from the old one."""
+
+    frame: int
+    stamp_ns: int
+    labels_changed: int
+    """Cells whose max-mass label differs."""
+    max_mass_difference: float
+    """Largest absolute difference of any focal set's mass in any cell."""
+
+
+@dataclass(slots=True)
+class ReplayResult:
+    """What a replay did and found."""
+
+    summary: RunSummary
+    mode: str
+    """``"filter"`` (from the stored perception) or ``"recording"`` (read again)."""
+    changes: dict[str, tuple[Any, Any]]
+    frames: list[FrameChange] = field(default_factory=list)
+
+
+def _find_recording(info: RunInfo, given: Path | None) -> Path:
+    if len(info.inputs) != 1:
+        raise RecordingError(f"{info.path}: the run names {len(info.inputs)} inputs, not one")
+    expected = info.inputs[0]
+    candidates = [given] if given is not None else [info.path.parent / expected["name"]]
+    for path in candidates:
+        if path is not None and path.exists():
+            digest = file_digest(path)
+            if digest != expected["sha256"]:
+                raise RecordingError(
+                    f"{path}: SHA-256 {digest[:12]}... differs from the run's input "
+                    f"{expected['name']} ({expected['sha256'][:12]}...): not the same recording"
+                )
+            return path
+    raise RecordingError(
+        f"{info.path}: sensor-model changes need the original recording "
+        f"{expected['name']!r}, not found beside the run; give it with --input"
+    )
+
+
+def _filter_only(
+    info: RunInfo, target: Path, config: Config, csv_dir: Path | None, force: bool
+) -> RunSummary:
+    started = time.perf_counter()
+    summary = RunSummary(info.path, target)
+    cells = timeline_cells(info.geometry, config, str(info.path))
+    metadata = run_metadata(config, info.inputs)
+    metadata["replayed_from"] = json.dumps(
+        {"name": info.path.name, "sha256": file_digest(info.path)}
+    )
+    with (
+        atomic_output(target, force=force) as scratch,
+        scratch.open("wb") as stream,
+        csv_tables(csv_dir, force, bool(cells)) as (frames_table, timeline_table),
+    ):
+        writer = RunWriter(stream, info.geometry, info.frame_id, config.output, metadata, cells)
+        run = FilterRun(info.geometry, config, writer, frames_table, timeline_table)
+        first: int | None = None
+        for frame in run_frames(info):
+            if frame.perception is None:
+                raise RecordingError(
+                    f"{info.path}: frame at {frame.stamp_ns * 1e-9:.3f} s has no "
+                    "/evlog/perception grid (the run was made with output.perception "
+                    "false); replay it from the recording with --input"
+                )
+            stats = frame.stats
+            conflict = float(stats.conflict_eq2) if stats is not None else 0.0
+            counts = {n: int(getattr(stats, n)) for n in FRAME_COUNTS} if stats else {}
+            run.step(frame.stamp_ns, frame.perception, conflict, counts)
+            first = frame.stamp_ns if first is None else first
+            summary.recording_seconds = (frame.stamp_ns - first) * 1e-9
+        writer.finish()
+    summary.frames, summary.written = run.frames, run.written
+    summary.seconds = time.perf_counter() - started
+    summary.output_bytes = target.stat().st_size
+    return summary
+
+
+def replay(
+    run: Path,
+    target: Path,
+    *,
+    config_file: Path | None = None,
+    overrides: Iterable[str] = (),
+    recording: Path | None = None,
+    csv_dir: Path | None = None,
+    force: bool = False,
+) -> ReplayResult:
+    """Re-run ``run`` with altered parameters into ``target``; compare the two."""
+    info = read_run_info(run)
+    config = load_config(config_file, overrides, base=info.config, base_name=f"{run} metadata")
+    changes = changed_keys(info.config, config.tree)
+    sections = {key.split(".")[0] for key in changes}
+    if target.resolve() == run.resolve():
+        raise ConfigError(f"-o {target}: the replay cannot overwrite the run it replays")
+    if recording is None and sections <= FILTER_ONLY_SECTIONS:
+        summary = _filter_only(info, target, config, csv_dir, force)
+        mode = "filter"
+    else:
+        source = _find_recording(info, recording)
+        summary = process_recording(source, target, config, csv_dir=csv_dir, force=force)
+        mode = "recording"
+    result = ReplayResult(summary, mode, changes)
+    result.frames = list(compare_runs(info, read_run_info(target)))
+    return result
+
+
+def compare_runs(old: RunInfo, new: RunInfo) -> Iterator[FrameChange]:
+    """How the new run differs, frame by frame, from the old one.
+
+    Frames are matched by stamp and streamed; those with grids in both runs give the
+    cells whose label changed and the largest mass difference.
+    """
+    if old.geometry.shape != new.geometry.shape:
+        raise ConfigError(
+            f"the runs' grids differ ({old.geometry.shape} and {new.geometry.shape}): "
+            "no cell-by-cell comparison"
+        )
+    theirs = enumerate(run_frames(old))
+    before: tuple[int, RunFrame] | None = next(theirs, None)
+    for frame in run_frames(new):
+        while before is not None and before[1].stamp_ns < frame.stamp_ns:
+            before = next(theirs, None)
+        if before is None:
+            return
+        index, old_frame = before
+        if old_frame.stamp_ns != frame.stamp_ns:
+            continue
+        if old_frame.masses is None or frame.masses is None:
+            continue
+        assert old_frame.label is not None
+        assert frame.label is not None
+        yield FrameChange(
+            frame=index,
+            stamp_ns=frame.stamp_ns,
+            labels_changed=int(np.count_nonzero(old_frame.label != frame.label)),
+            max_mass_difference=float(np.abs(old_frame.masses - frame.masses).max()),
+        )
+
+
+@contextlib.contextmanager
+def comparison_table(path: Path | None, force: bool) -> Iterator[IO[str] | None]:
+    """``comparison.csv`` under ``path`` (atomically), or None."""
+    if path is None:
+        yield None
+        return
+    with atomic_output(path / "comparison.csv", force=force) as scratch, scratch.open("w") as f:
+        f.write("frame,stamp,labels_changed,max_mass_difference\n")
+        yield f
