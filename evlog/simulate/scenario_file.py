@@ -271,40 +271,48 @@ def _latency(fields: Fields, default: tuple[float, float]) -> Interval:
 
 def _depth(fields: Fields) -> DepthSpec:
     kind = fields.text("type", "laser_scan", choices=("laser_scan", "depth_image"))
+    laser = kind == "laser_scan"
+    topic = fields.text("topic", "/scan" if laser else "/camera/depth/image_rect_raw")
+    frame_id = fields.text("frame", "laser" if laser else "camera_link")
+    mount = _mount(fields.section("mount"))
+    widest = 360.0 if laser else 170.0
+    fov = math.radians(fields.number("fov_deg", low=0.0, high=widest, open_low=True))
     range_min = fields.number("range_min", 0.05, low=0.0)
     range_max = fields.number("range_max", low=range_min, open_low=True)
-    common = {
-        "topic": fields.text(
-            "topic", "/scan" if kind == "laser_scan" else "/camera/depth/image_rect_raw"
-        ),
-        "mount": _mount(fields.section("mount")),
-        "range_min": range_min,
-        "range_max": range_max,
-        "range_noise": fields.number("range_noise", 0.0, low=0.0, high=10.0),
-        "dropout": fields.number("dropout", 0.0, low=0.0, high=1.0),
-        "latency": _latency(fields, (0.005, 0.015)),
-    }
+    range_noise = fields.number("range_noise", 0.0, low=0.0, high=10.0)
+    dropout = fields.number("dropout", 0.0, low=0.0, high=1.0)
+    latency = _latency(fields, (0.005, 0.015))
     spec: DepthSpec
-    if kind == "laser_scan":
+    if laser:
         spec = LaserSpec(
-            frame_id=fields.text("frame", "laser"),
-            fov=math.radians(fields.number("fov_deg", low=0.0, high=360.0, open_low=True)),
+            topic=topic,
+            frame_id=frame_id,
+            mount=mount,
+            fov=fov,
             beams=fields.integer("beams", low=2, high=100_000),
-            **common,  # type: ignore[arg-type]
+            range_min=range_min,
+            range_max=range_max,
+            range_noise=range_noise,
+            dropout=dropout,
+            latency=latency,
         )
     else:
+        encoding = fields.text("encoding", "16UC1", choices=("16UC1", "32FC1"))
         spec = DepthCameraSpec(
+            topic=topic,
             info_topic=fields.text("info_topic", "/camera/depth/camera_info"),
-            frame_id=fields.text("frame", "camera_link"),
+            frame_id=frame_id,
             optical_frame_id=fields.text("optical_frame", "camera_depth_optical_frame"),
-            fov=math.radians(fields.number("fov_deg", low=0.0, high=170.0, open_low=True)),
+            mount=mount,
+            fov=fov,
             width=fields.integer("width", low=2, high=8192),
             height=fields.integer("height", 1, low=1, high=8192),
-            encoding=cast(
-                "Literal['16UC1', '32FC1']",
-                fields.text("encoding", "16UC1", choices=("16UC1", "32FC1")),
-            ),
-            **common,  # type: ignore[arg-type]
+            encoding=cast("Literal['16UC1', '32FC1']", encoding),
+            range_min=range_min,
+            range_max=range_max,
+            range_noise=range_noise,
+            dropout=dropout,
+            latency=latency,
         )
     fields.finish()
     return spec

@@ -14,6 +14,7 @@ topics, as in a real recording.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -145,7 +146,7 @@ def recording_events(scenario: Scenario, build: MessageBuilder) -> Iterator[Even
     """Every message of the recording, in the order it is made (not yet log order)."""
     timing = scenario.timing
     clock = _Clock(scenario)
-    order = iter(range(1 << 62))
+    order = itertools.count()
     first_ns = timing.start_ns - _NS
     static_map = rasterize(scenario.map.geometry, scenario.map.obstacles)
     yield Event(

@@ -4,12 +4,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
+import yaml
 
 from evlog.errors import OutputError
-from evlog.simulate import RecordingFormat, Scenario, load_scenario, simulate
+from evlog.recording.typestore import ros1_typestore, ros2_typestore
+from evlog.simulate import RecordingFormat, Scenario, load_scenario, parse_scenario, simulate
 from evlog.simulate import writers as writers_module
+from evlog.simulate.message_builder import MessageBuilder
 from evlog.simulate.samples import sample_dir
+from tests.simulate.recordings import mcap_messages
 
 FORMATS = list(RecordingFormat)
 
@@ -94,3 +99,37 @@ def test_an_unwritable_place_is_an_output_error(paper: Scenario, tmp_path: Path)
     blocker.write_text("not a folder")
     with pytest.raises(OutputError, match="cannot write here"):
         simulate(paper, blocker / "paper.mcap")
+
+
+def test_a_32fc1_depth_camera_writes_metres_and_no_reading_markers(tmp_path: Path) -> None:
+    document = yaml.safe_load((sample_dir() / "depth_camera.yaml").read_text())
+    document["time"]["frames"] = 3
+    document["sensors"]["depth"]["encoding"] = "32FC1"
+    document["sensors"]["depth"]["range_max"] = 4.0  # the wall, 5 m ahead, is too far
+    summary = simulate(parse_scenario(document), tmp_path / "camera.mcap")
+    images = [
+        message
+        for topic, _, _, message in mcap_messages(summary.path)
+        if topic == "/camera/depth/image_rect_raw"
+    ]
+    assert len(images) == 3
+    image = images[0]
+    assert image.encoding == "32FC1"
+    depth = np.frombuffer(bytes(image.data), dtype="<f4").reshape(image.height, image.width)
+    assert np.all(depth == depth[0])  # a planar world: every row alike
+    assert np.isposinf(depth[0]).any()  # beyond range_max
+    finite = depth[0][np.isfinite(depth[0])]
+    assert finite.size > 0
+    assert np.all((finite >= 0.3) & (finite <= 4.0))
+
+
+def test_the_builder_refuses_a_field_the_layout_lacks() -> None:
+    builder = MessageBuilder(ros2_typestore())
+    with pytest.raises(OutputError, match="sensor_msgs/msg/LaserScan has no field 'rangez'"):
+        builder.build("sensor_msgs/msg/LaserScan", {"rangez": [1.0]})
+    ros1 = MessageBuilder(ros1_typestore())
+    header = ros1.header(5, "map", counter="/x")
+    assert header["seq"] == 0
+    assert ros1.header(6, "map", counter="/x")["seq"] == 1
+    info = ros1.build("sensor_msgs/msg/CameraInfo", {"k": [1.0] * 9})
+    assert list(info.K) == [1.0] * 9  # type: ignore[attr-defined]
