@@ -8,7 +8,8 @@ stops at once (range 0).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,9 +17,20 @@ from numpy.typing import NDArray
 
 from evlog.simulate.scenario import Rect
 
-__all__ = ["Disc", "RayHits", "cast_rays"]
+__all__ = ["Disc", "RayHits", "cast_rays", "elementwise"]
 
 FloatArray = NDArray[np.float64]
+
+
+def elementwise(function: Callable[[float], float], values: FloatArray) -> FloatArray:
+    """``function`` (from :mod:`math`) of every value of ``values``, as float64.
+
+    The simulation takes its trigonometry from the C library rather than numpy's
+    SIMD kernels, whose last bits differ between CPUs: the sample recordings are
+    golden files and must not change with the machine that writes them.
+    """
+    flat = np.asarray(values, dtype=np.float64).ravel().tolist()
+    return np.array([function(value) for value in flat], dtype=np.float64).reshape(np.shape(values))
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,7 +85,7 @@ def cast_rays(
 ) -> RayHits:
     """Cast one ray per world-frame angle of ``angles`` ``(n,)`` from ``origin``."""
     angles = np.asarray(angles, dtype=np.float64)
-    dx, dy = np.cos(angles), np.sin(angles)
+    dx, dy = elementwise(math.cos, angles), elementwise(math.sin, angles)
     # Exact zeros would give 0/0 on a slab edge; a far-below-resolution tilt avoids it.
     dx = np.where(np.abs(dx) < 1e-12, 1e-12, dx)
     dy = np.where(np.abs(dy) < 1e-12, 1e-12, dy)

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.measurements import Pose2D
-from evlog.simulate.raycast import Disc, cast_rays
+from evlog.simulate.raycast import Disc, cast_rays, elementwise
 from evlog.simulate.scenario import (
     DepthCameraSpec,
     DetectorSpec,
@@ -92,7 +92,8 @@ class SensorSimulator:
         else:
             columns = np.arange(depth.width, dtype=np.float64)
             # Column u looks along optical x = (u - cx) / fx, i.e. at -atan of it (left > 0).
-            self.beam_angles = -np.arctan((columns - (depth.width - 1) / 2) / depth.focal_length)
+            offsets = (columns - (depth.width - 1) / 2) / depth.focal_length
+            self.beam_angles = -elementwise(math.atan, offsets)
 
     def frame(self, index: int) -> FrameReadings:
         """The readings of frame ``index``."""
@@ -139,7 +140,7 @@ class SensorSimulator:
         noise = self._depth_rng.normal(0.0, 1.0, true_ranges.shape) * spec.range_noise
         dropped = self._depth_rng.random(true_ranges.shape) < spec.dropout
         with np.errstate(invalid="ignore"):
-            depth = true_ranges * np.cos(self.beam_angles) + noise
+            depth = true_ranges * elementwise(math.cos, self.beam_angles) + noise
         depth[depth > spec.range_max] = np.inf
         depth[depth < spec.range_min] = -np.inf
         depth[dropped] = np.nan
