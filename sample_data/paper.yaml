@@ -37,14 +37,17 @@
 #   t = 12 the person arrives at (0.6, 2.2), bearing 15.3 deg right, and stands
 #          there (cell row 36, col 28) until the end.
 #   t = 14 silent since frame 14, standing since t = 12: its cell has been occupied
-#          3 frames, not enough for staticity (Hm or {Hs,Hm}, not Hs). The wall cells that the cone
-#          covered in the last frames (x from about 0 to 1.1) still hold {Hs}: the
-#          obstacle is not yet {H,O}-like all along.
+#          3 frames, not enough for staticity ({Hs,Hm} by now, not Hs). The wall
+#          cells that the cone covered in the last frames (x from about 0 to 1.1)
+#          still hold {Hs}: the obstacle is not yet {H,O}-like all along.
 #   t = 18 the person's cell reaches its 7th occupied frame: Hs from here on.
 #   t = 25 the person's cell is Hs; the wall in view is {Hs,Os} again, except where
 #          the person hides it: the cells behind the person (shadow towards
 #          (0.8, 3.0)) have decayed to Theta since t = 12, "a zone of ignorance
 #          behind the human".
+# tests/simulate/test_paper_design.py checks these labels with evlog's sensor
+# models and filter fed straight from the simulation; tests/test_golden_paper.py
+# checks them through `evlog process` on paper.mcap.
 # Ground truth: static_after 6 s, so the person is a static human from t = 18 on
 # (the filter's Hs at the 7th consecutive occupied frame falls on the same frame).
 name: paper
