@@ -61,12 +61,11 @@ def fuse_simple(
 
     ``*_focal``: ``(n,)`` Omega bitmasks, ``*_mass``: ``(n,)`` their masses; ``slot``:
     ``(8,)`` the plane of ``out`` that holds each Omega subset (-1: none); ``out``:
-    ``(4, n)`` float32 perception planes, Omega last; ``conflict``: ``(n,)`` receives
-    the mass that eq (2) moves onto F. Returns the index of a cell whose result has
-    no plane, or -1.
+    ``(4, n)`` float32 perception planes (H, {H,O}, F, Omega); ``conflict``: ``(n,)``
+    receives the mass that eq (2) moves onto F. Returns the last cell whose result
+    has no plane, or -1.
     """
-    planes = out.shape[0]
-    omega_plane = planes - 1
+    bad = -1
     for i in range(audio_focal.shape[0]):
         fa = np.int64(audio_focal[i])
         fv = np.int64(video_focal[i])
@@ -79,20 +78,34 @@ def fuse_simple(
         sm = slot[meet]
         sa = slot[fa]
         sv = slot[fv]
-        if sm < 0 or sa < 0 or sv < 0:
-            return i
+        bad = max(bad, i if (sm < 0) | (sa < 0) | (sv < 0) else -1)
         # (1) unnormalized conjunctive combination of two simple support functions
         both = a * b
         only_a = a * (_ONE - b)
         only_v = (_ONE - a) * b
         neither = (_ONE - a) * (_ONE - b)
-        for k in range(planes):
-            m = both if sm == k else _ZERO
-            m += only_a if sa == k else _ZERO
-            m += only_v if sv == k else _ZERO
-            m += neither if k == omega_plane else _ZERO
-            out[k, i] = m
-    return -1
+        out[0, i] = (
+            (both if sm == 0 else _ZERO)
+            + (only_a if sa == 0 else _ZERO)
+            + (only_v if sv == 0 else _ZERO)
+        )
+        out[1, i] = (
+            (both if sm == 1 else _ZERO)
+            + (only_a if sa == 1 else _ZERO)
+            + (only_v if sv == 1 else _ZERO)
+        )
+        out[2, i] = (
+            (both if sm == 2 else _ZERO)
+            + (only_a if sa == 2 else _ZERO)
+            + (only_v if sv == 2 else _ZERO)
+        )
+        out[3, i] = (
+            (both if sm == 3 else _ZERO)
+            + (only_a if sa == 3 else _ZERO)
+            + (only_v if sv == 3 else _ZERO)
+            + neither
+        )
+    return bad
 
 
 @_compiled
@@ -194,10 +207,6 @@ def filter_step(  # noqa: PLR0915  (one fused pass: the equations in a row)
 @_compiled
 def read_cells(
     state: NDArray[np.float32],
-    label_order: NDArray[np.intp],
-    label_masks: NDArray[np.uint8],
-    class_weights: NDArray[np.float64],
-    theta_slot: int,
     tie: float,
     label: NDArray[np.uint8],
     decision: NDArray[np.uint8],
@@ -205,36 +214,41 @@ def read_cells(
 ) -> None:
     """Max-mass label, decision and occupancy of every cell in one pass (spec 6).
 
-    ``state``: ``(k, n)`` mass planes; ``label_order``: the ``k`` slots from most to least
-    preferred in a tie, ``label_masks``: their bitmasks; ``class_weights``: ``(k, 3)``
-    pignistic weights of human, object and free per slot. Writes ``label``,
-    ``decision`` (0 unknown, 1 human, 2 object, 3 free) and ``occupancy`` (-1..100).
+    ``state``: ``(8, n)`` mass planes in :data:`FILTER_SETS` order. Writes ``label``
+    (bitmask of the largest mass; masses within ``tie`` of it tie, and a tie goes to
+    the smaller set, then the smaller bitmask), ``decision`` (0 unknown, 1 human,
+    2 object, 3 free) and ``occupancy`` (-1 where m(Theta) > 0.5, else
+    ``rint(100 (1 - betp(F)))``). The eight sets are spelled out so that the loop
+    vectorizes; ``tests/evidence`` checks it against the definitions.
     """
-    k = state.shape[0]
     for i in range(state.shape[1]):
-        top = state[0, i]
-        for j in range(1, k):
-            top = max(top, state[j, i])
-        for j in range(k):
-            if state[label_order[j], i] >= top - tie:
-                label[i] = label_masks[j]
-                break
-        human = 0.0
-        thing = 0.0
-        free = 0.0
-        for j in range(k):
-            m = np.float64(state[j, i])
-            human += m * class_weights[j, 0]
-            thing += m * class_weights[j, 1]
-            free += m * class_weights[j, 2]
-        if state[theta_slot, i] > 0.5:
-            decision[i] = 0
-            occupancy[i] = -1
-        else:
-            best = 1
-            if thing > human:
-                best = 2
-            if free > max(human, thing):
-                best = 3
-            decision[i] = best
-            occupancy[i] = np.int8(np.rint(100.0 * (1.0 - free)))
+        hs = state[0, i]
+        hm = state[1, i]
+        hshm = state[2, i]
+        hsos = state[3, i]
+        hmom = state[4, i]
+        occ = state[5, i]
+        f = state[6, i]
+        theta = state[7, i]
+        top = max(hs, hm, hshm, hsos, hmom, occ, f, theta)
+        floor = top - np.float32(tie)
+        # the least preferred first, so that the most preferred tied set wins
+        mask = np.uint8(31)
+        mask = np.uint8(15) if occ >= floor else mask
+        mask = np.uint8(10) if hmom >= floor else mask
+        mask = np.uint8(5) if hsos >= floor else mask
+        mask = np.uint8(3) if hshm >= floor else mask
+        mask = np.uint8(16) if f >= floor else mask
+        mask = np.uint8(2) if hm >= floor else mask
+        mask = np.uint8(1) if hs >= floor else mask
+        label[i] = mask
+        # pignistic probabilities: each set's mass shared among its elements
+        shared = 0.5 * (np.float64(hsos) + np.float64(hmom) + np.float64(occ))
+        human = np.float64(hs) + np.float64(hm) + np.float64(hshm) + shared + 0.4 * theta
+        thing = shared + 0.4 * np.float64(theta)
+        free = np.float64(f) + 0.2 * np.float64(theta)
+        best = np.uint8(2) if thing > human else np.uint8(1)
+        best = np.uint8(3) if free > max(human, thing) else best
+        unknown = theta > np.float32(0.5)
+        decision[i] = np.uint8(0) if unknown else best
+        occupancy[i] = np.int8(-1) if unknown else np.int8(np.rint(100.0 * (1.0 - free)))

@@ -74,23 +74,6 @@ class CellReadings:
     """0..100 from the pignistic probability of F, -1 where ignorance dominates."""
 
 
-def _class_weights() -> NDArray[np.float64]:
-    """``(8, 3)``: each filter set's pignistic share of human, object and free."""
-    classes = ((0, 1), (2, 3), (4,))  # (Hs, Hm), (Os, Om), (F,) as element indices
-    weights = np.zeros((len(FILTER_SETS), len(classes)))
-    for slot, subset in enumerate(FILTER_SETS):
-        for column, elements in enumerate(classes):
-            inside = sum(1 for e in elements if subset >> e & 1)
-            weights[slot, column] = inside / subset.bit_count()
-    return weights
-
-
-_CLASS_WEIGHTS: Final = _class_weights()
-_LABEL_ORDER: Final = np.array(
-    sorted(range(len(FILTER_SETS)), key=lambda s: (FILTER_SETS[s].bit_count(), FILTER_SETS[s])),
-    dtype=np.intp,
-)
-_LABEL_MASKS: Final = np.array([FILTER_SETS[s] for s in _LABEL_ORDER], dtype=np.uint8)
 _THETA_SLOT: Final = FILTER_SETS.index(THETA)
 _CHUNK: Final = 1 << 14
 """Cells per kernel call: the conflict sums need a scratch buffer this long, not one
@@ -220,17 +203,7 @@ class EvidentialFilter:
         label = np.empty(cells, np.uint8)
         decision = np.empty(cells, np.uint8)
         occupancy = np.empty(cells, np.int8)
-        _kernels.read_cells(
-            self._state,
-            _LABEL_ORDER,
-            _LABEL_MASKS,
-            _CLASS_WEIGHTS,
-            _THETA_SLOT,
-            LABEL_TIE_TOLERANCE,
-            label,
-            decision,
-            occupancy,
-        )
+        _kernels.read_cells(self._state, LABEL_TIE_TOLERANCE, label, decision, occupancy)
         return CellReadings(
             label.reshape(self.shape), decision.reshape(self.shape), occupancy.reshape(self.shape)
         )
