@@ -34,12 +34,21 @@ from evlog.evidence.frames import OMEGA, F, H, O
 from evlog.measurements import DepthScan
 from evlog.sensors.geometry import ANGLE_TOLERANCE, LENGTH_TOLERANCE
 
-__all__ = ["BeamTable", "DepthReadingCounts", "beam_table", "depth_verdict", "nearest_beam"]
+__all__ = [
+    "BEAM_SEPARATION",
+    "BeamTable",
+    "DepthReadingCounts",
+    "beam_table",
+    "depth_verdict",
+    "nearest_beam",
+]
 
 FloatArray = NDArray[np.float64]
 IndexArray = NDArray[np.intp]
 
 OCCUPIED: Final = H | O
+BEAM_SEPARATION: Final = 1e-6
+"""Radians: beams closer than this to the next (no real sensor's) are one direction."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,11 +81,11 @@ class BeamTable:
     ``max_range`` is before it: free, as the spec's ``z = max_range`` with no hit);
     NaN for an invalid reading (no comparison with it holds: vacuous).
 
-    For the nearest-beam look-up: ``directions``: ``(m,)`` float64, increasing, the
-    beams' bearings measured from ``angle_min``; ``beam_of``: ``(m,)`` intp, the beam
-    each direction belongs to. Over a full circle of view the directions are taken
-    modulo a turn and a direction repeated by a later beam (a scan from 0 to 2 pi
-    holds 0 twice) keeps its first beam, so ``m <= n``; otherwise ``m = n``.
+    For the nearest-beam look-up: ``directions``: ``(m,)`` float64, increasing by
+    more than :data:`BEAM_SEPARATION`, the beams' bearings measured from
+    ``angle_min`` (modulo a turn over a full circle of view); ``beam_of``: ``(m,)``
+    intp, the beam answering for each direction. ``m <= n``: beams looking the same
+    way (a full-circle scan from 0 to 2 pi holds 0 twice) are one direction.
     """
 
     z: FloatArray
@@ -132,10 +141,7 @@ def beam_table(scan: DepthScan, max_range: float) -> tuple[BeamTable, DepthReadi
     span = min(scan.angle_max - scan.angle_min, math.tau)
     full_circle = span >= math.tau - ANGLE_TOLERANCE
     offsets = angles - scan.angle_min
-    if full_circle:
-        directions, beam_of = _round_the_circle(offsets)
-    else:
-        directions, beam_of = offsets, np.arange(offsets.size, dtype=np.intp)
+    directions, beam_of = _distinct_directions(offsets, full_circle)
     table = BeamTable(
         z=z,
         directions=directions,
@@ -154,14 +160,23 @@ def beam_table(scan: DepthScan, max_range: float) -> tuple[BeamTable, DepthReadi
     return table, counts
 
 
-def _round_the_circle(offsets: FloatArray) -> tuple[FloatArray, IndexArray]:
-    """Directions modulo a turn, sorted, each repeated direction kept for its first beam."""
-    turned = np.mod(offsets, math.tau)
-    turned[turned >= math.tau - ANGLE_TOLERANCE] -= math.tau  # a hair short of a turn is 0
-    order = np.argsort(turned, kind="stable")
+def _distinct_directions(offsets: FloatArray, full_circle: bool) -> tuple[FloatArray, IndexArray]:
+    """The beams' directions, sorted, one per direction: ``(directions, beam_of)``.
+
+    A run of beams each within :data:`BEAM_SEPARATION` of the next is one direction,
+    answered by the run's first beam in scan order (which fixes "the nearest beam"
+    where two beams look the same way). Over a full circle directions are taken
+    modulo a turn first, so a scan from 0 to 2 pi answers 0 with its first beam.
+    """
+    if full_circle:
+        turned = np.mod(offsets, math.tau)
+        turned[turned >= math.tau - BEAM_SEPARATION] -= math.tau  # just short of a turn: 0
+        order = np.argsort(turned, kind="stable")
+    else:
+        turned = offsets  # strictly increasing already
+        order = np.arange(offsets.size, dtype=np.intp)
     ordered = turned[order]
-    # Runs of directions within the tolerance of each other are one direction.
-    starts = np.flatnonzero(np.concatenate(([True], np.diff(ordered) > ANGLE_TOLERANCE)))
+    starts = np.flatnonzero(np.concatenate(([True], np.diff(ordered) > BEAM_SEPARATION)))
     first_beam = np.minimum.reduceat(order, starts).astype(np.intp)
     return turned[first_beam], first_beam
 

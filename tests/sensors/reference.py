@@ -3,8 +3,9 @@
 The production models (:mod:`evlog.sensors`) are vectorised over cells and beams;
 these walk every cell and, for each, every beam, straight from the table of spec
 section 2, so that the two can be compared on random scenes. Boundaries follow the
-documented rule: comparisons are inclusive up to the geometry tolerances, and a tie
-between two beams goes to the one counter-clockwise of the cell's bearing.
+documented rule: comparisons are inclusive up to the geometry tolerances, beams
+looking the same way (within BEAM_SEPARATION) answer with the first of them, and a
+tie between two beams goes to the one counter-clockwise of the cell's bearing.
 """
 
 from __future__ import annotations
@@ -18,28 +19,46 @@ from evlog.evidence.frames import OMEGA, F, H, O
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, SoundSources
 from evlog.sensors import AudioParams, VideoParams
 from evlog.sensors.geometry import ANGLE_TOLERANCE, LENGTH_TOLERANCE
+from evlog.sensors.inverse_sensor_model import BEAM_SEPARATION
 
 __all__ = ["reference_audio", "reference_video"]
 
 
-def _nearest_beam(phi: float, offsets: list[float], full_circle: bool) -> int:
-    """The beam nearest to ``phi``; a tie goes to the one counter-clockwise of it.
-
-    Over a full circle, angles are compared round the circle and a beam whose
-    direction an earlier beam already has (0 and 2 pi) is not asked.
-    """
-    beams: list[tuple[int, float]] = []  # (beam, signed angle from phi to it)
-    for i, a in enumerate(offsets):
+def _distinct_beams(offsets: list[float], full_circle: bool) -> list[tuple[int, float]]:
+    """``(beam, direction)`` of the beams asked: in each run of beams whose sorted
+    directions are within BEAM_SEPARATION of the next, the first in scan order."""
+    turned = []
+    for i, offset in enumerate(offsets):
+        a = offset
         if full_circle:
-            if any(
-                abs(math.remainder(a - offsets[j], math.tau)) <= ANGLE_TOLERANCE for j, _ in beams
-            ):
-                continue
-            beams.append((i, math.remainder(a - phi, math.tau)))
+            a = offset % math.tau
+            if a >= math.tau - BEAM_SEPARATION:
+                a -= math.tau
+        turned.append((a, i))
+    turned.sort()
+    runs: list[list[tuple[float, int]]] = []
+    for a, i in turned:
+        if runs and a - runs[-1][-1][0] <= BEAM_SEPARATION:
+            runs[-1].append((a, i))
         else:
-            beams.append((i, a - phi))
-    nearest = min(abs(s) for _, s in beams)
-    candidates = [(i, s) for i, s in beams if abs(s) <= nearest + 2 * ANGLE_TOLERANCE]
+            runs.append([(a, i)])
+    kept = []
+    for run in runs:
+        a, i = min(run, key=lambda entry: entry[1])
+        kept.append((i, a))
+    return kept
+
+
+def _nearest_beam(phi: float, beams: list[tuple[int, float]], full_circle: bool) -> int:
+    """The beam nearest to ``phi``; a tie goes to the one counter-clockwise of it."""
+    signed = []  # (beam, signed angle from phi to it)
+    for i, a in beams:
+        s = a - phi
+        if full_circle:
+            s = math.remainder(s, math.tau)
+        signed.append((i, s))
+    nearest = min(abs(s) for _, s in signed)
+    candidates = [(i, s) for i, s in signed if abs(s) <= nearest + 2 * ANGLE_TOLERANCE]
     counter_clockwise = [(s, i) for i, s in candidates if s >= 0.0]
     if counter_clockwise:
         return min(counter_clockwise)[1]
@@ -67,7 +86,7 @@ def reference_video(
     max_range = params.max_range if params.max_range is not None else scan.range_max
     span = scan.angle_max - scan.angle_min
     full_circle = span >= math.tau - ANGLE_TOLERANCE
-    offsets = [float(a) - scan.angle_min for a in scan.angles]
+    beams = _distinct_beams([float(a) - scan.angle_min for a in scan.angles], full_circle)
     own = geometry.cell_of(scan.pose.x, scan.pose.y)
     half = geometry.resolution / 2 + LENGTH_TOLERANCE
     focal = np.full(geometry.shape, OMEGA, dtype=np.uint8)
@@ -80,14 +99,14 @@ def reference_video(
             r = math.hypot(x - scan.pose.x, y - scan.pose.y)
             bearing = math.atan2(y - scan.pose.y, x - scan.pose.x)
             phi = (bearing - scan.pose.yaw - scan.angle_min) % math.tau
-            if phi > math.tau - ANGLE_TOLERANCE:
+            if phi >= math.tau - ANGLE_TOLERANCE:  # a hair clockwise of angle_min
                 phi -= math.tau
             if r > max_range + LENGTH_TOLERANCE:
                 continue
             if not full_circle and phi > span + ANGLE_TOLERANCE:
                 continue
             in_view[row, col] = True
-            z = float(scan.ranges[_nearest_beam(phi, offsets, full_circle)])
+            z = float(scan.ranges[_nearest_beam(phi, beams, full_circle)])
             focal[row, col] = _depth_verdict(r, z, scan, half)
     for x, y in humans.positions:
         if not (math.isfinite(x) and math.isfinite(y)):
