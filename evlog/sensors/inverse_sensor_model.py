@@ -3,21 +3,25 @@
 Each cell's centre, at range ``r`` and bearing ``phi`` from the sensor in its frame,
 asks the beam nearest to ``phi``, of measured range ``z``:
 
-==========================================  ===========================
-case                                        verdict (Omega bitmask)
-==========================================  ===========================
-outside the field of view, ``r > max_range``  Omega (vacuous)
-the beam's reading is invalid               Omega (vacuous)
-hit, ``|r - z| <= res/2``                   {H,O}
-hit, ``r < z - res/2``                      F
-hit, ``r > z + res/2`` (occluded)           Omega (vacuous)
-no hit (``r <= max_range``)                 F
-==========================================  ===========================
+=============================================  ===========================
+case                                           verdict (Omega bitmask)
+=============================================  ===========================
+outside the field of view, ``r > max_range``   Omega (vacuous)
+the beam's reading is invalid                  Omega (vacuous)
+hit, ``|r - z| <= res/2``                      {H,O}
+hit, ``r < z - res/2``                         F
+hit, ``r > z + res/2`` (occluded)              Omega (vacuous)
+no hit (``r <= max_range``)                    F
+=============================================  ===========================
 
 A reading is a hit when ``range_min <= z <= range_max``; ``+inf`` or above
 ``range_max`` is no return (``z = max_range``, no hit); NaN, negative or below
-``range_min`` is invalid. The human detections and the sensor's own cell are the
-video model's business (:mod:`evlog.sensors.video`).
+``range_min`` is invalid. "Nearest" is fixed where the spec leaves it open: a tie
+goes to the beam counter-clockwise of ``phi``, beams within
+:data:`BEAM_SEPARATION` of each other look one way and the first of them answers,
+and over a full circle of view angles are compared round the circle. The human
+detections and the sensor's own cell are the video model's business
+(:mod:`evlog.sensors.video`).
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ from evlog.sensors.geometry import ANGLE_TOLERANCE, LENGTH_TOLERANCE
 
 __all__ = [
     "BEAM_SEPARATION",
+    "OCCUPIED",
     "BeamTable",
     "DepthReadingCounts",
     "beam_table",
@@ -47,6 +52,7 @@ FloatArray = NDArray[np.float64]
 IndexArray = NDArray[np.intp]
 
 OCCUPIED: Final = H | O
+"""{H,O}: the focal set of a cell at a depth hit."""
 BEAM_SEPARATION: Final = 1e-6
 """Radians: beams closer than this to the next (no real sensor's) are one direction."""
 
