@@ -29,6 +29,7 @@ from evlog.measurements import Frame, GridGeometry, StaticMap
 from evlog.output.atomic import atomic_output
 from evlog.output.csv_tables import FramesTable, TimelineTable
 from evlog.output.run_writer import RunWriter
+from evlog.output.scene import field_of_view
 from evlog.recording.frames import ReadingStats, frames
 from evlog.recording.reader import Recording, open_recording
 from evlog.recording.roles import assign_roles
@@ -290,6 +291,7 @@ def process_recording(
                     summary.skipped[f"sensor model: {err}"] += 1
                     continue
                 run.step(frame.stamp_ns, perception, conflict, counts)
+                _write_scene(run.writer, frame, config, static_map if run.frames == 1 else None)
                 summary.recording_seconds = (frame.stamp_ns - (first_stamp or 0)) * 1e-9
                 if progress is not None:
                     progress(run.frames, frame.stamp)
@@ -306,6 +308,16 @@ def process_recording(
     summary.seconds = time.perf_counter() - started
     summary.output_bytes = target.stat().st_size
     return summary
+
+
+def _write_scene(
+    writer: RunWriter, frame: Frame, config: Config, static_map: StaticMap | None
+) -> None:
+    """The depth sensor's pose and field of view (and once, the map) for pictures."""
+    if static_map is not None:
+        writer.write_static_map(frame.stamp_ns, static_map)
+    view_range = config.video.max_range or frame.depth.range_max
+    writer.write_scene(frame.stamp_ns, frame.depth.pose, field_of_view(frame.depth, view_range))
 
 
 def _perceive(

@@ -81,6 +81,9 @@ def test_rosbags_anyreader_decodes_every_message(paper_run: Path) -> None:
         "/evlog/occupancy": 26,
         "/evlog/timeline": 26,
         "/evlog/frame_stats": 26,
+        "/evlog/robot": 26,
+        "/evlog/field_of_view": 26,
+        "/evlog/map": 1,
     }
 
 

@@ -2,8 +2,9 @@
 
 The inverse of :mod:`evlog.output.run_writer`, for ``replay``, ``export`` and
 ``check``: frames are streamed in log order with their ``/evlog/grid`` estimate,
-``/evlog/perception`` grid and ``/evlog/timeline`` when present, decoded by rosbags
-from the file's own schemas.
+``/evlog/perception`` grid and ``/evlog/timeline`` when present, and the scene
+(:mod:`evlog.output.scene`: the depth sensor's pose and field of view, the static
+map) when the run has it, decoded by rosbags from the file's own schemas.
 """
 
 from __future__ import annotations
@@ -22,12 +23,13 @@ from numpy.typing import NDArray
 
 from evlog.errors import RecordingError
 from evlog.evidence import FILTER_SETS, PERCEPTION_SETS, PerceptionGrid
-from evlog.measurements import GridGeometry
+from evlog.measurements import GridGeometry, Pose2D, StaticMap
 from evlog.output.messages import GRID_CELL, PERCEPTION_CELL
 from evlog.output.run_writer import METADATA_NAME, TOPICS
+from evlog.output.scene import polygon_points, sensor_pose, static_map_of
 from evlog.recording.typestore import ros2_typestore
 
-__all__ = ["RunFrame", "RunInfo", "read_run_info", "run_frames"]
+__all__ = ["RunFrame", "RunInfo", "read_run_info", "run_frames", "run_static_map"]
 
 _LAYERS: Final = {topic: layer for layer, topic in TOPICS.items()}
 
@@ -65,6 +67,10 @@ class RunFrame:
     """The decoded ``evlog_msgs/msg/Timeline`` of the frame, if any."""
     stats: Any | None
     """The decoded ``evlog_msgs/msg/FrameStats`` of the frame, if any."""
+    sensor: Pose2D | None = None
+    """The depth sensor's pose in the grid's frame (``/evlog/robot``), if written."""
+    field_of_view: NDArray[np.float64] | None = None
+    """``(k, 2)`` corners of the depth sensor's field of view in metres, if written."""
 
 
 def _open(path: Path) -> Any:
@@ -168,9 +174,14 @@ def run_frames(info: RunInfo) -> Iterator[RunFrame]:
             occupancy=None if grid is None else grid["occupancy"].reshape(shape),
             timeline=pending.get("timeline"),
             stats=pending.get("frame_stats"),
+            sensor=sensor_pose(pending["robot"]) if "robot" in pending else None,
+            field_of_view=polygon_points(pending["field_of_view"])
+            if "field_of_view" in pending
+            else None,
         )
 
-    topics = [TOPICS[layer] for layer in ("perception", "grid", "timeline", "frame_stats")]
+    layers = ("perception", "grid", "timeline", "frame_stats", "robot", "field_of_view")
+    topics = [TOPICS[layer] for layer in layers]
     for topic, stamp, message in _decoded(info.path, topics):
         layer = _LAYERS[topic]
         # a new stamp, or a layer seen twice at one stamp (duplicated frames), opens a frame
@@ -181,3 +192,10 @@ def run_frames(info: RunInfo) -> Iterator[RunFrame]:
         pending[layer] = message
     if pending:
         yield frame()
+
+
+def run_static_map(info: RunInfo) -> StaticMap | None:
+    """The static map the run stored (``/evlog/map``), or None when it has none."""
+    for _, _, message in _decoded(info.path, [TOPICS["map"]]):
+        return static_map_of(message, f"{info.path}: {TOPICS['map']}")
+    return None

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from evlog import __version__
 from evlog.errors import OutputError
 from evlog.evidence import CellReadings, PerceptionGrid
-from evlog.measurements import GridGeometry
+from evlog.measurements import GridGeometry, Pose2D, StaticMap
 from evlog.output.messages import (
     FRAME_STATS_TYPE,
     GRID_CELL,
@@ -38,6 +38,13 @@ from evlog.output.messages import (
     timeline_message,
 )
 from evlog.output.params import OutputParams
+from evlog.output.scene import (
+    POLYGON_TYPE,
+    POSE_TYPE,
+    field_of_view_message,
+    map_message,
+    pose_message,
+)
 from evlog.recording.typestore import ros2_msgdef, ros2_typestore
 
 __all__ = ["METADATA_NAME", "TOPICS", "RunWriter"]
@@ -49,6 +56,9 @@ TOPICS: Final = {
     "occupancy": "/evlog/occupancy",
     "timeline": "/evlog/timeline",
     "frame_stats": "/evlog/frame_stats",
+    "robot": "/evlog/robot",
+    "field_of_view": "/evlog/field_of_view",
+    "map": "/evlog/map",
 }
 _COMPRESSION: Final = {
     "zstd": CompressionType.ZSTD,
@@ -84,6 +94,8 @@ class RunWriter:
         self._writer.start(profile="ros2", library=f"evlog {__version__}")
         self._channels: dict[str, tuple[int, str]] = {}
         layers = {"grid": GRID_TYPE, "timeline": TIMELINE_TYPE, "frame_stats": FRAME_STATS_TYPE}
+        # the scene (evlog.output.scene): what pictures of the run draw over the grid
+        layers |= {"robot": POSE_TYPE, "field_of_view": POLYGON_TYPE, "map": OCCUPANCY_TYPE}
         if params.perception:
             layers["perception"] = GRID_TYPE
         if params.occupancy:
@@ -180,6 +192,20 @@ class RunWriter:
             frame, stamp_ns, self.frame_id, conflicts, mean_ignorance, counts
         )
         self._write("frame_stats", message, stamp_ns)
+
+    def write_scene(self, stamp_ns: int, sensor: Pose2D, corners: NDArray[np.float64]) -> None:
+        """Write the depth sensor's pose and field of view for a frame.
+
+        ``/evlog/robot`` gets ``sensor``, ``/evlog/field_of_view`` the ``(k, 2)``
+        ``corners`` in metres.
+        """
+        self._write("robot", pose_message(sensor, self.frame_id, stamp_ns), stamp_ns)
+        message = field_of_view_message(corners, self.frame_id, stamp_ns)
+        self._write("field_of_view", message, stamp_ns)
+
+    def write_static_map(self, stamp_ns: int, static_map: StaticMap) -> None:
+        """Write ``/evlog/map`` once: the static map's walls on the grid."""
+        self._write("map", map_message(static_map, self.frame_id, stamp_ns), stamp_ns)
 
     def finish(self) -> None:
         """Write the summary section and the footer."""
