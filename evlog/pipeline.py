@@ -50,6 +50,22 @@ __all__ = [
 Progress = Callable[[int, float], None]
 """Called after each frame with the frames done and the frame's stamp in seconds."""
 
+STAGES = ("read", "sensor grids", "fusion", "filter", "write")
+
+
+class Stopwatch:
+    """Wall time per pipeline stage, summed over frames."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = dict.fromkeys(STAGES, 0.0)
+        self._last = time.perf_counter()
+
+    def lap(self, stage: str) -> None:
+        """Charge the time since the previous lap to ``stage``."""
+        now = time.perf_counter()
+        self.seconds[stage] += now - self._last
+        self._last = now
+
 
 @dataclass(slots=True)
 class RunSummary:
@@ -68,6 +84,9 @@ class RunSummary:
     recording_seconds: float = 0.0
     """Span of the frames' stamps."""
     output_bytes: int = 0
+    stages: dict[str, float] = field(default_factory=dict)
+    """Stage -> wall seconds in the main thread (``write``: handing over to the
+    writer thread, and waiting for it when it lags)."""
     notes: list[str] = field(default_factory=list)
     """What evlog chose on its own (roles, grid source), for the log."""
 
@@ -147,6 +166,7 @@ class FilterRun:
         self.centres = [geometry.centre_of(r, c) for r, c in self.cells]
         self.frames = 0
         self.written = 0
+        self.watch = Stopwatch()
 
     def step(
         self,
@@ -158,9 +178,10 @@ class FilterRun:
         """Run one frame through the filter and write what this frame gets written."""
         index = self.frames
         report = self.filter.step(perception, stamp=stamp_ns * 1e-9)
-        self.writer.write_perception(stamp_ns, perception)
         readings = self.filter.readings()
         planes = self.filter.planes()
+        self.watch.lap("filter")
+        self.writer.write_perception(stamp_ns, perception)
         if index % self.config.output.every == 0:
             self.writer.write_estimate(stamp_ns, planes, readings)
             self.written += 1
@@ -184,6 +205,7 @@ class FilterRun:
         if self.frames_table is not None:
             self.frames_table.write(index, stamp_ns, readings.label, ignorance, conflicts, counts)
         self.frames += 1
+        self.watch.lap("write")
 
 
 def _filter_kwargs(config: Config) -> dict[str, Any]:
@@ -285,8 +307,11 @@ def process_recording(
                     )
                     run = FilterRun(geometry, config, writer, frames_table, timeline_table)
                     first_stamp = frame.stamp_ns
+                run.watch.lap("read")
                 try:
-                    perception, conflict, counts = _perceive(frame, video_model, audio_model)
+                    perception, conflict, counts = _perceive(
+                        frame, video_model, audio_model, run.watch
+                    )
                 except SensorError as err:
                     summary.skipped[f"sensor model: {err}"] += 1
                     continue
@@ -299,7 +324,9 @@ def process_recording(
                 reasons = "; ".join(stats.lines()[1:]) or "no depth message"
                 raise RecordingError(f"{source}: no frame could be made ({reasons})")
             writer.finish()
+            run.watch.lap("write")
         summary.frames = run.frames
+        summary.stages = run.watch.seconds
         summary.written = run.written
     summary.skipped.update(stats.skipped)
     summary.invalid.update(stats.invalid)
@@ -321,9 +348,11 @@ def _write_scene(
 
 
 def _perceive(
-    frame: Frame, video_model: VideoDepthModel, audio_model: AudioModel
+    frame: Frame, video_model: VideoDepthModel, audio_model: AudioModel, watch: Stopwatch
 ) -> tuple[PerceptionGrid, float, dict[str, int]]:
     video = video_model.grid(frame.depth, frame.humans)
     audio = audio_model.grid(frame.sound)
+    watch.lap("sensor grids")
     perception, conflict = fuse_sensor_grids(audio.grid, video.grid)
+    watch.lap("fusion")
     return perception, conflict, _sensor_counts(video, audio)

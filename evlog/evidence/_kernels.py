@@ -18,7 +18,14 @@ from numpy.typing import NDArray
 
 from evlog.evidence.frames import HM, HS, OM, OS, THETA, THETA_F, THETA_OCCUPIED
 
-__all__ = ["FILTER_SETS", "TINY_MASS", "filter_step", "fuse_simple", "read_cells"]
+__all__ = [
+    "FILTER_SETS",
+    "TINY_MASS",
+    "filter_step",
+    "fuse_sensor_sets",
+    "fuse_simple",
+    "read_cells",
+]
 
 FILTER_SETS: Final = (HS, HM, HS | HM, HS | OS, HM | OM, THETA_OCCUPIED, THETA_F, THETA)
 """The Theta focal sets the filter can reach, in the order of the state's last axis.
@@ -45,6 +52,43 @@ def _compiled(function: _F) -> _F:
 _ZERO: Final = np.float32(0.0)
 _ONE: Final = np.float32(1.0)
 _TINY: Final = np.float32(TINY_MASS)
+
+
+@_compiled
+def fuse_sensor_sets(
+    audio_focal: NDArray[np.uint8],
+    audio_mass: NDArray[np.float32],
+    video_focal: NDArray[np.uint8],
+    video_mass: NDArray[np.float32],
+    out: NDArray[np.float32],
+    conflict: NDArray[np.float32],
+) -> bool:
+    """Eqs (1)-(2) in closed form for the focal sets evlog's sensor models give.
+
+    Audio H (mass ``a``) or Omega; video H, {H,O}, F (mass ``b``) or Omega. Then
+    ``m(H) = a (1 - b_F) + (1 - a) b_H``, ``m(H,O) = (1 - a) b_HO``, ``m(F) = b_F``
+    (the conflict ``a b_F`` included, eq 2) and ``m(Omega) = (1 - a)(1 - b)``.
+    Same layout as :func:`fuse_simple`. Returns False, having filled ``out`` with
+    garbage, when a cell holds another focal set: then use :func:`fuse_simple`.
+    """
+    other = np.uint8(0)
+    for i in range(audio_focal.shape[0]):
+        fa = audio_focal[i]
+        fv = video_focal[i]
+        other |= np.uint8((fa != 1) & (fa != 7)) | np.uint8(
+            (fv != 1) & (fv != 3) & (fv != 4) & (fv != 7)
+        )
+        a = audio_mass[i] if fa == 1 else _ZERO
+        b = video_mass[i]
+        b_h = b if fv == 1 else _ZERO
+        b_ho = b if fv == 3 else _ZERO
+        b_f = b if fv == 4 else _ZERO
+        out[0, i] = a * (_ONE - b_f) + (_ONE - a) * b_h
+        out[1, i] = (_ONE - a) * b_ho
+        out[2, i] = b_f
+        out[3, i] = (_ONE - a) * (_ONE - b_h - b_ho - b_f)
+        conflict[i] = a * b_f
+    return bool(other == 0)
 
 
 @_compiled

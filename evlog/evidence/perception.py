@@ -137,15 +137,16 @@ def fuse_sensor_grids(
         )
     planes = np.empty((len(PERCEPTION_SETS), *audio.shape), np.float32)
     conflict = np.empty(audio.shape, np.float32)
-    bad = _kernels.fuse_simple(
+    grids = (
         np.ascontiguousarray(audio.focal).ravel(),
         np.ascontiguousarray(audio.mass, dtype=np.float32).ravel(),
         np.ascontiguousarray(video.focal).ravel(),
         np.ascontiguousarray(video.mass, dtype=np.float32).ravel(),
-        _SLOT,
-        planes.reshape(len(PERCEPTION_SETS), -1),
-        conflict.reshape(-1),
     )
+    flat_planes = planes.reshape(len(PERCEPTION_SETS), -1)
+    bad = -1
+    if not _kernels.fuse_sensor_sets(*grids, flat_planes, conflict.reshape(-1)):
+        bad = _kernels.fuse_simple(*grids, _SLOT, flat_planes, conflict.reshape(-1))
     if bad >= 0:
         cell = tuple(int(i) for i in np.unravel_index(bad, audio.shape))
         sets = (omega_name(int(audio.focal[cell])), omega_name(int(video.focal[cell])))

@@ -10,6 +10,8 @@ when complete (:func:`~evlog.output.atomic.atomic_output`).
 
 from __future__ import annotations
 
+import queue
+import threading
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -23,6 +25,7 @@ from evlog import __version__
 from evlog.errors import OutputError
 from evlog.evidence import CellReadings, PerceptionGrid
 from evlog.measurements import GridGeometry, Pose2D, StaticMap
+from evlog.output._pack import pack_grid, pack_planes
 from evlog.output.messages import (
     FRAME_STATS_TYPE,
     GRID_CELL,
@@ -60,6 +63,8 @@ TOPICS: Final = {
     "field_of_view": "/evlog/field_of_view",
     "map": "/evlog/map",
 }
+_QUEUE_FRAMES: Final = 8
+"""Messages the writer thread may lag behind: a few frames' worth, bounded memory."""
 _COMPRESSION: Final = {
     "zstd": CompressionType.ZSTD,
     "lz4": CompressionType.LZ4,
@@ -68,7 +73,13 @@ _COMPRESSION: Final = {
 
 
 class RunWriter:
-    """Writes one run's MCAP to an open binary stream (use with ``atomic_output``)."""
+    """Writes one run's MCAP to an open binary stream (use with ``atomic_output``).
+
+    Serialization, compression and writing happen on a writer thread fed through a
+    bounded queue, so that they overlap the next frame's computation; messages are
+    written in the order they are given, so the bytes do not depend on timing.
+    Call :meth:`finish` (or use the writer as a context manager) to complete the file.
+    """
 
     def __init__(
         self,
@@ -112,26 +123,49 @@ class RunWriter:
             channel = self._writer.register_channel(TOPICS[layer], "cdr", schemas[typename])
             self._channels[layer] = (channel, typename)
         self._writer.add_metadata(METADATA_NAME, dict(metadata))
-        self._cells = np.empty(geometry.rows * geometry.cols, GRID_CELL)
-        self._cells["pad"] = 0
-        self._perception = np.empty(geometry.rows * geometry.cols, PERCEPTION_CELL)
+        self._cells = geometry.rows * geometry.cols
         self.messages = 0
+        self._queue: queue.Queue[tuple[int, str, Any, int] | None] = queue.Queue(_QUEUE_FRAMES)
+        self._failure: BaseException | None = None
+        self._thread = threading.Thread(target=self._drain, name="evlog-writer", daemon=True)
+        self._thread.start()
+
+    def _drain(self) -> None:
+        """The writer thread: serialize and add messages in the order they came."""
+        typestore = ros2_typestore()
+        while (item := self._queue.get()) is not None:
+            if self._failure is not None:
+                continue  # keep draining so that the producer never blocks
+            channel, typename, message, stamp_ns = item
+            try:
+                # a memoryview: mcap's writer takes any buffer, and a copy costs time
+                data = cast(bytes, typestore.serialize_cdr(message, typename))
+                self._writer.add_message(
+                    channel, log_time=stamp_ns, data=data, publish_time=stamp_ns
+                )
+            except BaseException as err:
+                self._failure = err
+
+    def _check(self) -> None:
+        if self._failure is not None:
+            raise OutputError(f"writing the run failed: {self._failure}") from self._failure
 
     def _write(self, layer: str, message: Any, stamp_ns: int) -> None:
+        self._check()
         channel, typename = self._channels[layer]
-        # a memoryview: mcap's writer takes any buffer, and a copy of a grid costs time
-        data = cast(bytes, ros2_typestore().serialize_cdr(message, typename))
-        self._writer.add_message(channel, log_time=stamp_ns, data=data, publish_time=stamp_ns)
+        self._queue.put((channel, typename, message, stamp_ns))
         self.messages += 1
 
     def write_perception(self, stamp_ns: int, perception: PerceptionGrid) -> None:
         """Write ``/evlog/perception`` for a frame (every frame: replay needs them all)."""
         if "perception" not in self._channels:
             return
-        self._perception["masses"] = perception.planes.reshape(len(PERCEPTION_FIELDS), -1).T
-        message = grid_message(
-            self._perception, PERCEPTION_FIELDS, self.geometry, self.frame_id, stamp_ns
+        cells = np.empty(self._cells, PERCEPTION_CELL)
+        pack_planes(
+            perception.planes.reshape(len(PERCEPTION_FIELDS), -1),
+            cells.view(np.float32).reshape(self._cells, -1),
         )
+        message = grid_message(cells, PERCEPTION_FIELDS, self.geometry, self.frame_id, stamp_ns)
         self._write("perception", message, stamp_ns)
 
     def write_estimate(
@@ -141,11 +175,15 @@ class RunWriter:
 
         ``planes``: ``(8, rows, cols)`` float32 masses in FILTER_SETS order.
         """
-        cells = self._cells
-        cells["masses"] = planes.reshape(planes.shape[0], -1).T
-        cells["label"] = readings.label.reshape(-1)
-        cells["decision"] = readings.decision.reshape(-1)
-        cells["occupancy"] = readings.occupancy.reshape(-1)
+        cells = np.empty(self._cells, GRID_CELL)
+        pack_grid(
+            planes.reshape(planes.shape[0], -1),
+            readings.label.reshape(-1),
+            readings.decision.reshape(-1),
+            readings.occupancy.reshape(-1),
+            cells.view(np.float32).reshape(self._cells, -1),
+            cells.view(np.uint8).reshape(self._cells, -1),
+        )
         message = grid_message(cells, GRID_FIELDS, self.geometry, self.frame_id, stamp_ns)
         self._write("grid", message, stamp_ns)
         if "occupancy" in self._channels:
@@ -208,8 +246,15 @@ class RunWriter:
         self._write("map", map_message(static_map, self.frame_id, stamp_ns), stamp_ns)
 
     def finish(self) -> None:
-        """Write the summary section and the footer."""
+        """Wait for the writer thread, then write the summary section and the footer."""
+        self._stop()
+        self._check()
         self._writer.finish()  # type: ignore[no-untyped-call]
+
+    def _stop(self) -> None:
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
 
     def __enter__(self) -> RunWriter:
         return self
@@ -222,6 +267,8 @@ class RunWriter:
     ) -> None:
         if kind is None:
             self.finish()
+        else:
+            self._stop()
 
 
 def open_run_file(path: Path) -> IO[bytes]:

@@ -68,16 +68,18 @@ def test_state_never_leaves_the_filter_sets() -> None:
         assert np.abs(reference.m[..., outside]).max() == 0.0
 
 
-def test_sensor_grid_fusion_matches_the_general_rule() -> None:
+@pytest.mark.parametrize("audio_sets", [(1, 7), (1, 3, 7)])  # closed form, general kernel
+def test_sensor_grid_fusion_matches_the_general_rule(audio_sets: tuple[int, ...]) -> None:
     rng = np.random.default_rng(5)
-    audio = random_sensor_grid(rng, (20, 30), (1, 7))
+    audio = random_sensor_grid(rng, (20, 30), audio_sets)
     video = random_sensor_grid(rng, (20, 30), (1, 3, 4, 7))
     grid, conflict = fuse_sensor_grids(audio, video)
     expected = fuse_perception(audio.to_masses(), video.to_masses())
     np.testing.assert_allclose(grid.to_masses(), expected, atol=1e-6)
-    # the conflict of eq (2) is audio H against video F
+    # the conflict of eq (2) is audio H or {H,O} against video F
     a, v = audio.to_masses(), video.to_masses()
-    assert conflict == pytest.approx(float((a[..., 1] * v[..., 4]).sum()), rel=1e-5)
+    expected_conflict = ((a[..., 1] + a[..., 3]) * v[..., 4]).sum()
+    assert conflict == pytest.approx(float(expected_conflict), rel=1e-5)
 
 
 def test_fast_readings_match_the_definitions() -> None:
