@@ -1,0 +1,122 @@
+"""``evlog export``: a run's timelines, grids or pictures, for plotting."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import click
+
+from evlog.export import ExportFormat, ExportRequest, chosen_fields, export_run, parse_frames
+
+__all__ = ["export"]
+
+
+def _pairs(values: tuple[str, ...], option: str, kind: type[int] | type[float]) -> list[Any]:
+    """``('36,28', ...)`` -> ``[(36, 28), ...]``; a usage error names the bad value."""
+    pairs = []
+    for value in values:
+        parts = value.split(",")
+        try:
+            if len(parts) != 2:
+                raise ValueError(value)
+            pairs.append((kind(parts[0]), kind(parts[1])))
+        except ValueError:
+            name = "ROW,COL" if kind is int else "X,Y"
+            raise click.BadParameter(f"{value!r} is not {name}", param_hint=option) from None
+    return pairs
+
+
+@click.command("export")
+@click.argument("run", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option(
+    "-o",
+    "--output",
+    "out_dir",
+    required=True,
+    type=click.Path(file_okay=False, path_type=Path),
+    help="The folder to write into (made if missing).",
+)
+@click.option(
+    "--format",
+    "fmt",
+    required=True,
+    type=click.Choice([f.value for f in ExportFormat]),
+    help="csv: timeline.csv of the cells; npz: grids.npz; png: label maps and cell "
+    "plots; gif: label_map.gif.",
+)
+@click.option(
+    "--cell",
+    "cells",
+    multiple=True,
+    metavar="ROW,COL",
+    help="A cell to export (repeatable); none: the cells the run tracked.",
+)
+@click.option(
+    "--point",
+    "points",
+    multiple=True,
+    metavar="X,Y",
+    help="The cell holding a world point, in metres (repeatable).",
+)
+@click.option(
+    "--frames",
+    "frames",
+    metavar="A:B",
+    help="Frames A <= frame < B (A:, :B, or one frame N); default: all.",
+)
+@click.option(
+    "--field",
+    "fields",
+    multiple=True,
+    metavar="NAME",
+    help="npz: a field to store, e.g. m:Hs, bel:Hs+Hm, pl:F, label (repeatable); "
+    "default: every m:<set>, label, decision, occupancy.",
+)
+@click.option("--fps", type=click.IntRange(1, 50), default=4, show_default=True,
+              help="gif: frames per second.")  # fmt: skip
+@click.option("--force", is_flag=True, help="Replace existing files.")
+def export(
+    run: Path,
+    out_dir: Path,
+    fmt: str,
+    cells: tuple[str, ...],
+    points: tuple[str, ...],
+    frames: str | None,
+    fields: tuple[str, ...],
+    fps: int,
+    force: bool,
+) -> None:
+    """Export a run for plotting: CSV timelines, npz arrays, PNG or GIF pictures.
+
+    RUN is a run MCAP written by evlog process (or replay). The label maps show each
+    cell's max-mass focal set, as the paper's figures 4 and 5 do, with the static
+    map's walls, the depth sensor and its field of view; the cell plots show a
+    cell's masses over time. Frames are the run's frame indices, from 0.
+
+    \b
+    Examples:
+      evlog export out/paper.run.mcap -o out/paper --format png --frames 9 --cell 36,28
+      evlog export out/paper.run.mcap -o out/paper --format gif
+      evlog export out/paper.run.mcap -o out/paper --format csv --point 0.6,2.2
+      evlog export out/paper.run.mcap -o out/paper --format npz --field m:Hs --field label
+    """
+    if fields and fmt != ExportFormat.NPZ.value:
+        raise click.UsageError("--field applies to --format npz only")
+    request = ExportRequest(
+        run=run,
+        out_dir=out_dir,
+        fmt=ExportFormat(fmt),
+        cells=_pairs(cells, "--cell", int),
+        points=_pairs(points, "--point", float),
+        frames=parse_frames(frames),
+        fields=chosen_fields(fields),
+        force=force,
+        fps=fps,
+    )
+    result = export_run(request)
+    for note in result.notes:
+        click.echo(f"  {note}", err=True)
+    for path in result.files:
+        click.echo(str(path))
+    click.echo(f"{run}: {result.frames} frame(s) exported as {fmt}", err=True)

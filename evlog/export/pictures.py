@@ -1,0 +1,112 @@
+"""``--format png`` and ``gif``: label maps, cell plots and the animation, on disk.
+
+Pictures are drawn by matplotlib's Agg renderer at a fixed size and dpi, with no
+software tag or date in their metadata, so the same run gives the same bytes.
+``png`` writes ``label_map_NNNN.png`` for each chosen frame (``NNNN`` its index in
+the run) and ``cell_rROW_cCOL.png`` for each chosen cell; ``gif`` writes
+``label_map.gif``, the chosen frames' label maps as an animation (Pillow, through
+matplotlib's PillowWriter: it keeps every frame in memory until the end).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Final
+
+import numpy as np
+from matplotlib.animation import PillowWriter
+from matplotlib.figure import Figure
+from numpy.typing import NDArray
+
+from evlog.export.cell_plot import cell_plot
+from evlog.export.label_map import DPI, LabelMapFigure
+from evlog.export.request import GridFrame
+from evlog.measurements import GridGeometry, StaticMap
+from evlog.output.atomic import atomic_output
+
+__all__ = ["write_animation", "write_pictures"]
+
+_METADATA: Final = {"Software": None}
+
+
+def _save(figure: Figure, target: Path, *, force: bool) -> None:
+    with atomic_output(target, force=force) as scratch:
+        figure.savefig(scratch, format="png", dpi=DPI, metadata=_METADATA)
+
+
+def _walls(static_map: StaticMap | None, geometry: GridGeometry) -> NDArray[np.bool_] | None:
+    if static_map is None or static_map.geometry.shape != geometry.shape:
+        return None
+    return static_map.occupied
+
+
+def _show(figure: LabelMapFigure, frame: GridFrame) -> None:
+    source = frame.source
+    figure.show(
+        frame.index, frame.time_s, frame.stamp_ns, frame.label, source.sensor, source.field_of_view
+    )
+
+
+def write_pictures(
+    out_dir: Path,
+    frames: Iterable[GridFrame],
+    geometry: GridGeometry,
+    name: str,
+    static_map: StaticMap | None,
+    cells: Sequence[tuple[int, int]],
+    *,
+    force: bool,
+) -> list[Path]:
+    """A label map per frame of ``frames`` and a plot per cell of ``cells``."""
+    written: list[Path] = []
+    figure = LabelMapFigure(geometry, name, _walls(static_map, geometry), cells)
+    rows = np.array([r for r, _ in cells], np.intp)
+    cols = np.array([c for _, c in cells], np.intp)
+    times: list[float] = []
+    masses: list[NDArray[np.float32]] = []
+    labels: list[NDArray[np.uint8]] = []
+    for frame in frames:
+        _show(figure, frame)
+        target = out_dir / f"label_map_{frame.index:04d}.png"
+        _save(figure.figure, target, force=force)
+        written.append(target)
+        times.append(frame.time_s)
+        masses.append(frame.masses[:, rows, cols].T)
+        labels.append(frame.label[rows, cols])
+    t = np.array(times, np.float64)
+    for i, (row, col) in enumerate(cells):
+        x, y = geometry.centre_of(row, col)
+        title = f"{name}: cell (row {row}, col {col}), centre x = {x:.2f} m, y = {y:.2f} m"
+        plot = cell_plot(
+            title, t, np.array([m[i] for m in masses]), np.array([lb[i] for lb in labels])
+        )
+        target = out_dir / f"cell_r{row}_c{col}.png"
+        _save(plot, target, force=force)
+        written.append(target)
+    return written
+
+
+def write_animation(
+    target: Path,
+    frames: Iterable[GridFrame],
+    geometry: GridGeometry,
+    name: str,
+    static_map: StaticMap | None,
+    cells: Sequence[tuple[int, int]],
+    *,
+    fps: int,
+    force: bool,
+) -> int:
+    """``target``: the label maps of ``frames`` at ``fps``; the number of frames."""
+    figure = LabelMapFigure(geometry, name, _walls(static_map, geometry), cells)
+    count = 0
+    with atomic_output(target, force=force) as scratch:
+        writer = PillowWriter(fps=fps)
+        writer.setup(figure.figure, str(scratch), dpi=DPI)
+        for frame in frames:
+            _show(figure, frame)
+            writer.grab_frame()
+            count += 1
+        writer.finish()
+    return count

@@ -1,0 +1,133 @@
+"""What ``evlog export`` is asked for, and the frames of the run it covers."""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from evlog.errors import ConfigError
+from evlog.export.selection import DEFAULT_FIELDS, FrameRange
+from evlog.output.run_reader import RunFrame, RunInfo, run_frames
+
+__all__ = [
+    "ExportFormat",
+    "ExportRequest",
+    "ExportResult",
+    "GridFrame",
+    "chosen_frames",
+    "run_name",
+    "tracked_cells",
+]
+
+
+class ExportFormat(enum.Enum):
+    """What ``--format`` writes into the output folder."""
+
+    CSV = "csv"
+    """``timeline.csv``: the chosen cells' masses, bel and pl, label, every frame."""
+    NPZ = "npz"
+    """``grids.npz``: the chosen fields of the chosen frames as arrays."""
+    PNG = "png"
+    """``label_map_NNNN.png`` per frame and ``cell_rR_cC.png`` per chosen cell."""
+    GIF = "gif"
+    """``label_map.gif``: the label maps of the chosen frames as an animation."""
+
+
+@dataclass(frozen=True, slots=True)
+class ExportRequest:
+    """One export: a run, a folder, a format and what to take from the run."""
+
+    run: Path
+    out_dir: Path
+    fmt: ExportFormat
+    cells: list[tuple[int, int]] = field(default_factory=list)
+    """``--cell`` values; with ``points`` empty too, the cells the run tracked."""
+    points: list[tuple[float, float]] = field(default_factory=list)
+    frames: FrameRange = field(default_factory=FrameRange)
+    fields: tuple[str, ...] = DEFAULT_FIELDS
+    """npz only: the grid fields to store (:mod:`evlog.output.grid_fields`)."""
+    force: bool = False
+    fps: int = 4
+    """gif only: frames per second of the animation."""
+
+
+@dataclass(slots=True)
+class ExportResult:
+    """What an export wrote."""
+
+    files: list[Path] = field(default_factory=list)
+    frames: int = 0
+    """Frames of the run exported."""
+    notes: list[str] = field(default_factory=list)
+    """What the export could not do, or chose on its own."""
+
+
+@dataclass(frozen=True, slots=True)
+class GridFrame:
+    """A run frame that has a grid: its index, its time since the run's first frame."""
+
+    index: int
+    time_s: float
+    stamp_ns: int
+    masses: NDArray[np.float32]
+    """``(8, rows, cols)`` planes in FILTER_SETS order."""
+    label: NDArray[np.uint8]
+    """``(rows, cols)`` bitmasks of the max-mass sets."""
+    decision: NDArray[np.uint8]
+    occupancy: NDArray[np.int8]
+    source: RunFrame
+    """Everything else the run holds at this frame (timeline, scene, stats)."""
+
+    def layers(self) -> tuple[NDArray[np.uint8], NDArray[np.uint8], NDArray[np.int8]]:
+        """``label``, ``decision``, ``occupancy``, in :mod:`~evlog.output.grid_fields` order."""
+        return self.label, self.decision, self.occupancy
+
+
+def run_name(info: RunInfo) -> str:
+    """``out/paper.run.mcap`` -> ``'paper'``: the name pictures are titled with."""
+    return info.path.name.removesuffix(".mcap").removesuffix(".run")
+
+
+def chosen_frames(info: RunInfo, frames: FrameRange) -> Iterator[GridFrame]:
+    """The run's frames in ``frames`` that have a grid, streamed in order.
+
+    Raises :class:`~evlog.errors.ConfigError` at the end when none did.
+    """
+    first: int | None = None
+    seen = given = 0
+    for index, frame in enumerate(run_frames(info)):
+        first = frame.stamp_ns if first is None else first
+        seen += 1
+        if index not in frames or frame.masses is None:
+            continue
+        assert frame.label is not None
+        assert frame.decision is not None
+        assert frame.occupancy is not None
+        given += 1
+        time_s = (frame.stamp_ns - first) * 1e-9
+        yield GridFrame(
+            index, time_s, frame.stamp_ns, frame.masses, frame.label, frame.decision,
+            frame.occupancy, frame,
+        )  # fmt: skip
+    if not given:
+        every = info.config.get("output", {}).get("every", 1)
+        raise ConfigError(
+            f"--frames {frames} selects no frame with a grid: {info.path} has frames "
+            f"0..{seen - 1}, with grids written every {every} frame(s)"
+        )
+
+
+def tracked_cells(info: RunInfo) -> list[tuple[int, int]]:
+    """The cells the run tracked in its timeline (``timeline.cells`` and ``.points``)."""
+    timeline = info.config.get("timeline", {})
+    cells = [(int(r), int(c)) for r, c in timeline.get("cells", [])]
+    for x, y in timeline.get("points", []):
+        cell = info.geometry.cell_of(float(x), float(y))
+        if cell is not None:
+            cells.append(cell)
+    return list(dict.fromkeys(cells))

@@ -1,0 +1,63 @@
+"""``--format csv``: ``timeline.csv`` of the chosen cells, from the run's grids.
+
+The same table as ``evlog process --csv`` writes (:class:`~evlog.output.csv_tables.
+TimelineTable`: frame, stamp, row, col, x, y, every ``m:<set>``, ``bel:``/``pl:`` of
+the main sets, label, staticity counter), but for any cells, read from the stored
+grids. The staticity counter is not part of the grid: it comes from the run's
+``/evlog/timeline`` for cells the run tracked, and is ``nan`` for the others.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from evlog.export.request import GridFrame
+from evlog.measurements import GridGeometry
+from evlog.output.atomic import atomic_output
+from evlog.output.csv_tables import TimelineTable
+
+__all__ = ["write_timeline_csv"]
+
+
+def _counters(frame: GridFrame, cells: Sequence[tuple[int, int]]) -> np.ndarray:
+    """``(k,)`` float64 staticity counters of ``cells`` from the frame's timeline."""
+    counters = np.full(len(cells), np.nan)
+    timeline = frame.source.timeline
+    if timeline is None:
+        return counters
+    tracked = {(int(c.row), int(c.col)): float(c.staticity_counter) for c in timeline.cells}
+    for i, cell in enumerate(cells):
+        counters[i] = tracked.get(cell, np.nan)
+    return counters
+
+
+def write_timeline_csv(
+    target: Path,
+    frames: Iterable[GridFrame],
+    geometry: GridGeometry,
+    cells: Sequence[tuple[int, int]],
+    *,
+    force: bool,
+) -> int:
+    """Write ``target`` for ``cells`` over ``frames``; the number of frames written."""
+    rows = np.array([r for r, _ in cells], np.intp)
+    cols = np.array([c for _, c in cells], np.intp)
+    centres = [geometry.centre_of(r, c) for r, c in cells]
+    written = 0
+    with atomic_output(target, force=force) as scratch, scratch.open("w", newline="") as stream:
+        table = TimelineTable(stream)
+        for frame in frames:
+            table.write(
+                frame.index,
+                frame.stamp_ns,
+                cells,
+                centres,
+                frame.masses[:, rows, cols].T,
+                frame.label[rows, cols],
+                _counters(frame, cells),
+            )
+            written += 1
+    return written
