@@ -17,8 +17,12 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	@touch $@
 
+# The main job on the bundled sample: the paper's scenario, with the person's cell
+# (row 36, column 28) tracked in the timeline.
 run: $(STAMP)
-	$(BIN)/evlog --help
+	$(BIN)/evlog process sample_data/paper.mcap -o out/paper.run.mcap --csv out/paper \
+		--cell 36,28 --force
+	@echo "results: out/paper.run.mcap (open it in Foxglove), out/paper/frames.csv, out/paper/timeline.csv"
 
 lint: $(STAMP)
 	$(BIN)/ruff check evlog tests bench

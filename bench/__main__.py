@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
-from bench import filter_step
+from bench import filter_step, process, sensors
 
 filter_step.main()
+print()
+sensors.main()
+print()
+process.main()
