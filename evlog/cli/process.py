@@ -53,10 +53,11 @@ def _targets(inputs: tuple[Path, ...], output: Path) -> list[Path]:
         raise ConfigError(
             f"-o {output}: several inputs write one run each into a folder; give a folder"
         )
-    stems = [p.name.removesuffix(".mcap").removesuffix(".bag") for p in inputs]
-    if len(set(stems)) != len(stems):
-        raise ConfigError("several inputs have the same name; their runs would collide")
-    return [output / f"{stem}.run.mcap" for stem in stems]
+    # paper.mcap -> paper.run.mcap, paper.bag -> paper.bag.run.mcap, rec_ros2/ -> rec_ros2.run.mcap
+    names = [p.resolve().name.removesuffix(".mcap") for p in inputs]
+    if len(set(names)) != len(names):
+        raise ConfigError("several inputs have the same file name; their runs would collide")
+    return [output / f"{name}.run.mcap" for name in names]
 
 
 def _report(summary: RunSummary, quiet: bool) -> None:
@@ -156,7 +157,11 @@ def process(
         raise click.UsageError("missing option -o/--output (or use --print-config)")
     targets = _targets(inputs, output)
     for source, target in zip(inputs, targets, strict=True):
-        csv_target = csv_dir if csv_dir is None or len(inputs) == 1 else csv_dir / target.stem
+        csv_target = (
+            csv_dir
+            if csv_dir is None or len(inputs) == 1
+            else csv_dir / target.name.removesuffix(".run.mcap")
+        )
         with FrameProgress(f"{source.name}", enabled=not quiet and sys.stderr.isatty()) as bar:
             summary = process_recording(
                 source, target, config, csv_dir=csv_target, force=force, progress=bar.update

@@ -1,0 +1,96 @@
+"""The process command as users meet it: click's runner and a real subprocess."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+from click.testing import CliRunner
+
+from evlog.cli import cli
+
+
+def invoke(*args: str) -> tuple[int, str, str]:
+    result = CliRunner().invoke(cli, list(args))
+    return result.exit_code, result.stdout, result.stderr
+
+
+def test_help_has_examples() -> None:
+    code, out, _ = invoke("process", "--help")
+    assert code == 0
+    assert "Examples:" in out
+    assert "--set KEY=VALUE" in out
+
+
+def test_python_dash_m_runs_the_same_cli() -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "evlog", "--version"], capture_output=True, text=True, check=True
+    )
+    assert done.stdout.startswith("evlog, version")
+
+
+def test_print_config_is_loadable_yaml(recordings: dict[str, Path]) -> None:
+    code, out, _ = invoke(
+        "process", str(recordings["mcap"]), "--print-config", "--set", "filter.gamma=0.3"
+    )
+    assert code == 0
+    assert yaml.safe_load(out)["filter"]["gamma"] == 0.3
+
+
+def test_one_run_per_input_into_a_folder(recordings: dict[str, Path], tmp_path: Path) -> None:
+    code, out, _ = invoke(
+        "process", str(recordings["mcap"]), str(recordings["ros1"]), "-o", str(tmp_path / "runs"),
+        "--csv", str(tmp_path / "csv"), "-q",
+    )  # fmt: skip
+    assert code == 0, out
+    runs = sorted(p.name for p in (tmp_path / "runs").iterdir())
+    assert runs == ["paper.bag.run.mcap", "paper.run.mcap"]
+    assert out.count("26 frames") == 2
+    assert sorted(p.name for p in (tmp_path / "csv").iterdir()) == ["paper", "paper.bag"]
+
+
+def test_an_existing_output_needs_force(recordings: dict[str, Path], tmp_path: Path) -> None:
+    target = tmp_path / "run.mcap"
+    target.write_bytes(b"precious")
+    code, _, err = invoke("process", str(recordings["mcap"]), "-o", str(target), "-q")
+    assert code == 1
+    assert "exists already (use --force to replace it)" in err
+    assert target.read_bytes() == b"precious"
+    code, _, _ = invoke("process", str(recordings["mcap"]), "-o", str(target), "-q", "--force")
+    assert code == 0
+    assert target.stat().st_size > 1000
+
+
+def test_config_errors_exit_2_without_traceback(
+    recordings: dict[str, Path], tmp_path: Path
+) -> None:
+    code, _, err = invoke(
+        "process", str(recordings["mcap"]), "-o", str(tmp_path / "r.mcap"), "--set", "audio.cone=0"
+    )
+    assert code == 2
+    assert err.strip() == "evlog: error: audio.cone must be in (0, 360] degrees, got 0"
+    code, _, err = invoke(
+        "process", str(recordings["mcap"]), "-o", str(tmp_path / "r.mcap"), "--cell", "3"
+    )
+    assert code == 2
+    assert "'3' is not ROW,COL" in err
+
+
+def test_ctrl_c_leaves_nothing_and_says_so(tmp_path: Path) -> None:
+    corridor = Path(__file__).resolve().parents[2] / "sample_data" / "corridor.mcap"
+    target = tmp_path / "run.mcap"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "evlog", "process", str(corridor), "-o", str(target)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ},
+    )  # fmt: skip
+    time.sleep(2.0)
+    child.send_signal(signal.SIGINT)
+    _, err = child.communicate(timeout=60)
+    assert child.returncode != 0
+    assert "interrupted: no output written" in err
+    assert list(tmp_path.iterdir()) == []
