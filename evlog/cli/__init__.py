@@ -12,6 +12,7 @@ from typing import Any
 import click
 
 from evlog import __version__
+from evlog.cli.check import check
 from evlog.cli.export import export
 from evlog.cli.info import info
 from evlog.cli.process import process
@@ -54,7 +55,14 @@ def cli() -> None:
 
 
 # Each command is a module of its own; add new ones here, in the order of --help.
-_COMMANDS: list[click.Command] = [process, replay_command, export, info, simulate_command]
+_COMMANDS: list[click.Command] = [
+    process,
+    replay_command,
+    export,
+    check,
+    info,
+    simulate_command,
+]
 for _command in _COMMANDS:
     cli.add_command(_command)
 
