@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 		{ echo "evlog needs Python >= 3.11 (PYTHON=$(PYTHON) is older)"; exit 1; }
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,dask]'
 	@touch $@
 
 # The main job on the bundled sample: the paper's scenario, with the person's cell

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from evlog.batch import Job, JobResult, run_jobs
 from evlog.cli._progress import FrameProgress, human_bytes
 from evlog.config import Config, load_config, to_yaml
 from evlog.errors import ConfigError
@@ -123,6 +124,12 @@ def _report(summary: RunSummary, quiet: bool) -> None:
 @click.option("--print-config", is_flag=True, help="Print the effective config as YAML and exit.")
 @click.option("--force", is_flag=True, help="Replace existing outputs.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar, only the closing line.")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Process the inputs in this many processes.")  # fmt: skip
+@click.option("--dask", "dask_address", metavar="ADDRESS",
+              help="Send one task per input to this Dask scheduler (evlog[dask]).")  # fmt: skip
+@click.option("--dask-timeout", type=click.FloatRange(min=0.1), default=10.0, show_default=True,
+              metavar="SECONDS", help="How long to try reaching the Dask scheduler.")  # fmt: skip
 def process(
     inputs: tuple[Path, ...],
     output: Path | None,
@@ -134,6 +141,9 @@ def process(
     print_config: bool,
     force: bool,
     quiet: bool,
+    jobs: int,
+    dask_address: str | None,
+    dask_timeout: float,
 ) -> None:
     """Process recordings into evidential grids: MCAP, plus CSV summaries.
 
@@ -147,6 +157,8 @@ def process(
       evlog process sample_data/paper.mcap -o out/paper.run.mcap
       evlog process rec.mcap -o run.mcap --set filter.gamma=0.2 --csv out/ --cell 25,30
       evlog process a.mcap b.bag -o runs/
+      evlog process logs/*.mcap -o runs/ --jobs 2
+      evlog process logs/*.mcap -o /shared/runs/ --dask tcp://scheduler:8786
       evlog process rec.mcap --print-config > evlog.yaml
     """
     config = _config(config_file, settings, cells, points)
@@ -156,14 +168,42 @@ def process(
     if output is None:
         raise click.UsageError("missing option -o/--output (or use --print-config)")
     targets = _targets(inputs, output)
-    for source, target in zip(inputs, targets, strict=True):
-        csv_target = (
-            csv_dir
-            if csv_dir is None or len(inputs) == 1
-            else csv_dir / target.name.removesuffix(".run.mcap")
-        )
-        with FrameProgress(f"{source.name}", enabled=not quiet and sys.stderr.isatty()) as bar:
+    csv_targets = [
+        csv_dir
+        if csv_dir is None or len(inputs) == 1
+        else csv_dir / t.name.removesuffix(".run.mcap")
+        for t in targets
+    ]
+    if len(inputs) == 1 and dask_address is None:
+        with FrameProgress(inputs[0].name, enabled=not quiet and sys.stderr.isatty()) as bar:
             summary = process_recording(
-                source, target, config, csv_dir=csv_target, force=force, progress=bar.update
-            )
+                inputs[0], targets[0], config, csv_dir=csv_targets[0], force=force,
+                progress=bar.update,
+            )  # fmt: skip
         _report(summary, quiet)
+        return
+    batch = [
+        Job(source, target, csv_target, force)
+        for source, target, csv_target in zip(inputs, targets, csv_targets, strict=True)
+    ]
+    results = run_jobs(
+        batch,
+        config,
+        workers=jobs,
+        dask_address=dask_address,
+        dask_timeout=dask_timeout,
+        on_result=lambda result: _report_job(result, quiet),
+    )
+    failed = [r for r in results if not r.ok]
+    click.echo(f"{len(results) - len(failed)} of {len(results)} recordings processed")
+    for result in failed:
+        click.echo(f"  failed: {result.error}")
+    if failed:
+        raise click.exceptions.Exit(1)
+
+
+def _report_job(result: JobResult, quiet: bool) -> None:
+    if result.summary is not None:
+        _report(result.summary, quiet)
+    else:
+        click.echo(f"evlog: error: {result.error}", err=True)

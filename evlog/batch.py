@@ -1,0 +1,134 @@
+"""Many recordings at once: one after the other, in N processes, or on a Dask cluster.
+
+Each recording is one task that runs :func:`~evlog.pipeline.process_recording` on
+its own and returns a :class:`JobResult`; a recording that fails does not stop the
+others. A run's bytes depend only on its input and config, so every way of running
+gives the same files. ``--dask ADDRESS`` needs the optional extra
+``evlog[dask]`` and output paths the workers can reach.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from evlog.config import Config, load_config
+from evlog.errors import ConfigError, EvlogError
+from evlog.pipeline import RunSummary, process_recording
+
+__all__ = ["Job", "JobResult", "run_jobs"]
+
+
+@dataclass(frozen=True, slots=True)
+class Job:
+    """One recording to process."""
+
+    source: Path
+    target: Path
+    csv_dir: Path | None
+    force: bool
+
+
+@dataclass(frozen=True, slots=True)
+class JobResult:
+    """What became of one job: its summary, or the error that stopped it."""
+
+    job: Job
+    summary: RunSummary | None
+    error: str | None
+
+    @property
+    def ok(self) -> bool:
+        """Whether the run completed."""
+        return self.error is None
+
+
+def run_job(job: Job, config: Config | Mapping[str, Any]) -> JobResult:
+    """Process one recording; evlog's own errors become a failed result.
+
+    ``config``: a :class:`Config`, or its plain tree (what crosses to other processes).
+    """
+    try:
+        if not isinstance(config, Config):
+            config = load_config(base=config, base_name="the batch's config")
+        summary = process_recording(
+            job.source, job.target, config, csv_dir=job.csv_dir, force=job.force
+        )
+    except EvlogError as err:
+        return JobResult(job, None, str(err))
+    return JobResult(job, summary, None)
+
+
+def _plain(config: Config) -> dict[str, Any]:
+    """The config as plain nested data, to send to another process."""
+    return {section: dict(keys) for section, keys in config.tree.items()}
+
+
+def _in_processes(jobs: Sequence[Job], config: Config, workers: int) -> Iterator[JobResult]:
+    # spawn, not fork: the parent may hold threads (a writer, numba's), and a forked
+    # child would inherit their locks
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = {pool.submit(run_job, job, _plain(config)): job for job in jobs}
+        for future in as_completed(futures):
+            try:
+                yield future.result()
+            except Exception as err:
+                yield JobResult(futures[future], None, f"worker failed: {err!r}")
+
+
+def _on_dask(
+    jobs: Sequence[Job], config: Config, address: str, timeout: float
+) -> Iterator[JobResult]:
+    try:
+        import distributed  # noqa: PLC0415  (an optional extra)
+    except ImportError as err:
+        raise ConfigError("--dask needs the optional extra: pip install 'evlog[dask]'") from err
+    try:
+        client = distributed.Client(address, timeout=timeout)  # type: ignore[no-untyped-call]
+    except (OSError, TimeoutError) as err:
+        raise ConfigError(f"--dask {address}: no Dask scheduler answers there ({err})") from err
+    with client:
+        futures = client.map(run_job, list(jobs), config=_plain(config), pure=False)
+        job_of = dict(zip((f.key for f in futures), jobs, strict=True))
+        for future in distributed.as_completed(futures):  # type: ignore[no-untyped-call]
+            try:
+                yield future.result()
+            except Exception as err:
+                yield JobResult(job_of[future.key], None, f"worker failed: {err!r}")
+
+
+def run_jobs(
+    jobs: Sequence[Job],
+    config: Config,
+    *,
+    workers: int = 1,
+    dask_address: str | None = None,
+    dask_timeout: float = 10.0,
+    on_result: Callable[[JobResult], Any] | None = None,
+) -> list[JobResult]:
+    """Run ``jobs`` and return their results in the jobs' order.
+
+    ``workers``: processes on this machine (1: in this process, one after the other);
+    ``dask_address``: a Dask scheduler to send one task per recording to instead,
+    ``dask_timeout``: how long to try reaching it, in seconds.
+    ``on_result`` is called as each job ends.
+    """
+    if workers < 1:
+        raise ConfigError(f"--jobs must be at least 1, got {workers!r}")
+    if dask_address is not None:
+        results: Iterator[JobResult] = _on_dask(jobs, config, dask_address, dask_timeout)
+    elif workers == 1 or len(jobs) == 1:
+        results = (run_job(job, config) for job in jobs)
+    else:
+        results = _in_processes(jobs, config, min(workers, len(jobs)))
+    done: dict[Path, JobResult] = {}
+    for result in results:
+        done[result.job.target] = result
+        if on_result is not None:
+            on_result(result)
+    return [done[job.target] for job in jobs]
