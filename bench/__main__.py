@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-from bench import filter_step, process, sensors
+from bench import filter_step, process, scale, sensors
 
 filter_step.main()
 print()
 sensors.main()
 print()
 process.main()
+print()
+scale.main()

@@ -63,8 +63,8 @@ TOPICS: Final = {
     "field_of_view": "/evlog/field_of_view",
     "map": "/evlog/map",
 }
-_QUEUE_FRAMES: Final = 8
-"""Messages the writer thread may lag behind: a few frames' worth, bounded memory."""
+_QUEUE_BYTES: Final = 256 * 1024 * 1024
+"""About how many bytes of messages the writer thread may lag behind."""
 _COMPRESSION: Final = {
     "zstd": CompressionType.ZSTD,
     "lz4": CompressionType.LZ4,
@@ -125,7 +125,10 @@ class RunWriter:
         self._writer.add_metadata(METADATA_NAME, dict(metadata))
         self._cells = geometry.rows * geometry.cols
         self.messages = 0
-        self._queue: queue.Queue[tuple[int, str, Any, int] | None] = queue.Queue(_QUEUE_FRAMES)
+        # a frame is up to five messages: grid, perception, occupancy, timeline, stats
+        frame_bytes = self._cells * (GRID_CELL.itemsize + PERCEPTION_CELL.itemsize + 1)
+        depth = 5 * max(1, min(4, _QUEUE_BYTES // frame_bytes))
+        self._queue: queue.Queue[tuple[int, str, Any, int] | None] = queue.Queue(depth)
         self._failure: BaseException | None = None
         self._thread = threading.Thread(target=self._drain, name="evlog-writer", daemon=True)
         self._thread.start()
