@@ -179,7 +179,7 @@ class FilterRun:
         index = self.frames
         report = self.filter.step(perception, stamp=stamp_ns * 1e-9)
         readings = self.filter.readings()
-        planes = self.filter.planes()
+        planes = self.filter.planes(copy=False)  # packed for the writer before the next step
         self.watch.lap("filter")
         self.writer.write_perception(stamp_ns, perception)
         if index % self.config.output.every == 0:

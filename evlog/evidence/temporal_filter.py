@@ -183,12 +183,18 @@ class EvidentialFilter:
         out[:, list(FILTER_SETS)] = self._state.T
         return out.reshape(*self.shape, THETA_SIZE)
 
-    def planes(self) -> NDArray[np.float32]:
-        """The estimate as stored: ``(8, rows, cols)`` float32 planes, a copy.
+    def planes(self, *, copy: bool = True) -> NDArray[np.float32]:
+        """The estimate as stored: ``(8, rows, cols)`` float32 planes.
 
-        One plane per focal set of :data:`FILTER_SETS`, in that order.
+        One plane per focal set of :data:`FILTER_SETS`, in that order. A copy, or
+        with ``copy=False`` a read-only view that the next :meth:`step` changes.
         """
-        return self._state.reshape(len(FILTER_SETS), *self.shape).copy()
+        planes = self._state.reshape(len(FILTER_SETS), *self.shape)
+        if copy:
+            return planes.copy()
+        view = planes.view()
+        view.flags.writeable = False
+        return view
 
     def counter(self) -> NDArray[np.int64] | NDArray[np.float64]:
         """Staticity counters ``(rows, cols)``: frames (int64) or seconds (float64)."""
