@@ -2,8 +2,9 @@
 
 Figures: frames per second, times real time (the recording spans 60 s), and the
 share of each stage of the main thread (read, sensor grids, fusion, filter, write:
-handing over to the writer thread and waiting for it). The reference, measured in
-the same run, is reading the same recording into frames and nothing else.
+handing over to the writer thread and waiting for it). Two references,
+measured in the same run: reading the same recording into frames and nothing else,
+and serializing and writing the run's output messages with rosbags and mcap alone.
 """
 
 from __future__ import annotations
@@ -12,10 +13,15 @@ import tempfile
 import time
 from pathlib import Path
 
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
 from evlog.config import load_config
+from evlog.output.params import OutputParams
 from evlog.pipeline import process_recording
 from evlog.recording.frames import frames
 from evlog.recording.reader import open_recording
+from evlog.recording.typestore import ros2_msgdef, ros2_typestore
 
 CORRIDOR = Path(__file__).resolve().parents[1] / "sample_data" / "corridor.mcap"
 
@@ -29,11 +35,46 @@ def read_only(path: Path) -> tuple[int, float]:
     return count, time.perf_counter() - start
 
 
+def write_only(run: Path, scratch: Path) -> float:
+    """Seconds to serialize and write ``run``'s messages again with rosbags and mcap alone.
+
+    The same topics, schemas, chunk size and compression as evlog uses, on one
+    thread, from messages decoded beforehand: what the output costs with no evlog
+    computation at all.
+    """
+    typestore = ros2_typestore()
+    params = OutputParams()
+    messages = []
+    with run.open("rb") as stream:
+        for schema, channel, message in make_reader(stream).iter_messages():
+            assert schema is not None
+            decoded = typestore.deserialize_cdr(message.data, schema.name)
+            messages.append((channel.topic, schema.name, decoded, message.log_time))
+    schemas: dict[str, int] = {}
+    channels: dict[str, int] = {}
+    start = time.perf_counter()
+    with (scratch / "rewritten.mcap").open("wb") as out:
+        writer = Writer(out, chunk_size=params.chunk_size, compression=CompressionType.ZSTD)
+        writer.start(profile="ros2", library="bench")
+        for topic, typename, decoded, stamp in messages:
+            if typename not in schemas:
+                schemas[typename] = writer.register_schema(
+                    typename, "ros2msg", ros2_msgdef(typename).encode()
+                )
+            if topic not in channels:
+                channels[topic] = writer.register_channel(topic, "cdr", schemas[typename])
+            data = typestore.serialize_cdr(decoded, typename)
+            writer.add_message(channels[topic], log_time=stamp, data=data, publish_time=stamp)
+        writer.finish()
+    return time.perf_counter() - start
+
+
 def main(path: Path = CORRIDOR) -> dict[str, float]:
     """Measure and print; return the figures."""
     count, read_seconds = read_only(path)
     with tempfile.TemporaryDirectory() as scratch:
         summary = process_recording(path, Path(scratch) / "run.mcap", load_config())
+        write_seconds = write_only(Path(scratch) / "run.mcap", Path(scratch))
     fps = summary.frames / summary.seconds
     real = summary.recording_seconds / summary.seconds
     print(f"process {path.name}: {summary.frames} frames, every grid written")
@@ -42,12 +83,20 @@ def main(path: Path = CORRIDOR) -> dict[str, float]:
     read_fps = count / read_seconds
     print(f"  reading frames only (ref.)    {read_seconds:8.2f} s  {read_fps:7.1f} frames/s")
     print(f"  process / reading only        {summary.seconds / read_seconds:8.1f} x")
+    write_fps = summary.frames / write_seconds
+    print(f"  writing its output only (ref.) {write_seconds:7.2f} s  {write_fps:7.1f} frames/s")
+    print(f"  process / writing only        {summary.seconds / write_seconds:8.2f} x")
     print(f"  output                        {summary.output_bytes / 2**20:8.1f} MiB")
     total = sum(summary.stages.values())
     for stage, seconds in summary.stages.items():
         share = 100 * seconds / total
         print(f"    {stage:<14} {1e3 * seconds / summary.frames:7.2f} ms/frame  {share:5.1f} %")
-    return {"frames_per_second": fps, "real_time": real, **summary.stages}
+    return {
+        "frames_per_second": fps,
+        "real_time": real,
+        "write_only_s": write_seconds,
+        **summary.stages,
+    }
 
 
 if __name__ == "__main__":
