@@ -106,7 +106,7 @@ def format_summary(summary: RecordingSummary) -> str:
         "",
     ]
     if summary.damage:
-        lines[3:3] = [f"damaged:  {summary.damage}; read up to the damage", ""]
+        lines[3:3] = [f"damaged:  {summary.damage}", ""]
     header = ("topic", "type", "count", "first [s]", "last [s]", "role")
     rows = [
         (t.name, t.typename, str(t.count), _seconds(t.start_ns), _seconds(t.end_ns), t.role or "-")

@@ -2,10 +2,15 @@
 
 Formats: MCAP (``ros2`` profile with CDR, ``ros1`` profile), ROS 2 bag folders
 (``.db3`` or ``.mcap`` storage, with ``metadata.yaml``) and ROS 1 ``.bag`` files.
-rosbags' :class:`~rosbags.highlevel.AnyReader` reads bag folders, ``.bag`` files and
-``ros2``-profile MCAP files; mcap's own reader reads ROS 1 profile MCAP (and any
-MCAP that rosbags refuses). Messages of every format are decoded by rosbags into
-the same classes, so adapters see one shape whatever the container.
+rosbags' :class:`~rosbags.highlevel.AnyReader` reads bag folders and ``.bag`` files;
+mcap's own reader reads MCAP files (:mod:`evlog.recording.mcap_source`: it reads
+around damaged chunks, and is faster). Messages of every format are decoded by
+rosbags into the same classes, so adapters see one shape whatever the container.
+
+Damage: a file that breaks while it is read is read up to the damage (around it,
+for MCAP) and :attr:`Recording.damage` says what was lost; a message that does not
+decode stops the reading unless the caller counts such messages
+(:meth:`Recording.messages` ``undecodable``).
 
 Definitions: a type the file defines is decoded with the file's definition; any
 other type with evlog's (:mod:`evlog.recording.typestore`). Files are opened
@@ -15,6 +20,7 @@ read-only and never modified.
 from __future__ import annotations
 
 import enum
+import sqlite3
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,13 +31,19 @@ from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag1 import ReaderError as Rosbag1Error
 from rosbags.rosbag2 import ReaderError as Rosbag2Error
 from rosbags.serde import SerdeError
-from rosbags.typesys import TypesysError, get_types_from_idl, get_types_from_msg
+from rosbags.typesys import TypesysError
 
 from evlog.errors import RecordingError
 from evlog.recording.mcap_source import McapSource, mcap_profile
-from evlog.recording.typestore import ros1_typestore, ros2_typestore, typestore_with
+from evlog.recording.typestore import (
+    ros1_typestore,
+    ros2_typestore,
+    types_from_definition,
+    typestore_with,
+)
 
 if TYPE_CHECKING:
+    from collections import Counter
     from collections.abc import Collection, Iterator
     from types import TracebackType
 
@@ -86,18 +98,25 @@ def _definitions(connections: Collection[Connection]) -> Typesdict:
     """The parse trees of every definition the file embeds."""
     types: Typesdict = {}
     for connection in connections:
-        text = connection.msgdef.data
-        if not text.strip():
-            continue  # an empty schema record is no definition
-        if connection.msgdef.format == MessageDefinitionFormat.MSG:
-            types.update(get_types_from_msg(text, connection.msgtype))
-        elif connection.msgdef.format == MessageDefinitionFormat.IDL:
-            separator = "=" * 80 + "\n"
-            parts = text.split(separator)[1:] if text.startswith(f"{separator}IDL: ") else [text]
-            for part in parts:
-                idl = part.split("\n", 1)[1] if part.startswith("IDL: ") else part
-                types.update(get_types_from_idl(idl))
+        fmt = connection.msgdef.format
+        if fmt in {MessageDefinitionFormat.MSG, MessageDefinitionFormat.IDL}:
+            idl = fmt == MessageDefinitionFormat.IDL
+            types.update(types_from_definition(connection.msgdef.data, connection.msgtype, idl=idl))
     return types
+
+
+_BAG_ERRORS = (
+    AnyReaderError,
+    Rosbag1Error,
+    Rosbag2Error,
+    OSError,
+    struct.error,
+    sqlite3.DatabaseError,
+    KeyError,
+    ValueError,
+    IndexError,
+)
+"""What rosbags' readers raise on a damaged bag (sqlite3: a damaged .db3)."""
 
 
 class Recording:
@@ -124,11 +143,22 @@ class Recording:
         self._reader = reader
         self._mcap = mcap
         self._ros1 = fmt in {RecordingFormat.ROS1_BAG, RecordingFormat.MCAP_ROS1}
+        self._damage: list[str] = []
 
     @property
     def damage(self) -> str | None:
-        """What is wrong with a damaged file that is still read up to the damage."""
-        return self._mcap.damage if self._mcap is not None else None
+        """What is wrong with a damaged file that is still read, up to or around the damage.
+
+        Known once the damaged part has been read; None for an intact file.
+        """
+        notes = [self._mcap.damage] if self._mcap is not None and self._mcap.damage else []
+        notes += self._damage
+        return "; ".join(notes) if notes else None
+
+    def note_damage(self, note: str) -> None:
+        """Add what is wrong with the file to :attr:`damage` (once)."""
+        if note not in self._damage:
+            self._damage.append(note)
 
     def __enter__(self) -> Self:
         return self
@@ -189,23 +219,45 @@ class Recording:
         connections = [c for c in self._reader.connections if c.topic in set(wanted)]
         if not connections:
             return
+        read = 0
         try:
             for connection, log_time, raw in self._reader.messages(connections=connections):
+                read += 1
                 yield connection.topic, connection.msgtype, log_time, raw
-        except (AnyReaderError, Rosbag1Error, Rosbag2Error, OSError, struct.error) as err:
-            raise RecordingError(f"{self.path}: cannot read on: {err}") from err
+        except _BAG_ERRORS as err:
+            # rosbags cannot step over the damage: what came before it is what there is
+            self.note_damage(
+                f"damaged after {read} messages ({type(err).__name__}: {err}): "
+                "the rest is unreadable"
+            )
 
-    def messages(self, topics: Collection[str] | None = None) -> Iterator[RecordedMessage]:
+    def messages(
+        self,
+        topics: Collection[str] | None = None,
+        *,
+        undecodable: Counter[str] | None = None,
+    ) -> Iterator[RecordedMessage]:
         """The messages of ``topics`` (all when None), decoded, in log-time order.
+
+        ``undecodable``: when given, a message that does not decode is counted there
+        (topic -> messages) and skipped; else it is an error. A damaged file ends (or,
+        for MCAP, skips) where the damage is, and :attr:`damage` says so.
 
         Raises:
             RecordingError: a topic is missing or has no known definition; a message
-                does not decode; the file is damaged.
+                does not decode (without ``undecodable``).
 
         """
         self._check_topics(list(self.topics) if topics is None else topics)
         for topic, typename, log_time, raw in self.raw_messages(topics):
-            yield RecordedMessage(topic, typename, log_time, self._decode(topic, typename, raw))
+            try:
+                message = self._decode(topic, typename, raw)
+            except RecordingError:
+                if undecodable is None:
+                    raise
+                undecodable[topic] += 1
+                continue
+            yield RecordedMessage(topic, typename, log_time, message)
 
     def first_message(self, topic: str) -> RecordedMessage | None:
         """The first message of ``topic``, or None when it has none."""
@@ -235,15 +287,7 @@ def _open_with_rosbags(path: Path, fmt: RecordingFormat) -> Recording:
     reader = AnyReader([path], default_typestore=base)
     try:
         reader.open()
-    except (
-        AnyReaderError,
-        Rosbag1Error,
-        Rosbag2Error,
-        TypesysError,
-        OSError,
-        struct.error,
-        KeyError,
-    ) as err:
+    except (*_BAG_ERRORS, TypesysError) as err:
         raise RecordingError(f"{path}: not a readable {fmt.value}: {err}") from err
     try:
         typestore = typestore_with(base, _definitions(reader.connections))
@@ -259,13 +303,11 @@ def _open_with_rosbags(path: Path, fmt: RecordingFormat) -> Recording:
 
 
 def _open_mcap(path: Path) -> Recording:
-    profile = mcap_profile(path)
-    if profile == "ros2":
-        try:
-            return _open_with_rosbags(path, RecordingFormat.MCAP_ROS2)
-        except RecordingError:
-            pass  # rosbags refuses it; mcap's reader may still read it (below)
-    source = McapSource(path)
+    mcap_profile(path)  # an MCAP file at all?
+    try:
+        source = McapSource(path)
+    except OSError as err:
+        raise RecordingError(f"{path}: cannot read the file ({err.strerror})") from err
     ros1 = source.ros1
     base = ros1_typestore() if ros1 else ros2_typestore()
     try:
@@ -281,6 +323,32 @@ def _open_mcap(path: Path) -> Recording:
     return Recording(path, fmt, topics, typestore, mcap=source)
 
 
+def _open_bag_without_metadata(path: Path) -> Recording:
+    """A ROS 2 bag folder that lost its ``metadata.yaml``: its storage file, read alone.
+
+    A ``.db3`` holds its topics and types, an ``.mcap`` its summary, so one storage
+    file is readable on its own; the split bags of several files are not.
+
+    Raises:
+        RecordingError: the folder holds no single ``.db3`` or ``.mcap`` file.
+
+    """
+    storage = sorted(p for p in path.iterdir() if p.suffix in {".db3", ".mcap"} and p.is_file())
+    if len(storage) != 1:
+        found = ", ".join(p.name for p in storage) or "no .db3 or .mcap file"
+        raise RecordingError(
+            f"{path}: a folder but not a ROS 2 bag: it has no metadata.yaml, and {found} "
+            "(evlog reads a bag folder without metadata.yaml only when it holds one storage file)"
+        )
+    if storage[0].suffix == ".mcap":
+        recording = _open_mcap(storage[0])
+    else:
+        recording = _open_with_rosbags(storage[0], RecordingFormat.ROS2_BAG)
+    recording.path = path
+    recording.note_damage(f"no metadata.yaml: read {storage[0].name} on its own")
+    return recording
+
+
 def open_recording(path: str | Path) -> Recording:
     """Open a recording read-only, whatever its format.
 
@@ -293,16 +361,18 @@ def open_recording(path: str | Path) -> Recording:
         raise RecordingError(f"{path}: no such file or folder")
     if path.is_dir():
         if not (path / "metadata.yaml").is_file():
-            raise RecordingError(f"{path}: a folder but not a ROS 2 bag (it has no metadata.yaml)")
+            return _open_bag_without_metadata(path)
         return _open_with_rosbags(path, RecordingFormat.ROS2_BAG)
     if path.suffix == ".bag":
         return _open_with_rosbags(path, RecordingFormat.ROS1_BAG)
     if path.suffix == ".mcap":
         return _open_mcap(path)
     if path.suffix == ".db3":
-        raise RecordingError(
-            f"{path}: open the bag folder holding this .db3 (with its metadata.yaml)"
-        )
+        if (path.parent / "metadata.yaml").is_file():
+            raise RecordingError(
+                f"{path}: open the bag folder holding this .db3 (with its metadata.yaml)"
+            )
+        return _open_bag_without_metadata(path.parent)
     raise RecordingError(
         f"{path}: unknown recording format {path.suffix!r}: expected a .mcap file, "
         "a .bag file or a ROS 2 bag folder"

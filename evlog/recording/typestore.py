@@ -18,7 +18,13 @@ from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
+from rosbags.typesys import (
+    Stores,
+    TypesysError,
+    get_types_from_idl,
+    get_types_from_msg,
+    get_typestore,
+)
 
 from evlog.errors import RecordingError
 
@@ -34,6 +40,7 @@ __all__ = [
     "ros2_typestore",
     "schema_dir",
     "schema_typenames",
+    "types_from_definition",
     "typestore_with",
 ]
 
@@ -128,6 +135,31 @@ def typestore_with(base: Typestore, definitions: Typesdict) -> Typestore:
     except TypesysError as err:
         raise RecordingError(f"message definitions cannot be compiled: {err}") from err
     return typestore
+
+
+def types_from_definition(text: str, typename: str, *, idl: bool = False) -> Typesdict:
+    """The parse trees of a definition a recording embeds for ``typename``.
+
+    ``.msg`` text (``ros1msg`` / ``ros2msg``, nested ``MSG:`` sections), or with
+    ``idl`` the ``ros2idl`` text: IDL modules, several of them separated by lines of
+    80 ``=`` each headed ``IDL: pkg/msg/Name``. An empty text defines nothing.
+
+    Raises:
+        TypesysError: the text does not parse.
+
+    """
+    if not text.strip():
+        return {}
+    if not idl:
+        return get_types_from_msg(text, typename)
+    separator = "=" * 80 + "\n"
+    parts = text.split(separator)[1:] if text.startswith(f"{separator}IDL: ") else [text]
+    types: Typesdict = {}
+    for part in parts:
+        types.update(
+            get_types_from_idl(part.split("\n", 1)[1] if part.startswith("IDL: ") else part)
+        )
+    return types
 
 
 def _check_known(typestore: Typestore, typename: str) -> None:
