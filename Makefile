@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test lint typecheck pytest bench fuzz samples clean
+.PHONY: install run test lint typecheck pytest check-samples bench fuzz samples clean
 
 install: $(STAMP)
 
@@ -34,7 +34,21 @@ typecheck: $(STAMP)
 pytest: $(STAMP)
 	$(BIN)/pytest -q
 
-test: lint typecheck pytest
+# evlog's own CI gate: process each sample and check the run against the
+# expectations beside it (sample_data/NAME.expect.yaml); JUnit reports in out/.
+# The corridor (the benchmark: 600 frames of 400 x 400 cells) keeps every 5th
+# frame's grid only, so that the gate takes seconds.
+SAMPLES := paper occlusion depth_camera corridor
+PROCESS_corridor := --set output.every=5 --set output.perception=false
+
+check-samples: $(SAMPLES:%=check-sample-%)
+
+check-sample-%: $(STAMP)
+	@$(BIN)/evlog process sample_data/$*.mcap -o out/$*.run.mcap --force -q $(PROCESS_$*)
+	@$(BIN)/evlog check out/$*.run.mcap --expect sample_data/$*.expect.yaml \
+		--junit out/$*.junit.xml
+
+test: lint typecheck pytest check-samples
 
 # Regenerate the recordings of sample_data/ from the scenario files beside them.
 samples: $(STAMP)

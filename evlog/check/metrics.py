@@ -10,16 +10,19 @@ Each run frame is paired with the ground truth nearest its stamp (within the run
   cells truly of that class decided so. ``cells`` narrows the cells counted: ``all``,
   ``decided`` (the decision is not unknown) or ``in_view`` (centre inside the field
   of view the run stores).
-- **detection_delay**: for each person, from the first frame the ground truth has it
-  in view until the first frame whose decision is human on one of its cells.
-- **time_to_static**: for each time the ground truth makes a person static, from
-  the frame it stopped (the first of the frames it stood within the ground truth's
-  motion tolerance of that spot) until its cell's max-mass label is Hs, within that
-  stay.
+- **detection_delay**: each time a person enters the view (the ground truth's
+  ``in_view``), from that frame until the first frame whose decision is human on
+  one of its cells.
+- **time_to_static**: each time the ground truth makes a person static (its stay
+  began where it last moved more than the ground truth's motion tolerance), from the
+  first frame of each stretch it is in view while standing until the max-mass label
+  of one of its cells is Hs.
 
 Delays are counted in frames and in seconds between the frames' stamps; the worst
-person counts. A delay that never ends, or a measure with nothing to measure (no
-person in view, no cell decided that class), fails.
+one counts. A delay that has not ended when its window does (the person leaves the
+view, or walks on) fails if the window was longer than the allowance, and is not
+judged otherwise. A measure with nothing to judge (no person enters the view, no
+cell decided that class) fails.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from typing import Final
 import numpy as np
 
 from evlog.check.expectations import DECISIONS, MetricExpectation
+from evlog.check.ground_truth import AgentTruth
 from evlog.check.outcome import FrameView, Outcome
 from evlog.evidence import Decision
 from evlog.evidence.frames import HS
@@ -113,65 +117,94 @@ def _delay_threshold(e: MetricExpectation) -> str:
 
 @dataclass(slots=True)
 class _Delay:
-    """One measured delay: who, from which frame to which (None: never)."""
+    """One delay: who, from which frame, to which (None: not yet), seen until when."""
 
     agent: str
     start: tuple[int, float]
     """``(frame index, seconds since the run's first frame)`` where it starts."""
     end: tuple[int, float] | None = None
+    last: tuple[int, float] | None = None
+    """The last frame of its window (the person in view, or still standing)."""
     note: str = ""
+
+    def length(self) -> tuple[int, float]:
+        """Frames and seconds from the start to the end (or to the window's end)."""
+        stop = self.end or self.last or self.start
+        return stop[0] - self.start[0], stop[1] - self.start[1]
+
+
+def _over(e: MetricExpectation, frames: int, seconds: float) -> bool:
+    """Whether ``frames`` / ``seconds`` exceed the expectation's allowance."""
+    return (e.max_frames is not None and frames > e.max_frames) or (
+        e.max_seconds is not None and seconds > e.max_seconds + 1e-9
+    )
+
+
+def _describe(d: _Delay) -> str:
+    frames, seconds = d.length()
+    if d.end is not None:
+        text = f"frame {d.start[0]} -> {d.end[0]}: {frames} frames, {seconds:.2f} s"
+    else:
+        text = f"frame {d.start[0]} -> never (window of {frames} frames, {seconds:.2f} s)"
+    return f"{d.agent}: {text}" + (f", {d.note}" if d.note else "")
 
 
 def _delay_outcome(e: MetricExpectation, delays: Sequence[_Delay], nothing: str) -> Outcome:
+    """The worst delay; a window that ended early, shorter than allowed, is not judged."""
     threshold = _delay_threshold(e)
-    if not delays:
-        return Outcome(e.name, False, nothing, threshold)
-
-    def key(d: _Delay) -> tuple[float, float]:
-        if d.end is None:
-            return (math.inf, math.inf)
-        return (d.end[0] - d.start[0], d.end[1] - d.start[1])
-
-    worst = max(delays, key=key)
+    judged = [d for d in delays if d.end is not None or _over(e, *d.length())]
+    kept = {id(d) for d in judged}
     detail = "; ".join(
-        f"{d.agent}: frame {d.start[0]} -> "
-        + ("never" if d.end is None else f"frame {d.end[0]}")
-        + (f" ({d.note})" if d.note else "")
-        for d in delays
+        _describe(d) + ("" if id(d) in kept else " (too short to judge)") for d in delays
     )
-    if worst.end is None:
-        return Outcome(e.name, False, f"never ({worst.agent}, from frame {worst.start[0]})",
+    if not judged:
+        why = nothing if not delays else f"nothing to judge ({len(delays)} windows too short)"
+        return Outcome(e.name, False, why, threshold, detail)
+    never = [d for d in judged if d.end is None]
+    if never:
+        d = never[0]
+        return Outcome(e.name, False, f"never ({d.agent}, from frame {d.start[0]})",
                        threshold, detail)  # fmt: skip
-    frames, seconds = key(worst)
-    passed = (e.max_frames is None or frames <= e.max_frames) and (
-        e.max_seconds is None or seconds <= e.max_seconds + 1e-9
-    )
-    measured = f"{int(frames)} frames, {seconds:.2f} s ({worst.agent})"
-    return Outcome(e.name, passed, measured, threshold, detail)
+    worst = max(judged, key=_Delay.length)
+    frames, seconds = worst.length()
+    measured = f"{frames} frames, {seconds:.2f} s ({worst.agent}, from frame {worst.start[0]})"
+    return Outcome(e.name, not _over(e, frames, seconds), measured, threshold, detail)
+
+
+def _people(view: FrameView, name: str | None) -> list[AgentTruth]:
+    assert view.truth is not None
+    return [a for a in view.truth.agents if a.human and name in {None, a.name}]
 
 
 class DelayCheck:
-    """Detection delay: a person in view until the decision is human on its cells."""
+    """Detection delay: from a person entering the view to the decision human on it.
+
+    Each entry into view opens a window that ends at the first frame whose decision
+    is human on one of the person's cells, or when it leaves the view (a window
+    shorter than the allowance, then, is not judged).
+    """
 
     def __init__(self, expectation: MetricExpectation) -> None:
         self.expectation = expectation
-        self._delays: dict[str, _Delay] = {}
+        self._open: dict[str, _Delay] = {}
+        self._delays: list[_Delay] = []
 
     def offer(self, view: FrameView) -> None:
-        """Start or end the delay of each person of the frame's ground truth."""
+        """Open, extend or close the window of each person of the frame's ground truth."""
         if view.truth is None:
             return
         here = (view.grid.index, view.grid.time_s)
-        for agent in view.truth.agents:
-            if not agent.human or self.expectation.agent not in {None, agent.name}:
+        for agent in _people(view, self.expectation.agent):
+            delay = self._open.get(agent.name)
+            if not agent.in_view:
+                self._open.pop(agent.name, None)
                 continue
-            delay = self._delays.get(agent.name)
             if delay is None:
-                if not agent.in_view:
-                    continue
-                delay = self._delays[agent.name] = _Delay(agent.name, here)
+                delay = self._open[agent.name] = _Delay(agent.name, here)
+                self._delays.append(delay)
             if delay.end is not None:
                 continue
+            delay.last = here
             cells = footprint(view.geometry, agent.x, agent.y, agent.radius)
             if any(view.grid.decision[c] == Decision.HUMAN for c in cells):
                 delay.end = here
@@ -180,7 +213,7 @@ class DelayCheck:
         """The worst delay against ``max_frames`` / ``max_seconds``."""
         agent = self.expectation.agent
         nothing = f"{agent} never enters the view" if agent else "no person enters the view"
-        return _delay_outcome(self.expectation, list(self._delays.values()), nothing)
+        return _delay_outcome(self.expectation, self._delays, nothing)
 
 
 @dataclass(slots=True)
@@ -191,12 +224,20 @@ class _Track:
     positions: list[tuple[float, float]] = field(default_factory=list)
     static: list[bool] = field(default_factory=list)
     """The ground truth says static human."""
+    in_view: list[bool] = field(default_factory=list)
     labelled_hs: list[bool] = field(default_factory=list)
-    """The max-mass label of its centre cell is Hs."""
+    """The max-mass label of one of its cells is Hs."""
 
 
 class StaticCheck:
-    """Time to static: a person stops until its cell's max-mass label is Hs."""
+    """Time to static: from a person seen standing to its cell's max-mass label Hs.
+
+    For each stay the ground truth calls static (it began where the person last
+    moved more than the motion tolerance), each stretch of frames with the person in
+    view is a window: the clock starts at its first frame and stops at the first
+    frame one of the person's cells is Hs. A window that ends first, shorter than the
+    allowance, is not judged.
+    """
 
     def __init__(
         self, expectation: MetricExpectation, geometry: GridGeometry, motion_tolerance: float
@@ -211,48 +252,70 @@ class StaticCheck:
         """Record where each person is, and what the run says of its cell."""
         if view.truth is None:
             return
-        for agent in view.truth.agents:
-            if not agent.human or self.expectation.agent not in {None, agent.name}:
-                continue
+        for agent in _people(view, self.expectation.agent):
             track = self._tracks.setdefault(agent.name, _Track())
-            cell = self.geometry.cell_of(agent.x, agent.y)
+            cells = footprint(self.geometry, agent.x, agent.y, agent.radius)
             track.frames.append((view.grid.index, view.grid.time_s))
             track.positions.append((agent.x, agent.y))
             track.static.append(agent.cell_class == CellClass.STATIC_HUMAN)
-            track.labelled_hs.append(cell is not None and int(view.grid.label[cell]) == HS)
+            track.in_view.append(agent.in_view)
+            track.labelled_hs.append(any(int(view.grid.label[c]) == HS for c in cells))
 
-    def _delays(self, name: str, track: _Track) -> list[_Delay]:
-        delays = []
-        n = len(track.frames)
-        i = 0
+    def _stays(self, track: _Track) -> list[tuple[int, int, int]]:
+        """``(stopped, static, end)`` positions in the track of each static stay."""
+        stays = []
+        n, i = len(track.frames), 0
         while i < n:
-            if not track.static[i] or (i > 0 and track.static[i - 1]):
+            if not track.static[i]:
                 i += 1
                 continue
             end = i
             while end + 1 < n and track.static[end + 1]:
                 end += 1
-            # the stay began where the person last moved more than the tolerance
-            x, y = track.positions[i]
-            start = i
+            stopped = i
             while (
-                start > 0 and math.dist(track.positions[start - 1], (x, y)) <= self.motion_tolerance
+                stopped > 0
+                and math.dist(track.positions[stopped - 1], track.positions[i])
+                <= self.motion_tolerance
             ):
-                start -= 1
-            delay = _Delay(name, track.frames[start], note=f"static in truth from frame "
-                           f"{track.frames[i][0]}")  # fmt: skip
-            hs = next((k for k in range(start, end + 1) if track.labelled_hs[k]), None)
-            delay.end = None if hs is None else track.frames[hs]
-            delays.append(delay)
+                stopped -= 1
+            stays.append((stopped, i, end))
             i = end + 1
-        return delays
+        return stays
 
     def outcome(self) -> Outcome:
         """The worst time to Hs against ``max_frames`` / ``max_seconds``."""
-        delays = [d for name, t in self._tracks.items() for d in self._delays(name, t)]
+        delays = []
+        for name, track in self._tracks.items():
+            for stopped, static, end in self._stays(track):
+                note = (
+                    f"stopped at frame {track.frames[stopped][0]}, static in truth from "
+                    f"frame {track.frames[static][0]}"
+                )
+                for first, last in _stretches(track.in_view, stopped, end):
+                    delay = _Delay(name, track.frames[first], last=track.frames[last], note=note)
+                    hs = next((k for k in range(first, last + 1) if track.labelled_hs[k]), None)
+                    delay.end = None if hs is None else track.frames[hs]
+                    delays.append(delay)
         agent = self.expectation.agent
-        nothing = f"{agent or 'no person'} stands still long enough to be static in truth"
+        nothing = f"{agent or 'no person'} is seen standing long enough to be static"
         return _delay_outcome(self.expectation, delays, nothing)
+
+
+def _stretches(flags: Sequence[bool], first: int, last: int) -> list[tuple[int, int]]:
+    """The runs ``(start, end)`` of True in ``flags[first : last + 1]``."""
+    runs = []
+    k = first
+    while k <= last:
+        if not flags[k]:
+            k += 1
+            continue
+        start = k
+        while k + 1 <= last and flags[k + 1]:
+            k += 1
+        runs.append((start, k))
+        k += 1
+    return runs
 
 
 def metric_check(

@@ -6,14 +6,13 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-from matplotlib.path import Path as Polygon
 from numpy.typing import NDArray
 
 from evlog.check.ground_truth import TruthFrame
 from evlog.export.request import GridFrame
 from evlog.measurements import GridGeometry
 
-__all__ = ["Check", "FrameView", "Outcome"]
+__all__ = ["Check", "FrameView", "Outcome", "polygon_mask"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -26,6 +25,36 @@ class Outcome:
     threshold: str
     detail: str = ""
     """More on the measure (which frame, which agent, counts), for reports."""
+
+
+def polygon_mask(geometry: GridGeometry, corners: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """``(rows, cols)`` True where a cell's centre lies inside the polygon ``corners``.
+
+    ``corners``: ``(k, 2)`` metres, closed implicitly. Even-odd rule, by scanlines:
+    on each row of centres, a centre is inside when an odd number of the polygon's
+    edges cross the row to its left.
+    """
+    xs, ys = geometry.cell_centres()
+    start, end = corners, np.roll(corners, -1, axis=0)
+    y0, y1 = start[:, 1][None, :], end[:, 1][None, :]
+    row_y = ys[:, None]
+    # edges crossing each row: half-open in y, so a vertex on a row counts once
+    crosses = (y0 <= row_y) != (y1 <= row_y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (row_y - y0) / (y1 - y0)
+    x_cross = start[:, 0][None, :] + t * (end[:, 0] - start[:, 0])[None, :]
+    # a crossing that is not one sits right of every centre: it never counts
+    beyond = xs[-1] + 1.0
+    x_cross = np.sort(np.where(crosses, np.clip(x_cross, xs[0] - 1.0, beyond), beyond), axis=1)
+    # one searchsorted for all rows: shift row r by r * span, rows stay apart
+    span = beyond - xs[0] + 2.0
+    rows, edges = x_cross.shape
+    shift = np.arange(rows)[:, None] * span
+    flat = (x_cross + shift).ravel()
+    left = np.searchsorted(flat, (xs[None, :] + shift).ravel(), side="left").reshape(rows, -1)
+    left -= (np.arange(rows) * edges)[:, None]
+    mask: NDArray[np.bool_] = left % 2 == 1
+    return mask
 
 
 class FrameView:
@@ -52,12 +81,10 @@ class FrameView:
         """
         if self._in_view is None:
             corners = self.grid.source.field_of_view
-            mask = np.zeros(self.geometry.shape, dtype=bool)
             if corners is not None and len(corners) >= 3:
-                xs, ys = self.geometry.cell_centres()
-                centres = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
-                mask = Polygon(corners).contains_points(centres).reshape(self.geometry.shape)
-            self._in_view = mask
+                self._in_view = polygon_mask(self.geometry, corners)
+            else:
+                self._in_view = np.zeros(self.geometry.shape, dtype=bool)
         return self._in_view
 
 

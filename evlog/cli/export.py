@@ -27,6 +27,18 @@ def _pairs(values: tuple[str, ...], option: str, kind: type[int] | type[float]) 
     return pairs
 
 
+def _crop(value: str | None) -> tuple[float, float, float, float] | None:
+    if value is None:
+        return None
+    try:
+        x0, y0, x1, y1 = (float(v) for v in value.split(","))
+    except ValueError:
+        raise click.BadParameter(f"{value!r} is not X0,Y0,X1,Y1", param_hint="--crop") from None
+    if not (x0 < x1 and y0 < y1):
+        raise click.BadParameter(f"{value!r} needs X0 < X1 and Y0 < Y1", param_hint="--crop")
+    return (x0, y0, x1, y1)
+
+
 @click.command("export")
 @click.argument("run", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option(
@@ -73,6 +85,11 @@ def _pairs(values: tuple[str, ...], option: str, kind: type[int] | type[float]) 
     help="npz: a field to store, e.g. m:Hs, bel:Hs+Hm, pl:F, label (repeatable); "
     "default: every m:<set>, label, decision, occupancy.",
 )
+@click.option(
+    "--crop",
+    metavar="X0,Y0,X1,Y1",
+    help="png and gif: show only this part of the world (metres); default: the grid.",
+)
 @click.option("--fps", type=click.IntRange(1, 50), default=4, show_default=True,
               help="gif: frames per second.")  # fmt: skip
 @click.option("--force", is_flag=True, help="Replace existing files.")
@@ -84,6 +101,7 @@ def export(
     points: tuple[str, ...],
     frames: str | None,
     fields: tuple[str, ...],
+    crop: str | None,
     fps: int,
     force: bool,
 ) -> None:
@@ -98,6 +116,7 @@ def export(
     Examples:
       evlog export out/paper.run.mcap -o out/paper --format png --frames 9 --cell 36,28
       evlog export out/paper.run.mcap -o out/paper --format gif
+      evlog export out/corridor.run.mcap -o out/c --format png --frames 550 --crop 9,9,17,16
       evlog export out/paper.run.mcap -o out/paper --format csv --point 0.6,2.2
       evlog export out/paper.run.mcap -o out/paper --format npz --field m:Hs --field label
     """
@@ -113,6 +132,7 @@ def export(
         fields=chosen_fields(fields),
         force=force,
         fps=fps,
+        crop=_crop(crop),
     )
     result = export_run(request)
     for note in result.notes:

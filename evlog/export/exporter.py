@@ -59,13 +59,16 @@ def export_run(request: ExportRequest) -> ExportResult:
         result.notes.append("no /evlog/map in the run: the pictures show no walls")
     name = run_name(info)
     if fmt is ExportFormat.PNG:
-        files = write_pictures(out, frames, info.geometry, name, static_map, cells, force=force)
+        files = write_pictures(
+            out, frames, info.geometry, name, static_map, cells, crop=request.crop, force=force
+        )
         result.files += files
         result.frames = len(files) - len(cells)
         return result
     target = out / "label_map.gif"
     result.frames = write_animation(
-        target, frames, info.geometry, name, static_map, cells, fps=request.fps, force=force
-    )
+        target, frames, info.geometry, name, static_map, cells,
+        fps=request.fps, crop=request.crop, force=force,
+    )  # fmt: skip
     result.files.append(target)
     return result

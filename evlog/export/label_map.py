@@ -6,6 +6,7 @@ as in the OccupancyGrid convention). Over it: the static map's walls as black ce
 outlines, the depth sensor as a black-edged triangle pointing where it looks, its
 field of view as a dashed outline, and the cells chosen with ``--cell`` as small
 labelled squares. A legend names every set in the paper's notation and in words.
+``crop`` shows a part of the grid only (big grids hide people a few cells wide).
 
 One :class:`LabelMapFigure` draws frame after frame (the artists are updated, not
 rebuilt), so that an animation's frames share their layout exactly.
@@ -86,6 +87,7 @@ class LabelMapFigure:
         run_name: str,
         walls: NDArray[np.bool_] | None,
         cells: Sequence[tuple[int, int]] = (),
+        crop: tuple[float, float, float, float] | None = None,
     ) -> None:
         self.geometry = geometry
         self.run_name = run_name
@@ -103,8 +105,10 @@ class LabelMapFigure:
         self._image = axes.imshow(
             blank, origin="lower", extent=extent, interpolation="nearest", aspect="equal"
         )
-        axes.set_xlim(extent[0], extent[1])
-        axes.set_ylim(extent[2], extent[3])
+        # the part of the world shown: ``crop`` (x0, y0, x1, y1), or the whole grid
+        self.limits = crop or (extent[0], extent[2], extent[1], extent[3])
+        axes.set_xlim(self.limits[0], self.limits[2])
+        axes.set_ylim(self.limits[1], self.limits[3])
         axes.set_xlabel("x (m)")
         axes.set_ylabel("y (m)")
         handles: list[Patch | Line2D] = [
@@ -198,5 +202,5 @@ class LabelMapFigure:
         )
 
     def _span(self) -> float:
-        g = self.geometry
-        return max(g.rows, g.cols) * g.resolution
+        x0, y0, x1, y1 = self.limits
+        return max(x1 - x0, y1 - y0)

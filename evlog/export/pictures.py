@@ -56,11 +56,12 @@ def write_pictures(
     static_map: StaticMap | None,
     cells: Sequence[tuple[int, int]],
     *,
+    crop: tuple[float, float, float, float] | None = None,
     force: bool,
 ) -> list[Path]:
     """A label map per frame of ``frames`` and a plot per cell of ``cells``."""
     written: list[Path] = []
-    figure = LabelMapFigure(geometry, name, _walls(static_map, geometry), cells)
+    figure = LabelMapFigure(geometry, name, _walls(static_map, geometry), cells, crop)
     rows = np.array([r for r, _ in cells], np.intp)
     cols = np.array([c for _, c in cells], np.intp)
     times: list[float] = []
@@ -96,10 +97,11 @@ def write_animation(
     cells: Sequence[tuple[int, int]],
     *,
     fps: int,
+    crop: tuple[float, float, float, float] | None = None,
     force: bool,
 ) -> int:
     """``target``: the label maps of ``frames`` at ``fps``; the number of frames."""
-    figure = LabelMapFigure(geometry, name, _walls(static_map, geometry), cells)
+    figure = LabelMapFigure(geometry, name, _walls(static_map, geometry), cells, crop)
     count = 0
     with atomic_output(target, force=force) as scratch:
         writer = PillowWriter(fps=fps)

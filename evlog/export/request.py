@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import enum
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -54,6 +54,9 @@ class ExportRequest:
     force: bool = False
     fps: int = 4
     """gif only: frames per second of the animation."""
+    crop: tuple[float, float, float, float] | None = None
+    """png and gif: the part of the world the label maps show, ``(x0, y0, x1, y1)``
+    in metres; None: the whole grid."""
 
 
 @dataclass(slots=True)
@@ -93,14 +96,18 @@ def run_name(info: RunInfo) -> str:
     return info.path.name.removesuffix(".mcap").removesuffix(".run")
 
 
-def chosen_frames(info: RunInfo, frames: FrameRange) -> Iterator[GridFrame]:
+def chosen_frames(
+    info: RunInfo, frames: FrameRange, skip: Collection[str] = ("perception",)
+) -> Iterator[GridFrame]:
     """The run's frames in ``frames`` that have a grid, streamed in order.
 
-    Raises :class:`~evlog.errors.ConfigError` at the end when none did.
+    ``skip``: layers of the run not to read (see :func:`~evlog.output.run_reader.
+    run_frames`). Raises :class:`~evlog.errors.ConfigError` at the end when no frame
+    was chosen.
     """
     first: int | None = None
     seen = given = 0
-    for index, frame in enumerate(run_frames(info)):
+    for index, frame in enumerate(run_frames(info, skip)):
         first = frame.stamp_ns if first is None else first
         seen += 1
         if index not in frames or frame.masses is None:

@@ -10,7 +10,7 @@ map) when the run has it, decoded by rosbags from the file's own schemas.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final
@@ -149,8 +149,12 @@ def _cells(grid: Any, dtype: np.dtype[np.void], shape: tuple[int, int]) -> NDArr
     return data.view(dtype)
 
 
-def run_frames(info: RunInfo) -> Iterator[RunFrame]:
-    """The frames of the run ``info`` describes, in stamp order."""
+def run_frames(info: RunInfo, skip: Collection[str] = ()) -> Iterator[RunFrame]:
+    """The frames of the run ``info`` describes, in stamp order.
+
+    ``skip``: layers not to read (``"perception"``, ``"timeline"``, ...), left None
+    in the frames: reading a run is mostly decompressing and decoding its grids.
+    """
     shape = info.geometry.shape
     pending: dict[str, Any] = {}
     current: int | None = None
@@ -181,7 +185,7 @@ def run_frames(info: RunInfo) -> Iterator[RunFrame]:
         )
 
     layers = ("perception", "grid", "timeline", "frame_stats", "robot", "field_of_view")
-    topics = [TOPICS[layer] for layer in layers]
+    topics = [TOPICS[layer] for layer in layers if layer not in skip]
     for topic, stamp, message in _decoded(info.path, topics):
         layer = _LAYERS[topic]
         # a new stamp, or a layer seen twice at one stamp (duplicated frames), opens a frame
