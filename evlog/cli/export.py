@@ -110,7 +110,8 @@ def export(
     RUN is a run MCAP written by evlog process (or replay). The label maps show each
     cell's max-mass focal set, as the paper's figures 4 and 5 do, with the static
     map's walls, the depth sensor and its field of view; the cell plots show a
-    cell's masses over time. Frames are the run's frame indices, from 0.
+    cell's masses over the whole run (the chosen frames marked). Frames are the
+    run's frame indices, from 0.
 
     \b
     Examples:

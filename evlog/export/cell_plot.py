@@ -13,6 +13,7 @@ import textwrap
 from typing import Any, Final
 
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.legend_handler import HandlerTuple
@@ -42,11 +43,13 @@ def cell_plot(
     times: NDArray[np.float64],
     masses: NDArray[np.float32],
     labels: NDArray[np.uint8],
+    marked: tuple[float, float] | None = None,
 ) -> Figure:
     """The figure of one cell over time.
 
     ``times``: ``(k,)`` seconds; ``masses``: ``(k, 8)`` float32 in FILTER_SETS order;
-    ``labels``: ``(k,)`` uint8 max-mass bitmasks.
+    ``labels``: ``(k,)`` uint8 max-mass bitmasks. ``marked``: the times ``(first,
+    last)`` of the frames drawn as label maps, shaded (a line for one frame).
     """
     figure = Figure(figsize=(CELL_PLOT_PIXELS[0] / _DPI, CELL_PLOT_PIXELS[1] / _DPI), dpi=_DPI)
     FigureCanvasAgg(figure)
@@ -70,6 +73,18 @@ def cell_plot(
         # the legend's key: the set's label colour (as in the strip) under its curve
         handles.append((Patch(facecolor=style.fill, edgecolor="#777777", linewidth=0.5), line))
         names.append(f"m({style.braces})  {style.meaning}")
+    if marked is not None:
+        first, last = marked
+        mark: Artist
+        if first == last:
+            mark = curves.axvline(first, color="#000000", linestyle=":", linewidth=1.2, zorder=0)
+            strip.axvline(first, color="#000000", linestyle=":", linewidth=1.2)
+            text = f"t = {first:.2f} s: the label map exported"
+        else:
+            mark = curves.axvspan(first, last, color="#FFF1B8", zorder=0)
+            text = f"t = {first:.2f} .. {last:.2f} s: the label maps exported"
+        handles.append(mark)
+        names.append(text)
     curves.set_ylim(-0.03, 1.03)
     curves.set_ylabel("mass")
     curves.grid(True, color="#E4E4E4", linewidth=0.6)

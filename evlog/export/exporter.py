@@ -10,10 +10,11 @@ from evlog.export.request import (
     ExportRequest,
     ExportResult,
     chosen_frames,
+    no_frame_error,
     run_name,
     tracked_cells,
 )
-from evlog.export.selection import chosen_cells
+from evlog.export.selection import FrameRange, chosen_cells
 from evlog.export.tables import write_timeline_csv
 from evlog.output.run_reader import read_run_info, run_static_map
 
@@ -59,11 +60,14 @@ def export_run(request: ExportRequest) -> ExportResult:
         result.notes.append("no /evlog/map in the run: the pictures show no walls")
     name = run_name(info)
     if fmt is ExportFormat.PNG:
-        files = write_pictures(
-            out, frames, info.geometry, name, static_map, cells, crop=request.crop, force=force
-        )
+        files, maps = write_pictures(
+            out, chosen_frames(info, FrameRange()), request.frames, info.geometry, name,
+            static_map, cells, crop=request.crop, force=force,
+        )  # fmt: skip
+        if not maps:
+            raise no_frame_error(info, request.frames, max(info.frames, info.grids))
         result.files += files
-        result.frames = len(files) - len(cells)
+        result.frames = maps
         return result
     target = out / "label_map.gif"
     result.frames = write_animation(

@@ -3,7 +3,8 @@
 Pictures are drawn by matplotlib's Agg renderer at a fixed size and dpi, with no
 software tag or date in their metadata, so the same run gives the same bytes.
 ``png`` writes ``label_map_NNNN.png`` for each chosen frame (``NNNN`` its index in
-the run) and ``cell_rROW_cCOL.png`` for each chosen cell; ``gif`` writes
+the run) and ``cell_rROW_cCOL.png`` for each chosen cell (over the whole run, the
+chosen frames marked); ``gif`` writes
 ``label_map.gif``, the chosen frames' label maps as an animation (Pillow, through
 matplotlib's PillowWriter: it keeps every frame in memory until the end).
 """
@@ -22,6 +23,7 @@ from numpy.typing import NDArray
 from evlog.export.cell_plot import cell_plot
 from evlog.export.label_map import DPI, LabelMapFigure
 from evlog.export.request import GridFrame
+from evlog.export.selection import FrameRange
 from evlog.measurements import GridGeometry, StaticMap
 from evlog.output.atomic import atomic_output
 
@@ -51,6 +53,7 @@ def _show(figure: LabelMapFigure, frame: GridFrame) -> None:
 def write_pictures(
     out_dir: Path,
     frames: Iterable[GridFrame],
+    chosen: FrameRange,
     geometry: GridGeometry,
     name: str,
     static_map: StaticMap | None,
@@ -58,9 +61,15 @@ def write_pictures(
     *,
     crop: tuple[float, float, float, float] | None = None,
     force: bool,
-) -> list[Path]:
-    """A label map per frame of ``frames`` and a plot per cell of ``cells``."""
+) -> tuple[list[Path], int]:
+    """A label map per frame of ``frames`` in ``chosen``, a plot per cell of ``cells``.
+
+    ``frames``: every frame of the run with a grid. The cell plots span them all, the
+    chosen frames marked (unless all are chosen). Returns the files written and the
+    number of label maps.
+    """
     written: list[Path] = []
+    maps: list[float] = []
     figure = LabelMapFigure(geometry, name, _walls(static_map, geometry), cells, crop)
     rows = np.array([r for r, _ in cells], np.intp)
     cols = np.array([c for _, c in cells], np.intp)
@@ -68,24 +77,31 @@ def write_pictures(
     masses: list[NDArray[np.float32]] = []
     labels: list[NDArray[np.uint8]] = []
     for frame in frames:
+        times.append(frame.time_s)
+        masses.append(frame.masses[:, rows, cols].T)
+        labels.append(frame.label[rows, cols])
+        if frame.index not in chosen:
+            continue
         _show(figure, frame)
         target = out_dir / f"label_map_{frame.index:04d}.png"
         _save(figure.figure, target, force=force)
         written.append(target)
-        times.append(frame.time_s)
-        masses.append(frame.masses[:, rows, cols].T)
-        labels.append(frame.label[rows, cols])
+        maps.append(frame.time_s)
+    if not maps:
+        return written, 0
+    marked = None if len(maps) == len(times) else (maps[0], maps[-1])
     t = np.array(times, np.float64)
     for i, (row, col) in enumerate(cells):
         x, y = geometry.centre_of(row, col)
         title = f"{name}: cell (row {row}, col {col}), centre x = {x:.2f} m, y = {y:.2f} m"
         plot = cell_plot(
-            title, t, np.array([m[i] for m in masses]), np.array([lb[i] for lb in labels])
-        )
+            title, t, np.array([m[i] for m in masses]), np.array([lb[i] for lb in labels]),
+            marked,
+        )  # fmt: skip
         target = out_dir / f"cell_r{row}_c{col}.png"
         _save(plot, target, force=force)
         written.append(target)
-    return written
+    return written, len(maps)
 
 
 def write_animation(

@@ -20,6 +20,7 @@ __all__ = [
     "ExportResult",
     "GridFrame",
     "chosen_frames",
+    "no_frame_error",
     "run_name",
     "tracked_cells",
 ]
@@ -122,11 +123,16 @@ def chosen_frames(
             frame.occupancy, frame,
         )  # fmt: skip
     if not given:
-        every = info.config.get("output", {}).get("every", 1)
-        raise ConfigError(
-            f"--frames {frames} selects no frame with a grid: {info.path} has frames "
-            f"0..{seen - 1}, with grids written every {every} frame(s)"
-        )
+        raise no_frame_error(info, frames, seen)
+
+
+def no_frame_error(info: RunInfo, frames: FrameRange, seen: int) -> ConfigError:
+    """The error for a range ``frames`` holding no frame with a grid, of ``seen``."""
+    every = info.config.get("output", {}).get("every", 1)
+    return ConfigError(
+        f"--frames {frames} selects no frame with a grid: {info.path} has frames "
+        f"0..{seen - 1}, with grids written every {every} frame(s)"
+    )
 
 
 def tracked_cells(info: RunInfo) -> list[tuple[int, int]]:

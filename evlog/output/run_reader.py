@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 from typing import Any, Final
 
@@ -20,6 +21,9 @@ import yaml
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from numpy.typing import NDArray
+from rosbags.serde import SerdeError
+from rosbags.typesys import TypesysError
+from rosbags.typesys.store import Typestore
 
 from evlog.errors import RecordingError
 from evlog.evidence import FILTER_SETS, PERCEPTION_SETS, PerceptionGrid
@@ -27,7 +31,7 @@ from evlog.measurements import GridGeometry, Pose2D, StaticMap
 from evlog.output.messages import GRID_CELL, PERCEPTION_CELL
 from evlog.output.run_writer import METADATA_NAME, TOPICS
 from evlog.output.scene import polygon_points, sensor_pose, static_map_of
-from evlog.recording.typestore import ros2_typestore
+from evlog.recording.typestore import ros2_typestore, types_from_definition, typestore_with
 
 __all__ = ["RunFrame", "RunInfo", "read_run_info", "run_frames", "run_static_map"]
 
@@ -123,11 +127,38 @@ def read_run_info(path: Path) -> RunInfo:
     )
 
 
+def _run_typestore(reader: Any, path: Path) -> Typestore:
+    """The type store to decode a run with: the definitions it embeds, then evlog's.
+
+    A run written by another evlog version decodes with its own layouts.
+    """
+    summary = reader.get_summary()
+    schemas = tuple(
+        sorted(
+            (schema.name, bytes(schema.data))
+            for schema in (summary.schemas.values() if summary is not None else ())
+            if schema.encoding == "ros2msg"
+        )
+    )
+    try:
+        return _typestore_of(schemas)
+    except (TypesysError, UnicodeDecodeError) as err:
+        raise RecordingError(f"{path}: the run's message definitions do not parse: {err}") from err
+
+
+@cache
+def _typestore_of(schemas: tuple[tuple[str, bytes], ...]) -> Typestore:
+    definitions: dict[str, Any] = {}
+    for name, data in schemas:
+        definitions.update(types_from_definition(data.decode(), name))
+    return typestore_with(ros2_typestore(), definitions) if definitions else ros2_typestore()
+
+
 def _decoded(path: Path, topics: list[str]) -> Iterator[tuple[str, int, Any]]:
-    typestore = ros2_typestore()
     with _open(path) as stream:
         reader = make_reader(stream)
         try:
+            typestore = _run_typestore(reader, path)
             for schema, channel, message in reader.iter_messages(topics=topics):
                 typename = schema.name if schema is not None else ""
                 yield (
@@ -135,7 +166,7 @@ def _decoded(path: Path, topics: list[str]) -> Iterator[tuple[str, int, Any]]:
                     message.log_time,
                     typestore.deserialize_cdr(message.data, typename),
                 )
-        except (McapError, ValueError) as err:
+        except (McapError, ValueError, SerdeError) as err:
             raise RecordingError(f"{path}: damaged run file ({err})") from err
 
 

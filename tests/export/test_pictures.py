@@ -98,6 +98,8 @@ def test_cell_plot_size_and_legend() -> None:
     ]
     texts = " ".join(t.get_text() for t in figure.texts)
     assert texts.startswith("0 at every frame: Hs,")
+    marked = cell_plot("cell", times, masses, labels, marked=(1.0, 3.0)).legends[0]
+    assert marked.get_texts()[-1].get_text() == "t = 1.00 .. 3.00 s: the label maps exported"
 
 
 def test_the_run_stores_what_the_pictures_draw(paper_run: Path) -> None:
