@@ -31,6 +31,8 @@ class Job:
     target: Path
     csv_dir: Path | None
     force: bool
+    strict: bool = False
+    """Fail on any damage, skipped frame or invalid reading (no output written)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,8 +58,9 @@ def run_job(job: Job, config: Config | Mapping[str, Any]) -> JobResult:
         if not isinstance(config, Config):
             config = load_config(base=config, base_name="the batch's config")
         summary = process_recording(
-            job.source, job.target, config, csv_dir=job.csv_dir, force=job.force
-        )
+            job.source, job.target, config, csv_dir=job.csv_dir, force=job.force,
+            strict=job.strict,
+        )  # fmt: skip
     except EvlogError as err:
         return JobResult(job, None, str(err))
     return JobResult(job, summary, None)

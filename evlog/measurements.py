@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 __all__ = [
     "DepthScan",
     "Frame",
+    "FrameIssues",
     "GridGeometry",
     "HumanDetections",
     "Pose2D",
@@ -165,6 +166,29 @@ class SoundSources:
 
 
 @dataclass(frozen=True, slots=True)
+class FrameIssues:
+    """What reading the recording found wrong around one frame (all counted, none fatal).
+
+    The run's totals, by topic and reason, are in the reading statistics
+    (:class:`~evlog.recording.ReadingStats`); these are the ones that belong to
+    this frame, for its row of ``frames.csv`` and its ``/evlog/frame_stats``.
+    """
+
+    detections_dropped: int = 0
+    """Detections of the frame's detection message left out: a non-finite position,
+    no pose for their frame, or (2D) no camera info or depth along their bearing."""
+    sound_sources_dropped: int = 0
+    """Sources of the frame's sound message left out: a direction of zero or
+    non-finite length, a non-finite energy, or no pose for the array."""
+    skipped_before: int = 0
+    """Depth messages skipped (no frame made) since the previous frame."""
+    time_gap: bool = False
+    """More than ``sync.max_gap`` seconds since the previous frame's stamp."""
+    pose_jump: bool = False
+    """The depth sensor moved faster than ``sync.max_speed`` since the previous frame."""
+
+
+@dataclass(frozen=True, slots=True)
 class Frame:
     """One synchronized frame: opened by a depth message, at its header stamp."""
 
@@ -174,6 +198,7 @@ class Frame:
     humans: HumanDetections
     sound: SoundSources | None
     """None: no sound-localization message within the sync tolerance (silence)."""
+    issues: FrameIssues = field(default_factory=FrameIssues)
 
     @property
     def stamp(self) -> float:

@@ -5,6 +5,13 @@ into perception grids by eqs (1)-(2), stepped through the evidential filter, eqs
 (7)-(19), and written (:mod:`evlog.output`) frame by frame: memory does not grow
 with the recording. Outputs are written under temporary names and renamed only
 when the run is complete, so a failed or interrupted run leaves nothing behind.
+
+What could not be used is counted, never dropped silently (:class:`RunSummary`):
+damage to the recording and the messages it cost, skipped frames by reason, bad
+readings by topic and reason, and per frame (``frames.csv``, ``/evlog/frame_stats``)
+what belongs to that frame. A run fails only when nothing usable was found (no
+frame), or with ``strict`` when anything at all was wrong (:class:`StrictError`):
+then no output is written and an existing one is left as it was.
 """
 
 from __future__ import annotations
@@ -25,8 +32,8 @@ from evlog import __version__
 from evlog.config import Config, to_yaml
 from evlog.errors import ConfigError, RecordingError, SensorError
 from evlog.evidence import EvidentialFilter, PerceptionGrid, fuse_sensor_grids
-from evlog.measurements import Frame, GridGeometry, StaticMap
-from evlog.output.atomic import atomic_output
+from evlog.measurements import Frame, FrameIssues, GridGeometry, StaticMap
+from evlog.output.atomic import atomic_output, open_output
 from evlog.output.csv_tables import FramesTable, TimelineTable
 from evlog.output.run_writer import RunWriter
 from evlog.output.scene import field_of_view
@@ -37,8 +44,10 @@ from evlog.recording.static_map import load_map_yaml, recording_map
 from evlog.sensors import AudioModel, VideoDepthModel
 
 __all__ = [
+    "SENSOR_REFUSED",
     "FilterRun",
     "RunSummary",
+    "StrictError",
     "csv_tables",
     "file_digest",
     "input_records",
@@ -51,6 +60,10 @@ Progress = Callable[[int, float], None]
 """Called after each frame with the frames done and the frame's stamp in seconds."""
 
 STAGES = ("read", "sensor grids", "fusion", "filter", "write")
+
+SENSOR_REFUSED = "sensor model refused the frame"
+"""The skip reason of frames a sensor model cannot read; the first such error's
+message is kept in :attr:`RunSummary.examples`."""
 
 
 class Stopwatch:
@@ -89,6 +102,41 @@ class RunSummary:
     writer thread, and waiting for it when it lags)."""
     notes: list[str] = field(default_factory=list)
     """What evlog chose on its own (roles, grid source), for the log."""
+    damage: str | None = None
+    """What is wrong with a damaged recording (read up to or around the damage)."""
+    lost: dict[str, tuple[int, int]] = field(default_factory=dict)
+    """Topic -> ``(read, listed)`` where a damaged recording's index lists more."""
+    examples: dict[str, str] = field(default_factory=dict)
+    """Skip reason -> the first error behind it, where the reason is a class of errors."""
+    totals: Counter[str] = field(default_factory=Counter)
+    """The per-frame counts (``frames.csv``'s) summed over the run."""
+
+    def problems(self) -> list[str]:
+        """Everything that was wrong, one line each; empty for a clean run."""
+        lines = [f"damaged recording: {self.damage}"] if self.damage else []
+        lines += [
+            f"{topic}: read {read} of the {listed} messages the index lists"
+            for topic, (read, listed) in sorted(self.lost.items())
+        ]
+        for reason, n in sorted(self.skipped.items()):
+            example = f" (first: {self.examples[reason]})" if reason in self.examples else ""
+            lines.append(f"skipped {n} frame(s): {reason}{example}")
+        lines += [f"{topic}: {n} x {reason}" for (topic, reason), n in sorted(self.invalid.items())]
+        return lines
+
+
+class StrictError(RecordingError):
+    """A ``strict`` run that met damage, skipped frames or bad readings.
+
+    Raised before the outputs are put in place: nothing is written, an existing
+    output is left as it was. :attr:`summary` holds the whole report.
+    """
+
+    def __init__(self, summary: RunSummary) -> None:
+        problems = summary.problems()
+        more = f" and {len(problems) - 1} more" if len(problems) > 1 else ""
+        super().__init__(f"{summary.input}: --strict: {problems[0]}{more}; no output written")
+        self.summary = summary
 
 
 def file_digest(path: Path) -> str:
@@ -138,6 +186,12 @@ def _grid_source(
             static_map = None  # the map's walls only apply on its own grid
         return geometry, static_map, "config grid.*"
     if static_map is None:
+        if recording.damage:  # the map may be what the damage cost: nothing usable
+            raise RecordingError(
+                f"{recording.path}: no static map to take the grid from in this damaged "
+                f"recording ({recording.damage}); set grid.resolution, grid.size and "
+                "grid.origin, or grid.map_yaml"
+            )
         raise ConfigError(
             f"{recording.path}: no static map to take the grid from; set grid.resolution, "
             "grid.size and grid.origin, or grid.map_yaml"
@@ -247,7 +301,7 @@ def csv_tables(
         streams: list[IO[str]] = []
         for name in ("frames.csv", "timeline.csv") if tracked else ("frames.csv",):
             path = stack.enter_context(atomic_output(csv_dir / name, force=force))
-            streams.append(stack.enter_context(path.open("w", newline="")))
+            streams.append(stack.enter_context(open_output(path, csv_dir / name, text=True)))
         yield FramesTable(streams[0]), TimelineTable(streams[1]) if tracked else None
 
 
@@ -264,6 +318,30 @@ def _sensor_counts(video: Any, audio: Any) -> dict[str, int]:
     }
 
 
+def _issue_counts(issues: FrameIssues, skipped_here: int) -> dict[str, int]:
+    """The frame's reading issues as counts.
+
+    ``skipped_here``: the frames the sensor models refused since the previous frame.
+    """
+    return {
+        "detections_dropped": issues.detections_dropped,
+        "sound_sources_dropped": issues.sound_sources_dropped,
+        "skipped_before": issues.skipped_before + skipped_here,
+        "time_gap": int(issues.time_gap),
+        "pose_jump": int(issues.pose_jump),
+    }
+
+
+def _fill(summary: RunSummary, stats: ReadingStats) -> None:
+    """Fold the reading statistics into the summary."""
+    summary.skipped.update(stats.skipped)
+    summary.invalid.update(stats.invalid)
+    summary.damage = stats.damage
+    summary.lost = dict(stats.lost)
+    if stats.roles is not None:
+        summary.notes += [f"{role}: {how}" for role, how in stats.roles.chosen.items()]
+
+
 def process_recording(
     source: Path,
     target: Path,
@@ -271,9 +349,17 @@ def process_recording(
     *,
     csv_dir: Path | None = None,
     force: bool = False,
+    strict: bool = False,
     progress: Progress | None = None,
 ) -> RunSummary:
-    """Process the recording at ``source`` into the run MCAP ``target`` (and CSVs)."""
+    """Process the recording at ``source`` into the run MCAP ``target`` (and CSVs).
+
+    Raises:
+        RecordingError: the recording cannot be read, or holds no usable frame.
+        StrictError: ``strict``, and the summary lists problems (no output written).
+        OutputError: an output exists (without ``force``) or cannot be written.
+
+    """
     started = time.perf_counter()
     summary = RunSummary(source, target)
     with open_recording(source) as recording:
@@ -290,11 +376,12 @@ def process_recording(
         first_stamp: int | None = None
         with (
             atomic_output(target, force=force) as scratch,
-            scratch.open("wb") as stream,
+            open_output(scratch, target) as stream,
             csv_tables(csv_dir, force, bool(cells)) as (frames_table, timeline_table),
         ):
             run: FilterRun | None = None
             writer: RunWriter | None = None
+            refused = 0  # frames the sensor models refused since the last one made
             for frame in frames(recording, config.recording, stats):
                 if run is None:
                     writer = RunWriter(
@@ -313,25 +400,30 @@ def process_recording(
                         frame, video_model, audio_model, run.watch
                     )
                 except SensorError as err:
-                    summary.skipped[f"sensor model: {err}"] += 1
+                    summary.skipped[SENSOR_REFUSED] += 1
+                    summary.examples.setdefault(SENSOR_REFUSED, str(err))
+                    refused += 1
                     continue
+                counts |= _issue_counts(frame.issues, refused)
+                refused = 0
+                summary.totals.update(counts)
                 run.step(frame.stamp_ns, perception, conflict, counts)
                 _write_scene(run.writer, frame, config, static_map if run.frames == 1 else None)
                 summary.recording_seconds = (frame.stamp_ns - (first_stamp or 0)) * 1e-9
                 if progress is not None:
                     progress(run.frames, frame.stamp)
-            if run is None or writer is None:
-                reasons = "; ".join(stats.lines()[1:]) or "no depth message"
+            _fill(summary, stats)
+            if run is None or writer is None or run.frames == 0:
+                reasons = "; ".join(summary.problems()) or "no depth message"
                 raise RecordingError(f"{source}: no frame could be made ({reasons})")
+            summary.frames = run.frames
+            summary.stages = run.watch.seconds
+            summary.written = run.written
+            if strict and summary.problems():
+                summary.seconds = time.perf_counter() - started
+                raise StrictError(summary)
             writer.finish()
             run.watch.lap("write")
-        summary.frames = run.frames
-        summary.stages = run.watch.seconds
-        summary.written = run.written
-    summary.skipped.update(stats.skipped)
-    summary.invalid.update(stats.invalid)
-    if stats.roles is not None:
-        summary.notes += [f"{role}: {how}" for role, how in stats.roles.chosen.items()]
     summary.seconds = time.perf_counter() - started
     summary.output_bytes = target.stat().st_size
     return summary

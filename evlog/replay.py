@@ -115,7 +115,8 @@ def _filter_only(
                 )
             stats = frame.stats
             conflict = float(stats.conflict_eq2) if stats is not None else 0.0
-            counts = {n: int(getattr(stats, n)) for n in FRAME_COUNTS} if stats else {}
+            # runs from before a count existed do not hold it: 0
+            counts = {n: int(getattr(stats, n, 0)) for n in FRAME_COUNTS} if stats else {}
             run.step(frame.stamp_ns, frame.perception, conflict, counts)
             first = frame.stamp_ns if first is None else first
             summary.recording_seconds = (frame.stamp_ns - first) * 1e-9

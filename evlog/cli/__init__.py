@@ -2,7 +2,10 @@
 
 Each command lives in a module of its own here and only parses, calls and reports.
 Errors that evlog raises on purpose are printed on stderr without a traceback:
-exit 2 for usage and configuration errors, 1 when processing failed.
+exit 2 for usage and configuration errors, 1 when processing failed. Ctrl-C
+(SIGINT) and SIGTERM stop a command cleanly: unfinished outputs are removed,
+existing ones kept, and the exit code is the shell's, 130 or 143
+(:mod:`evlog.interrupts`).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from evlog.cli.process import process
 from evlog.cli.replay import replay_command
 from evlog.cli.simulate import simulate_command
 from evlog.errors import ConfigError, EvlogError
+from evlog.interrupts import Terminated, exit_code, terminate_as_interrupt
 
 __all__ = ["cli", "main"]
 
@@ -28,7 +32,12 @@ class _EvlogGroup(click.Group):
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
-            return super().invoke(ctx)
+            with terminate_as_interrupt():
+                return super().invoke(ctx)
+        except KeyboardInterrupt as err:
+            signal = "SIGTERM" if isinstance(err, Terminated) else "SIGINT"
+            click.echo(f"\nevlog: interrupted by {signal}: no partial output left behind", err=True)
+            ctx.exit(exit_code(err))
         except ConfigError as err:
             click.echo(f"evlog: error: {err}", err=True)
             ctx.exit(2)

@@ -60,5 +60,3 @@ class FrameProgress:
     ) -> None:
         if self.enabled and self._last_draw:
             click.echo("\r\x1b[K", err=True, nl=False)
-        if isinstance(error, KeyboardInterrupt):
-            click.echo("interrupted: no output written", err=True)

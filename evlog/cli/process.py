@@ -11,7 +11,7 @@ from evlog.batch import Job, JobResult, run_jobs
 from evlog.cli._progress import FrameProgress, human_bytes
 from evlog.config import Config, load_config, to_yaml
 from evlog.errors import ConfigError
-from evlog.pipeline import RunSummary, process_recording
+from evlog.pipeline import RunSummary, StrictError, process_recording
 
 __all__ = ["process"]
 
@@ -61,19 +61,33 @@ def _targets(inputs: tuple[Path, ...], output: Path) -> list[Path]:
     return [output / f"{name}.run.mcap" for name in names]
 
 
+def _report_problems(summary: RunSummary) -> None:
+    """The notes, what was wrong and the depth readings' totals, on stderr."""
+    for note in summary.notes:
+        click.echo(f"  {note}", err=True)
+    for line in summary.problems():
+        click.echo(f"  {line}", err=True)
+    totals = summary.totals
+    if totals["depth_beams"]:
+        click.echo(
+            f"  depth readings: {totals['depth_beams']} beams, {totals['invalid_ranges']} "
+            f"invalid (NaN, negative, below range_min), {totals['no_return_ranges']} without "
+            "a return (+inf or beyond range_max: free up to the range)",
+            err=True,
+        )
+
+
 def _report(summary: RunSummary, quiet: bool) -> None:
     speed = summary.frames / summary.seconds if summary.seconds else 0.0
     real = summary.recording_seconds / summary.seconds if summary.seconds else 0.0
     if not quiet:
-        for note in summary.notes:
-            click.echo(f"  {note}", err=True)
-        for reason, n in sorted(summary.skipped.items()):
-            click.echo(f"  skipped {n} frame(s): {reason}", err=True)
-        for (topic, reason), n in sorted(summary.invalid.items()):
-            click.echo(f"  {topic}: {n} x {reason}", err=True)
+        _report_problems(summary)
     skipped = sum(summary.skipped.values())
+    invalid = sum(summary.invalid.values())
+    found = f", {invalid} invalid readings" if invalid else ""
+    found += ", damaged recording" if summary.damage else ""
     click.echo(
-        f"{summary.input}: {summary.frames} frames ({skipped} skipped) in "
+        f"{summary.input}: {summary.frames} frames ({skipped} skipped{found}) in "
         f"{summary.seconds:.1f} s ({speed:.0f} frames/s, {real:.1f}x real time) -> "
         f"{summary.output} ({human_bytes(summary.output_bytes)})"
     )
@@ -123,6 +137,9 @@ def _report(summary: RunSummary, quiet: bool) -> None:
 )
 @click.option("--print-config", is_flag=True, help="Print the effective config as YAML and exit.")
 @click.option("--force", is_flag=True, help="Replace existing outputs.")
+@click.option("--strict", is_flag=True,
+              help="Fail (exit 1, no output written) on any damage, skipped frame or "
+                   "invalid reading, instead of counting them.")  # fmt: skip
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar, only the closing line.")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True,
               help="Process the inputs in this many processes.")  # fmt: skip
@@ -140,6 +157,7 @@ def process(
     points: tuple[str, ...],
     print_config: bool,
     force: bool,
+    strict: bool,
     quiet: bool,
     jobs: int,
     dask_address: str | None,
@@ -152,6 +170,12 @@ def process(
     (nav_msgs/OccupancyGrid) and /evlog/timeline, with the config and the inputs'
     SHA-256 in its metadata. Outputs are written atomically.
 
+    What cannot be used is counted and reported, never dropped silently: damage
+    to the recording (read up to or around it), skipped frames, bad readings by
+    topic; frames.csv has the per-frame counts. The run fails (exit 1) only when
+    no frame can be made, or with --strict when anything was wrong. Ctrl-C and
+    SIGTERM stop cleanly (exit 130 / 143) and leave no partial output.
+
     \b
     Examples:
       evlog process sample_data/paper.mcap -o out/paper.run.mcap
@@ -160,6 +184,7 @@ def process(
       evlog process logs/*.mcap -o runs/ --jobs 2
       evlog process logs/*.mcap -o /shared/runs/ --dask tcp://scheduler:8786
       evlog process rec.mcap --print-config > evlog.yaml
+      evlog process field.mcap -o run.mcap --strict   # CI: any damage fails
     """
     config = _config(config_file, settings, cells, points)
     if print_config:
@@ -175,15 +200,19 @@ def process(
         for t in targets
     ]
     if len(inputs) == 1 and dask_address is None:
-        with FrameProgress(inputs[0].name, enabled=not quiet and sys.stderr.isatty()) as bar:
-            summary = process_recording(
-                inputs[0], targets[0], config, csv_dir=csv_targets[0], force=force,
-                progress=bar.update,
-            )  # fmt: skip
+        try:
+            with FrameProgress(inputs[0].name, enabled=not quiet and sys.stderr.isatty()) as bar:
+                summary = process_recording(
+                    inputs[0], targets[0], config, csv_dir=csv_targets[0], force=force,
+                    strict=strict, progress=bar.update,
+                )  # fmt: skip
+        except StrictError as err:
+            _report_problems(err.summary)
+            raise
         _report(summary, quiet)
         return
     batch = [
-        Job(source, target, csv_target, force)
+        Job(source, target, csv_target, force, strict)
         for source, target, csv_target in zip(inputs, targets, csv_targets, strict=True)
     ]
     results = run_jobs(

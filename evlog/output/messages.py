@@ -45,8 +45,16 @@ FRAME_COUNTS: Final = (
     "detections_ignored",
     "sound_sources_kept",
     "sound_sources_ignored",
+    "detections_dropped",
+    "sound_sources_dropped",
+    "skipped_before",
+    "time_gap",
+    "pose_jump",
 )
-"""Per-frame counts of what the sensor models made of the readings (FrameStats)."""
+"""Per-frame counts (FrameStats, ``frames.csv``): what the sensor models made of the
+readings, then what reading the recording found wrong around the frame
+(:class:`~evlog.measurements.FrameIssues`: detections and sound sources left out,
+depth messages skipped since the previous frame, a time gap or pose jump as 0 / 1)."""
 
 FILTER_SET_NAMES: Final = tuple(theta_name(s) for s in FILTER_SETS)
 

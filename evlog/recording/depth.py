@@ -82,16 +82,29 @@ def laser_scan_beams(msg: Any) -> BeamReading:
     """The beams of a ``sensor_msgs/LaserScan``.
 
     Raises:
-        InvalidMessageError: no beams, or an angle increment of 0 or not finite.
+        InvalidMessageError: no beams; an angle increment of 0 or not finite, or
+            beams that do not fit in a turn; a non-finite ``angle_min``; range limits
+            that are not ``0 <= range_min < range_max``.
 
     """
     ranges = np.asarray(msg.ranges, dtype=np.float64)
     increment = float(msg.angle_increment)
+    start = float(msg.angle_min)
+    low, high = float(msg.range_min), float(msg.range_max)
     if ranges.size == 0:
         raise InvalidMessageError("empty scan")
     if not math.isfinite(increment) or (increment == 0.0 and ranges.size > 1):
         raise InvalidMessageError("bad angle_increment", f"{increment!r}")
-    angles = float(msg.angle_min) + increment * np.arange(ranges.size, dtype=np.float64)
+    if abs(increment) * (ranges.size - 1) > math.tau + 1e-6:
+        raise InvalidMessageError(
+            "bad angle_increment",
+            f"{ranges.size} beams {increment!r} rad apart span more than a turn",
+        )
+    if not math.isfinite(start):
+        raise InvalidMessageError("bad angle_min", f"{start!r}")
+    if not 0.0 <= low < high:  # NaN fails too; range_max may be +inf (video.max_range)
+        raise InvalidMessageError("bad range limits", f"range_min={low!r}, range_max={high!r}")
+    angles = start + increment * np.arange(ranges.size, dtype=np.float64)
     if increment < 0:  # clockwise scans: present them counter-clockwise
         angles, ranges = angles[::-1].copy(), ranges[::-1].copy()
     return BeamReading(
@@ -99,8 +112,8 @@ def laser_scan_beams(msg: Any) -> BeamReading:
         stamp_ns(msg.header.stamp),
         angles,
         ranges,
-        float(msg.range_min),
-        float(msg.range_max),
+        low,
+        high,
         float(angles[0]),
         float(angles[-1]),
         optical=False,

@@ -14,22 +14,27 @@ the recording. Frames come out in stamp order, numbered from 0.
 
 Frames that cannot be made are skipped and counted by reason, and bad readings
 counted by topic and reason, in a :class:`ReadingStats`: nothing is dropped
-silently.
+silently. What belongs to one frame is also on the frame (:class:`FrameIssues`):
+the detections and sound sources it lost, the depth messages skipped before it,
+a time gap or pose jump since the previous frame (:mod:`evlog.recording.checks`).
+Messages that do not decode are skipped and counted; a damaged file is read up to
+or around the damage, which the statistics report with the messages it cost.
 """
 
 from __future__ import annotations
 
 import bisect
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from evlog.measurements import DepthScan, Frame, HumanDetections, SoundSources
+from evlog.measurements import DepthScan, Frame, FrameIssues, HumanDetections, SoundSources
 from evlog.recording import detections as det
 from evlog.recording import sound as snd
 from evlog.recording._common import InvalidMessageError, stamp_ns
+from evlog.recording.checks import StreamChecks
 from evlog.recording.depth import BeamReading, PinholeCamera, depth_image_beams, laser_scan_beams
 from evlog.recording.options import RecordingOptions
 from evlog.recording.poses import add_pose, add_tf, frame_name
@@ -57,18 +62,39 @@ class ReadingStats:
     invalid: Counter[tuple[str, str]] = field(default_factory=Counter)
     """``(topic, reason)`` -> bad readings (beams, detections, sources) or messages."""
     messages: Counter[str] = field(default_factory=Counter)
-    """Topic -> messages read."""
+    """Topic -> messages read (decoded or not)."""
     world_frame: str | None = None
     roles: RoleAssignment | None = None
+    damage: str | None = None
+    """What is wrong with a damaged recording (:attr:`Recording.damage`), or None."""
+    lost: dict[str, tuple[int, int]] = field(default_factory=dict)
+    """Topic -> ``(read, listed)`` for the topics of a damaged recording whose index
+    lists more messages than could be read."""
 
     def lines(self) -> list[str]:
         """A human-readable summary, one fact per line."""
         out = [f"{self.frames} frames in world frame {self.world_frame!r}"]
+        if self.damage:
+            out.append(f"damaged recording: {self.damage}")
+        out += [
+            f"{topic}: read {read} of the {listed} messages the index lists"
+            for topic, (read, listed) in sorted(self.lost.items())
+        ]
         out += [
             f"skipped {n} depth messages: {reason}" for reason, n in sorted(self.skipped.items())
         ]
         out += [f"{topic}: {n} x {reason}" for (topic, reason), n in sorted(self.invalid.items())]
         return out
+
+    @property
+    def problems(self) -> int:
+        """How many things were wrong (0: a clean recording).
+
+        Damage, lost messages, skipped depth messages and invalid readings.
+        """
+        lost = sum(listed - read for read, listed in self.lost.values())
+        damaged = 1 if self.damage else 0
+        return damaged + lost + sum(self.skipped.values()) + sum(self.invalid.values())
 
 
 @dataclass(slots=True)
@@ -128,6 +154,9 @@ class _Assembler:
         self.last_emitted = -1
         self.index = 0
         self.world: str | None = options.world_frame
+        self.checks = StreamChecks(options)
+        self.skipped_since = 0
+        """Depth messages skipped since the last frame made."""
 
     def topics(self) -> list[str]:
         roles = self.roles
@@ -163,11 +192,20 @@ class _Assembler:
         elif topic == roles.sound:
             self._add_sound(topic, typename, msg)
 
+    def _checked(self, topic: str, stamp: int) -> bool:
+        """Count what is odd about a header stamp; False for a duplicate (skip it)."""
+        reasons = self.checks.stamp(topic, stamp)
+        for reason in reasons:
+            self.stats.invalid[(topic, reason)] += 1
+        return "duplicate stamp" not in reasons
+
     def _add_humans(self, topic: str, typename: str, msg: Any) -> None:
         if typename.endswith("Detection3DArray"):
             found: Any = det.detections_3d(msg, self.options.detection_classes)
         else:
             found = det.detections_2d(msg, self.options.detection_classes)
+        if not self._checked(topic, found.stamp_ns):
+            return
         if found.dropped:
             self.stats.invalid[(topic, "non-finite detection position")] += found.dropped
         _insert(self.humans, _Timed(found.stamp_ns, topic, found))
@@ -179,19 +217,28 @@ class _Assembler:
             heard = snd.odas_ssl_sources(msg)
         else:
             heard = snd.odas_sst_sources(msg)
-        if heard.dropped:
-            self.stats.invalid[(topic, "sound direction of zero length")] += heard.dropped
+        if not self._checked(topic, heard.stamp_ns):
+            return
+        if heard.zero_length:
+            self.stats.invalid[(topic, "sound direction of zero length")] += heard.zero_length
+        if heard.dropped > heard.zero_length:
+            reason = "non-finite sound direction or energy"
+            self.stats.invalid[(topic, reason)] += heard.dropped - heard.zero_length
         _insert(self.sound, _Timed(heard.stamp_ns, topic, heard))
+
+    def _skip(self, reason: str) -> None:
+        self.stats.skipped[reason] += 1
+        self.skipped_since += 1
 
     def _add_depth(self, topic: str, log_time: int, msg: Any) -> None:
         stamp = stamp_ns(msg.header.stamp)
         if stamp == 0:
             self.stats.invalid[(topic, "zero header stamp, log time used")] += 1
             stamp = log_time
-        if stamp <= self.last_emitted:
-            self.stats.skipped["stamp older than an emitted frame (beyond the reorder window)"] += 1
-        elif any(p.stamp_ns == stamp for p in self.pending):
-            self.stats.skipped["duplicate depth stamp"] += 1
+        if not self._checked(topic, stamp):
+            self._skip("duplicate depth stamp")
+        elif stamp <= self.last_emitted:
+            self._skip("stamp older than an emitted frame (beyond the reorder window)")
         else:
             _insert(self.pending, _Timed(stamp, topic, msg))
 
@@ -211,6 +258,13 @@ class _Assembler:
             return Transform()
         frame = frame_name(frame)
         return self.buffer.lookup(self._world(frame), frame, stamp)
+
+    def _why_not(self, placed: Lookup, frame: str) -> str:
+        """Why a frame id cannot be placed; unconnected frames are named."""
+        if placed is Lookup.UNCONNECTED:
+            frame = frame_name(frame)
+            return f"{placed.value} ({frame!r} to {self._world(frame)!r})"
+        return str(placed.value)
 
     def _ready(self, entry: _Timed, watermark: int) -> bool:
         if watermark < entry.stamp_ns + self.tolerance:
@@ -256,15 +310,21 @@ class _Assembler:
             beams = self._beams(entry)
         except InvalidMessageError as err:
             self.stats.invalid[(entry.topic, err.reason)] += 1
-            self.stats.skipped[f"unusable depth message ({err.reason})"] += 1
+            self._skip(f"unusable depth message ({err.reason})")
             return None
         placed = self._place(beams.frame_id, entry.stamp_ns)
         if isinstance(placed, Lookup):
-            self.stats.skipped[f"sensor pose: {placed.value}"] += 1
+            self._skip(f"sensor pose: {self._why_not(placed, beams.frame_id)}")
             return None
         _count_bad_ranges(self.stats, entry.topic, beams)
+        pose = placed.planar(optical=beams.optical)
+        motion = self.checks.motion(entry.stamp_ns, pose)
+        if motion.time_gap:
+            self.stats.invalid[(entry.topic, "time gap before the frame")] += 1
+        if motion.pose_jump:
+            self.stats.invalid[(entry.topic, "pose jump")] += 1
         depth = DepthScan(
-            placed.planar(optical=beams.optical),
+            pose,
             beams.angles,
             beams.ranges,
             beams.range_min,
@@ -272,26 +332,40 @@ class _Assembler:
             beams.angle_min,
             beams.angle_max,
         )
-        humans = self._humans(entry.stamp_ns, depth)
-        sound = self._sound(entry.stamp_ns)
-        frame = Frame(self.index, entry.stamp_ns, depth, humans, sound)
+        issues = FrameIssues(
+            skipped_before=self.skipped_since,
+            time_gap=motion.time_gap,
+            pose_jump=motion.pose_jump,
+        )
+        humans, issues = self._humans(entry.stamp_ns, depth, issues)
+        sound, issues = self._sound(entry.stamp_ns, issues)
+        frame = Frame(self.index, entry.stamp_ns, depth, humans, sound, issues)
         self.index += 1
+        self.skipped_since = 0
         return frame
 
-    def _humans(self, stamp: int, depth: DepthScan) -> HumanDetections:
+    def _humans(
+        self, stamp: int, depth: DepthScan, issues: FrameIssues
+    ) -> tuple[HumanDetections, FrameIssues]:
         near = _nearest(self.humans, stamp, self.tolerance)
         if near is None:
-            return HumanDetections()
+            return HumanDetections(), issues
         found = near.item
+        dropped = found.dropped
         placed = self._place(found.frame_id, found.stamp_ns)
         if isinstance(placed, Lookup):
             placed = self._place(found.frame_id, stamp)
         if isinstance(placed, Lookup):
-            self.stats.invalid[(near.topic, f"detections dropped, pose: {placed.value}")] += 1
-            return HumanDetections()
+            why = self._why_not(placed, found.frame_id)
+            self.stats.invalid[(near.topic, f"detections dropped, pose: {why}")] += 1
+            lost = len(found.points if isinstance(found, det.SpatialDetections) else found.pixels)
+            return HumanDetections(), replace(issues, detections_dropped=dropped + lost)
         if isinstance(found, det.SpatialDetections):
-            return HumanDetections(placed.apply(found.points)[:, :2].copy())
-        return HumanDetections(self._from_pixels(near.topic, found, placed, depth))
+            positions = placed.apply(found.points)[:, :2].copy()
+        else:
+            positions = self._from_pixels(near.topic, found, placed, depth)
+            dropped += len(found.pixels) - len(positions)
+        return HumanDetections(positions), replace(issues, detections_dropped=dropped)
 
     def _from_pixels(
         self, topic: str, found: det.CameraDetections, camera_pose: Transform, depth: DepthScan
@@ -322,16 +396,19 @@ class _Assembler:
             )
         return np.asarray(positions, dtype=np.float64).reshape(-1, 2)
 
-    def _sound(self, stamp: int) -> SoundSources | None:
+    def _sound(self, stamp: int, issues: FrameIssues) -> tuple[SoundSources | None, FrameIssues]:
         near = _nearest(self.sound, stamp, self.tolerance)
         if near is None:
-            return None
+            return None, issues
         heard = near.item
         placed = self._place(heard.frame_id, stamp)
         if isinstance(placed, Lookup):
-            self.stats.invalid[(near.topic, f"sound dropped, pose: {placed.value}")] += 1
-            return None
-        return SoundSources(placed.planar(), heard.bearings, heard.energies)
+            why = self._why_not(placed, heard.frame_id)
+            self.stats.invalid[(near.topic, f"sound dropped, pose: {why}")] += 1
+            dropped = heard.dropped + len(heard.bearings)
+            return None, replace(issues, sound_sources_dropped=dropped)
+        sources = SoundSources(placed.planar(), heard.bearings, heard.energies)
+        return sources, replace(issues, sound_sources_dropped=heard.dropped)
 
 
 def _map_frame(recording: Recording, roles: RoleAssignment) -> str | None:
@@ -361,6 +438,28 @@ def frames(
     roles = assign_roles(recording, options)
     stats.roles = roles
     assembler = _Assembler(recording, options, roles, stats, _map_frame(recording, roles))
-    for message in recording.messages(assembler.topics()):
-        yield from assembler.feed(*message)
-    yield from assembler.finish()
+    topics = assembler.topics()
+    undecodable: Counter[str] = Counter()
+    try:
+        for message in recording.messages(topics, undecodable=undecodable):
+            yield from assembler.feed(*message)
+        yield from assembler.finish()
+    finally:
+        _damage_report(recording, topics, stats, undecodable)
+
+
+def _damage_report(
+    recording: Recording, topics: list[str], stats: ReadingStats, undecodable: Counter[str]
+) -> None:
+    """Fold what the recording could not give into ``stats``."""
+    for topic, n in undecodable.items():
+        stats.invalid[(topic, "message does not decode")] += n
+        stats.messages[topic] += n
+    stats.damage = recording.damage
+    if stats.damage is None:
+        return
+    for topic in topics:
+        listed = recording.topics[topic].count
+        read = stats.messages[topic]
+        if listed > read:
+            stats.lost[topic] = (read, listed)

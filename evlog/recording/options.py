@@ -13,7 +13,11 @@ from types import MappingProxyType
 
 from evlog.errors import ConfigError
 
-__all__ = ["RecordingOptions"]
+__all__ = ["POSE_JUMP_SLACK_M", "RecordingOptions"]
+
+POSE_JUMP_SLACK_M = 0.1
+"""A move of up to this many metres between two frames is never a pose jump, however
+close their stamps (pose noise over a few milliseconds is no jump)."""
 
 
 def _frozen(mapping: Mapping[str, str] | None) -> Mapping[str, str] | None:
@@ -54,6 +58,12 @@ class RecordingOptions:
     detection_classes: tuple[str, ...] = ()
     """Detections count as humans when a hypothesis has one of these ``class_id``s;
     empty: every detection is a human (the detector is a people detector)."""
+    max_gap_s: float = 5.0
+    """Two consecutive frames further apart than this are counted as a time gap
+    (``inf``: never)."""
+    max_speed_mps: float = 5.0
+    """The depth sensor moving faster than this between two consecutive frames (and
+    by more than :data:`POSE_JUMP_SLACK_M`) is counted as a pose jump (``inf``: never)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "topics", _frozen(self.topics))
@@ -65,6 +75,10 @@ class RecordingOptions:
         for key, value in positive.items():
             if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{key} must be a finite number >= 0 seconds, got {value!r}")
+        limits = {"sync.max_gap": self.max_gap_s, "sync.max_speed": self.max_speed_mps}
+        for key, value in limits.items():
+            if not value > 0.0:  # also refuses NaN; inf switches the check off
+                raise ConfigError(f"{key} must be a number > 0 (.inf: no limit), got {value!r}")
         if self.depth_image_rows < 1:
             raise ConfigError(
                 f"inputs.depth_image_rows must be at least 1, got {self.depth_image_rows!r}"

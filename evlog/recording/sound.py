@@ -41,12 +41,17 @@ class SoundReading:
     """``(k,)`` strengths in ``[0, 1]``."""
     dropped: int = 0
     """Sources without a usable direction or energy."""
+    zero_length: int = 0
+    """Of those, the ones whose direction has zero length (finite otherwise)."""
 
 
 def _reading(msg: Any, directions: FloatArray, energies: FloatArray) -> SoundReading:
     """From ``(k, 2)`` planar directions and ``(k,)`` raw energies."""
-    length = np.hypot(directions[:, 0], directions[:, 1])
-    usable = np.isfinite(length) & (length > 1e-9) & np.isfinite(energies)
+    with np.errstate(over="ignore", invalid="ignore"):
+        length = np.hypot(directions[:, 0], directions[:, 1])
+    finite = np.isfinite(length) & np.isfinite(energies)
+    zero = finite & (length <= 1e-9)
+    usable = finite & ~zero
     bearings = np.arctan2(directions[usable, 1], directions[usable, 0])
     return SoundReading(
         msg.header.frame_id,
@@ -54,6 +59,7 @@ def _reading(msg: Any, directions: FloatArray, energies: FloatArray) -> SoundRea
         bearings,
         np.clip(energies[usable], 0.0, 1.0),
         int((~usable).sum()),
+        int(zero.sum()),
     )
 
 

@@ -91,6 +91,6 @@ def test_ctrl_c_leaves_nothing_and_says_so(tmp_path: Path) -> None:
     time.sleep(2.0)
     child.send_signal(signal.SIGINT)
     _, err = child.communicate(timeout=60)
-    assert child.returncode != 0
-    assert "interrupted: no output written" in err
+    assert "interrupted by SIGINT: no partial output left behind" in err
+    assert child.returncode == 130
     assert list(tmp_path.iterdir()) == []

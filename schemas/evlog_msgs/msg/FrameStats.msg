@@ -25,3 +25,14 @@ uint32 detections_placed
 uint32 detections_ignored
 uint32 sound_sources_kept
 uint32 sound_sources_ignored
+
+# What reading the recording found wrong around the frame (evlog.measurements.FrameIssues):
+# detections and sound sources of the frame's messages left out (non-finite, no pose,
+# no depth), depth messages skipped since the previous frame, and 1 when more than
+# sync.max_gap seconds passed since the previous frame / the depth sensor moved faster
+# than sync.max_speed. Runs written before these fields existed read back as 0.
+uint32 detections_dropped
+uint32 sound_sources_dropped
+uint32 skipped_before
+uint32 time_gap
+uint32 pose_jump

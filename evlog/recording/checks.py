@@ -1,0 +1,74 @@
+"""Consistency checks over the message stream: stamp order, duplicates, gaps, jumps.
+
+None of these stops a run; each is counted (by topic and reason in the reading
+statistics, and on the frame it belongs to) so that nothing odd goes unnoticed:
+
+- a header stamp older than the previous one on the same topic (``stamp went
+  backwards``): the message is still used when the reorder window allows;
+- a message whose header stamp repeats one already seen on its topic (``duplicate
+  stamp``): the first one is used, the repeat is skipped;
+- consecutive frames more than ``sync.max_gap`` apart (``time gap``);
+- a depth sensor that moves faster than ``sync.max_speed`` between consecutive
+  frames (``pose jump``; moves of up to :data:`~evlog.recording.options.POSE_JUMP_SLACK_M`
+  never count, and no jump is looked for across a time gap).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+from evlog.measurements import Pose2D
+from evlog.recording.options import POSE_JUMP_SLACK_M, RecordingOptions
+
+__all__ = ["FrameMotion", "StreamChecks"]
+
+_RECENT = 64
+"""Stamps remembered per topic to recognise duplicates."""
+
+
+@dataclass(frozen=True, slots=True)
+class FrameMotion:
+    """How a frame follows the previous one."""
+
+    time_gap: bool = False
+    pose_jump: bool = False
+
+
+class StreamChecks:
+    """The state the checks keep between messages: a few stamps per topic."""
+
+    def __init__(self, options: RecordingOptions) -> None:
+        self.max_gap_ns = options.max_gap_s * 1e9
+        self.max_speed = options.max_speed_mps
+        self._last: dict[str, int] = {}
+        self._recent: dict[str, deque[int]] = {}
+        self._previous: tuple[int, Pose2D] | None = None
+
+    def stamp(self, topic: str, stamp_ns: int) -> list[str]:
+        """Check a header stamp of ``topic``; the reasons it is odd (empty: none).
+
+        ``duplicate stamp`` means the message should be skipped.
+        """
+        reasons = []
+        recent = self._recent.setdefault(topic, deque(maxlen=_RECENT))
+        if stamp_ns in recent:
+            reasons.append("duplicate stamp")
+        elif stamp_ns < self._last.get(topic, stamp_ns):
+            reasons.append("stamp went backwards")
+        recent.append(stamp_ns)
+        self._last[topic] = stamp_ns
+        return reasons
+
+    def motion(self, stamp_ns: int, pose: Pose2D) -> FrameMotion:
+        """Check a frame against the previous one (frames come in stamp order)."""
+        previous, self._previous = self._previous, (stamp_ns, pose)
+        if previous is None:
+            return FrameMotion()
+        dt_ns = stamp_ns - previous[0]
+        if dt_ns > self.max_gap_ns:
+            return FrameMotion(time_gap=True)
+        distance = math.hypot(pose.x - previous[1].x, pose.y - previous[1].y)
+        allowed = self.max_speed * dt_ns * 1e-9 + POSE_JUMP_SLACK_M
+        return FrameMotion(pose_jump=distance > allowed)
