@@ -1,6 +1,7 @@
 """Checking a run against expectations: the CI gate of ``evlog check``.
 
-An expectation file (:mod:`~evlog.check.expectations`) says what the grid must show
+An expectation file (:mod:`~evlog.check.expectation_file`, read into the records of
+:mod:`~evlog.check.expectations`) says what the grid must show
 in places at frames (:mod:`~evlog.check.grid_checks`) and how well the run must do
 against its recording's ground truth (:mod:`~evlog.check.metrics`, with
 :mod:`~evlog.check.ground_truth`). :func:`check_run` evaluates them in one pass over
@@ -10,7 +11,8 @@ the run; :mod:`~evlog.check.report` prints the table and writes JUnit XML.
 >>> print(format_table(report)); report.passed
 """
 
-from evlog.check.expectations import ExpectationFile, load_expectations
+from evlog.check.expectation_file import load_expectations
+from evlog.check.expectations import ExpectationFile
 from evlog.check.outcome import Outcome
 from evlog.check.report import CheckReport, format_table, write_junit
 from evlog.check.runner import check_run

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from evlog.check.expectations import GridExpectation, load_expectations
+from evlog.check.expectation_file import load_expectations
+from evlog.check.expectations import GridExpectation
 from evlog.check.grid_checks import GridCheck
 from evlog.check.ground_truth import GroundTruth, find_recording, load_ground_truth
 from evlog.check.metrics import metric_check

@@ -21,6 +21,7 @@ from evlog.evidence import FILTER_SETS, theta_name, theta_set
 __all__ = [
     "LAYER_FIELDS",
     "MASS_FIELDS",
+    "SET_NAMES",
     "check_field",
     "field_values",
 ]

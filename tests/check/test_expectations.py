@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from evlog.check.expectations import GridExpectation, MetricExpectation, load_expectations
+from evlog.check.expectation_file import load_expectations
+from evlog.check.expectations import GridExpectation, MetricExpectation
 from evlog.cli import cli
 from evlog.errors import ConfigError
 
@@ -112,6 +113,8 @@ BAD = [
         "max_frames must be an integer >= 0",
     ),
     ("expect:\n  - {metric: time_to_static, max_frames: 1, class: human}", "unknown key 'class'"),
+    ("expect:\n  - {metric: recall, class: free, min: 0, frames: '4:2'}", "frames must be 'A:B'"),
+    ("expect:\n  - {metric: recall, class: free, min: 0, frames: [1]}", "frames must be 'A:B'"),
     ("expect: [1", "not valid YAML"),
 ]
 

@@ -1,0 +1,303 @@
+"""The expectation file of ``evlog check``: YAML in, checked records out.
+
+::
+
+    recording: paper.mcap          # optional: the run's recording, beside this file
+    expect:
+      - name: t = 9, the person     # optional; else made from the keys
+        frame: 9                    # when: frame N | time: S (since the first frame)
+                                    #       | stamp: S (seconds, as timeline.csv)
+        point: [0.0, 2.2]           # where: cell: [row, col] | point: [x, y]
+                                    #   | region: {rows: [r0, r1], cols: [c0, c1]}
+                                    #   | region: {x: [x0, x1], y: [y0, y1]} (metres)
+        label: Hm                   # conditions, all must hold in a cell: label (one
+        m:Hm: [0.5, 1]              # set or a list), decision (unknown, human, object,
+                                    # free, or a list), and [min, max] of any field
+                                    # (m:<set>, bel:<set>, pl:<set>, occupancy)
+        count: {min: 1}             # region: cells meeting them; default: all
+      - metric: precision           # precision | recall (of the decision, per class),
+        class: free                 # detection_delay, time_to_static
+        cells: decided              # all | decided (not unknown) | in_view
+        min: 0.95
+      - metric: detection_delay
+        agent: talker               # optional: default every person
+        max_frames: 1               # and / or max_seconds
+
+Every key, type and value is checked when the file is read; an error names the
+file, the expectation (``expect[3]``), the key, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Final
+
+import yaml
+
+from evlog.check.expectations import (
+    CELL_SCOPES,
+    CLASSES,
+    DECISIONS,
+    METRICS,
+    Condition,
+    ExpectationFile,
+    GridExpectation,
+    MetricExpectation,
+    Place,
+    When,
+)
+from evlog.errors import ConfigError
+from evlog.export.selection import parse_frames
+from evlog.output.grid_fields import SET_NAMES, check_field
+
+__all__ = ["load_expectations"]
+
+_WHEN: Final = ("frame", "time", "stamp")
+_WHERE: Final = ("cell", "point", "region")
+_GRID_KEYS: Final = {"name", *_WHEN, *_WHERE, "label", "decision", "count"}
+_METRIC_KEYS: Final = {
+    "precision": {"name", "metric", "class", "cells", "frames", "min", "max"},
+    "detection_delay": {"name", "metric", "agent", "max_frames", "max_seconds"},
+}
+_METRIC_KEYS["recall"] = _METRIC_KEYS["precision"]
+_METRIC_KEYS["time_to_static"] = _METRIC_KEYS["detection_delay"]
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _pair(where: str, key: str, value: Any, *, integer: bool = False) -> tuple[float, float]:
+    kind = "integers" if integer else "numbers"
+    ok = isinstance(value, list) and len(value) == 2 and all(_number(v) for v in value)
+    if not ok or (integer and not all(isinstance(v, int) for v in value)):
+        raise ConfigError(f"{where}: {key} must be a pair [a, b] of {kind}, got {value!r}")
+    return float(value[0]), float(value[1])
+
+
+def _names(where: str, key: str, value: Any, allowed: tuple[str, ...]) -> tuple[str, ...]:
+    values = value if isinstance(value, list) else [value]
+    if not values or not all(isinstance(v, str) and v in allowed for v in values):
+        raise ConfigError(
+            f"{where}: {key} must be one of {', '.join(allowed)} (or a list of them), got {value!r}"
+        )
+    return tuple(values)
+
+
+def _when(where: str, body: Mapping[str, Any]) -> When:
+    given = [k for k in _WHEN if k in body]
+    if len(given) != 1:
+        raise ConfigError(
+            f"{where}: give exactly one of frame (index), time (seconds since the first "
+            f"frame) or stamp (seconds), got {given or 'none'}"
+        )
+    key, value = given[0], body[given[0]]
+    if key == "frame" and not (
+        isinstance(value, int) and not isinstance(value, bool) and value >= 0
+    ):
+        raise ConfigError(f"{where}: frame must be an integer >= 0, got {value!r}")
+    if not _number(value):
+        raise ConfigError(f"{where}: {key} must be a number of seconds, got {value!r}")
+    return When(key, float(value))
+
+
+def _region(where: str, value: Any) -> Place:
+    if not isinstance(value, Mapping) or set(value) not in ({"rows", "cols"}, {"x", "y"}):
+        raise ConfigError(
+            f"{where}: region must be {{rows: [r0, r1], cols: [c0, c1]}} (cells, inclusive) "
+            f"or {{x: [x0, x1], y: [y0, y1]}} (metres), got {value!r}"
+        )
+    if "rows" in value:
+        rows = _pair(where, "region.rows", value["rows"], integer=True)
+        cols = _pair(where, "region.cols", value["cols"], integer=True)
+        if rows[0] > rows[1] or cols[0] > cols[1] or min(*rows, *cols) < 0:
+            raise ConfigError(
+                f"{where}: region needs 0 <= r0 <= r1 and 0 <= c0 <= c1, got {value!r}"
+            )
+        return Place("cells", rows, cols)
+    xs, ys = _pair(where, "region.x", value["x"]), _pair(where, "region.y", value["y"])
+    if xs[0] > xs[1] or ys[0] > ys[1]:
+        raise ConfigError(f"{where}: region needs x0 <= x1 and y0 <= y1, got {value!r}")
+    return Place("metres", xs, ys)
+
+
+def _place(where: str, body: Mapping[str, Any]) -> Place:
+    given = [k for k in _WHERE if k in body]
+    if len(given) != 1:
+        raise ConfigError(
+            f"{where}: give exactly one of cell: [row, col], point: [x, y] or region, "
+            f"got {given or 'none'}"
+        )
+    key = given[0]
+    if key == "cell":
+        row, col = _pair(where, "cell", body["cell"], integer=True)
+        if row < 0 or col < 0:
+            raise ConfigError(f"{where}: cell indices start at 0, got {body['cell']!r}")
+        return Place("cell", (row, col))
+    if key == "point":
+        return Place("point", _pair(where, "point", body["point"]))
+    return _region(where, body["region"])
+
+
+def _condition(where: str, body: Mapping[str, Any]) -> Condition:
+    labels = _names(where, "label", body["label"], SET_NAMES) if "label" in body else ()
+    decisions = (
+        _names(where, "decision", body["decision"], tuple(DECISIONS)) if "decision" in body else ()
+    )
+    ranges = []
+    for key, value in body.items():
+        if key in _GRID_KEYS:
+            continue
+        if key != "occupancy" and ":" not in key:
+            allowed = ", ".join(sorted(_GRID_KEYS))
+            raise ConfigError(
+                f"{where}: unknown key {key!r}; an expectation on the grid takes {allowed} "
+                "and field ranges such as m:Hs: [0.5, 1]; a metric starts with metric:"
+            )
+        check_field(key, where)
+        lo, hi = _pair(where, key, value)
+        if lo > hi:
+            raise ConfigError(f"{where}: {key} must be [min, max] with min <= max, got {value!r}")
+        ranges.append((key, lo, hi))
+    if not (labels or decisions or ranges):
+        raise ConfigError(
+            f"{where}: say what the cells must show: label, decision, or a field range "
+            "such as m:Hs: [0.5, 1]"
+        )
+    return Condition(labels, decisions, tuple(ranges))
+
+
+def _count(
+    where: str, body: Mapping[str, Any], place: Place
+) -> tuple[int | None, int | None] | None:
+    if "count" not in body:
+        return None
+    if place.kind in {"cell", "point"}:
+        raise ConfigError(f"{where}: count applies to a region, not to a {place.kind}")
+    value = body["count"]
+    if isinstance(value, int) and not isinstance(value, bool) and value >= 0:
+        return value, value
+    bounds = value if isinstance(value, Mapping) else {}
+    ok = (
+        bool(bounds)
+        and set(bounds) <= {"min", "max"}
+        and all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in bounds.values())
+    )
+    if not ok:
+        raise ConfigError(
+            f"{where}: count must be a number of cells or {{min: n, max: m}} (either or both, "
+            f"integers >= 0), got {value!r}"
+        )
+    return bounds.get("min"), bounds.get("max")
+
+
+def _grid(where: str, body: Mapping[str, Any]) -> GridExpectation:
+    when, place = _when(where, body), _place(where, body)
+    condition = _condition(where, body)
+    count = _count(where, body, place)
+    name = body.get("name") or f"{when}, {place}: {condition}"
+    return GridExpectation(str(name), where, when, place, condition, count)
+
+
+def _threshold(where: str, body: Mapping[str, Any], key: str, *, integer: bool = False) -> Any:
+    if key not in body:
+        return None
+    value = body[key]
+    ok = _number(value) and value >= 0 and (not integer or isinstance(value, int))
+    if not ok:
+        kind = "an integer" if integer else "a number"
+        raise ConfigError(f"{where}: {key} must be {kind} >= 0, got {value!r}")
+    return value
+
+
+def _metric(where: str, body: Mapping[str, Any]) -> MetricExpectation:
+    metric = body["metric"]
+    if metric not in METRICS:
+        raise ConfigError(f"{where}: metric must be one of {', '.join(METRICS)}, got {metric!r}")
+    unknown = set(body) - _METRIC_KEYS[metric]
+    if unknown:
+        allowed = ", ".join(sorted(_METRIC_KEYS[metric]))
+        raise ConfigError(
+            f"{where}: unknown key {sorted(unknown)[0]!r} for metric {metric}; it takes {allowed}"
+        )
+    if metric in {"precision", "recall"}:
+        if "class" not in body:
+            raise ConfigError(f"{where}: metric {metric} needs class: one of {', '.join(CLASSES)}")
+        klass = _names(where, "class", body["class"], CLASSES)
+        scope = _names(where, "cells", body.get("cells", "all"), CELL_SCOPES)
+        minimum, maximum = _threshold(where, body, "min"), _threshold(where, body, "max")
+        if minimum is None and maximum is None:
+            raise ConfigError(f"{where}: metric {metric} needs a threshold: min, max or both")
+        frames = body.get("frames")
+        try:
+            if frames is not None and not isinstance(frames, str | int):
+                raise ConfigError(frames)
+            chosen = parse_frames(None if frames is None else str(frames))
+        except ConfigError:
+            raise ConfigError(
+                f"{where}: frames must be 'A:B', 'A:', ':B' or N (frame indices, A < B), "
+                f"got {frames!r}"
+            ) from None
+        name = body.get("name") or f"{metric} of {klass[0]} ({scope[0]} cells)"
+        return MetricExpectation(
+            str(name), where, metric, klass[0], scope[0], chosen,
+            None if minimum is None else float(minimum),
+            None if maximum is None else float(maximum),
+        )  # fmt: skip
+    agent = body.get("agent")
+    if agent is not None and not isinstance(agent, str):
+        raise ConfigError(f"{where}: agent must be a name from the ground truth, got {agent!r}")
+    max_frames = _threshold(where, body, "max_frames", integer=True)
+    max_seconds = _threshold(where, body, "max_seconds")
+    if max_frames is None and max_seconds is None:
+        raise ConfigError(f"{where}: metric {metric} needs max_frames, max_seconds or both")
+    name = body.get("name") or metric.replace("_", " ") + (f" of {agent}" if agent else "")
+    return MetricExpectation(
+        str(name), where, metric, agent=agent, max_frames=max_frames,
+        max_seconds=None if max_seconds is None else float(max_seconds),
+    )  # fmt: skip
+
+
+def _read(path: Path) -> Mapping[str, Any]:
+    try:
+        loaded = yaml.safe_load(path.read_text())
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read the expectation file ({err.strerror})") from err
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML: {err}") from err
+    if not isinstance(loaded, Mapping):
+        raise ConfigError(
+            f"{path}: an expectation file is a mapping with expect: [...], got {loaded!r}"
+        )
+    unknown = set(loaded) - {"recording", "expect"}
+    if unknown:
+        raise ConfigError(
+            f"{path}: unknown key {sorted(unknown)[0]!r}; the file takes expect (a list) "
+            "and recording (a path)"
+        )
+    return loaded
+
+
+def load_expectations(path: Path) -> ExpectationFile:
+    """The checked expectations of the YAML file at ``path``."""
+    loaded = _read(path)
+    items = loaded.get("expect")
+    if not isinstance(items, list) or not items:
+        raise ConfigError(f"{path}: expect must be a non-empty list of expectations, got {items!r}")
+    recording = loaded.get("recording")
+    if recording is not None and not isinstance(recording, str):
+        raise ConfigError(f"{path}: recording must be a path, got {recording!r}")
+    expectations: list[GridExpectation | MetricExpectation] = []
+    for i, body in enumerate(items):
+        where = f"{path}: expect[{i}]"
+        if not isinstance(body, Mapping):
+            raise ConfigError(f"{where}: an expectation is a mapping of keys, got {body!r}")
+        name = body.get("name")
+        if name is not None and not isinstance(name, str):
+            raise ConfigError(f"{where}: name must be a string, got {name!r}")
+        expectations.append(_metric(where, body) if "metric" in body else _grid(where, body))
+    return ExpectationFile(
+        path, None if recording is None else path.parent / recording, tuple(expectations)
+    )
