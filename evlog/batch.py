@@ -10,6 +10,7 @@ gives the same files. ``--dask ADDRESS`` needs the optional extra
 from __future__ import annotations
 
 import multiprocessing
+import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -18,6 +19,7 @@ from typing import Any
 
 from evlog.config import Config, load_config
 from evlog.errors import ConfigError, EvlogError
+from evlog.interrupts import busy, exit_code, install_worker_handlers
 from evlog.pipeline import RunSummary, process_recording
 
 __all__ = ["Job", "JobResult", "run_jobs"]
@@ -71,17 +73,41 @@ def _plain(config: Config) -> dict[str, Any]:
     return {section: dict(keys) for section, keys in config.tree.items()}
 
 
+def _worker_job(job: Job, config: Mapping[str, Any]) -> JobResult:
+    """:func:`run_job` in a worker process.
+
+    An interrupt (SIGINT, SIGTERM) unwinds the job, which removes its unfinished
+    outputs, then ends the worker with the signal's exit code.
+    """
+    try:
+        with busy():
+            return run_job(job, config)
+    except KeyboardInterrupt as err:
+        os._exit(exit_code(err))
+
+
 def _in_processes(jobs: Sequence[Job], config: Config, workers: int) -> Iterator[JobResult]:
     # spawn, not fork: the parent may hold threads (a writer, numba's), and a forked
     # child would inherit their locks
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = {pool.submit(run_job, job, _plain(config)): job for job in jobs}
-        for future in as_completed(futures):
-            try:
-                yield future.result()
-            except Exception as err:
-                yield JobResult(futures[future], None, f"worker failed: {err!r}")
+    with ProcessPoolExecutor(
+        max_workers=workers, mp_context=context, initializer=install_worker_handlers
+    ) as pool:
+        futures = {pool.submit(_worker_job, job, _plain(config)): job for job in jobs}
+        finished = False
+        try:
+            for future in as_completed(futures):
+                try:
+                    yield future.result()
+                except Exception as err:
+                    yield JobResult(futures[future], None, f"worker failed: {err!r}")
+            finished = True
+        finally:
+            if not finished:  # interrupted (or abandoned): stop the workers' jobs too
+                for future in futures:
+                    future.cancel()
+                for child in multiprocessing.active_children():
+                    child.terminate()
 
 
 def _on_dask(
