@@ -289,7 +289,9 @@ class McapSource:
             McapError: the chunk is damaged (its CRC, its compression, its records).
 
         """
-        limit = max(64 * len(chunk.data), 1 << 20) if chunk.compression else len(chunk.data)
+        # A damaged size field must not make the decompressor allocate without bound,
+        # but grids and depth images compress a thousandfold: allow that, up to 1 GiB.
+        limit = max(1024 * len(chunk.data), 1 << 30) if chunk.compression else len(chunk.data)
         if chunk.uncompressed_size > limit or len(chunk.data) > self._size:
             raise McapError(f"implausible sizes: {chunk.uncompressed_size} uncompressed bytes")
         messages = []
