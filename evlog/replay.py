@@ -27,7 +27,13 @@ from evlog.config import Config, changed_keys, load_config
 from evlog.errors import ConfigError, RecordingError
 from evlog.output.atomic import atomic_output
 from evlog.output.messages import FRAME_COUNTS
-from evlog.output.run_reader import RunFrame, RunInfo, read_run_info, run_frames
+from evlog.output.run_reader import (
+    RunFrame,
+    RunInfo,
+    read_run_info,
+    run_frames,
+    run_static_map,
+)
 from evlog.output.run_writer import RunWriter
 from evlog.pipeline import (
     FilterRun,
@@ -106,6 +112,7 @@ def _filter_only(
         writer = RunWriter(stream, info.geometry, info.frame_id, config.output, metadata, cells)
         run = FilterRun(info.geometry, config, writer, frames_table, timeline_table)
         first: int | None = None
+        static_map = run_static_map(info)
         for frame in run_frames(info):
             if frame.perception is None:
                 raise RecordingError(
@@ -118,6 +125,11 @@ def _filter_only(
             # runs from before a count existed do not hold it: 0
             counts = {n: int(getattr(stats, n, 0)) for n in FRAME_COUNTS} if stats else {}
             run.step(frame.stamp_ns, frame.perception, conflict, counts)
+            # the scene, copied as the run holds it: the map once, then pose and view
+            if static_map is not None and run.frames == 1:
+                writer.write_static_map(frame.stamp_ns, static_map)
+            if frame.sensor is not None and frame.field_of_view is not None:
+                writer.write_scene(frame.stamp_ns, frame.sensor, frame.field_of_view)
             first = frame.stamp_ns if first is None else first
             summary.recording_seconds = (frame.stamp_ns - first) * 1e-9
         writer.finish()

@@ -12,7 +12,7 @@ from click.testing import CliRunner
 from evlog.cli import cli
 from evlog.config import load_config
 from evlog.errors import ConfigError, RecordingError
-from evlog.output.run_reader import read_run_info, run_frames
+from evlog.output.run_reader import read_run_info, run_frames, run_static_map
 from evlog.pipeline import process_recording
 from evlog.replay import replay
 
@@ -33,6 +33,9 @@ def estimates(path: Path) -> list[np.ndarray]:
 def test_unchanged_parameters_reproduce_the_run(run_dir: Path, tmp_path: Path) -> None:
     result = replay(run_dir / "run.mcap", tmp_path / "again.mcap")
     assert (result.mode, result.changes) == ("filter", {})
+    old, new = read_run_info(run_dir / "run.mcap"), read_run_info(tmp_path / "again.mcap")
+    assert new.messages == old.messages  # the scene (robot, field of view, map) is copied too
+    assert run_static_map(new) is not None
     for old, new in zip(
         estimates(run_dir / "run.mcap"), estimates(tmp_path / "again.mcap"), strict=True
     ):

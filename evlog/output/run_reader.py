@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Collection, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 from typing import Any, Final
@@ -54,6 +54,8 @@ class RunInfo:
     """Messages on ``/evlog/perception`` (every frame the filter saw)."""
     grids: int
     """Messages on ``/evlog/grid`` (frames written, ``output.every``)."""
+    messages: dict[str, int] = field(default_factory=dict)
+    """Topic -> messages in the run."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,6 +126,7 @@ def read_run_info(path: Path) -> RunInfo:
         frame_id=str(grid.frame_id),
         frames=counts.get(TOPICS["perception"], 0),
         grids=counts.get(TOPICS["grid"], 0),
+        messages=counts,
     )
 
 
