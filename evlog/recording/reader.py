@@ -20,12 +20,12 @@ read-only and never modified.
 from __future__ import annotations
 
 import enum
-import sqlite3
 import struct
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple, Self
 
+import apsw
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag1 import ReaderError as Rosbag1Error
@@ -111,12 +111,12 @@ _BAG_ERRORS = (
     Rosbag2Error,
     OSError,
     struct.error,
-    sqlite3.DatabaseError,
+    apsw.Error,
     KeyError,
     ValueError,
     IndexError,
 )
-"""What rosbags' readers raise on a damaged bag (sqlite3: a damaged .db3)."""
+"""What rosbags' readers raise on a damaged bag (apsw: rosbags' SQLite, a damaged .db3)."""
 
 
 class Recording:

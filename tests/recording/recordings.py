@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 from rosbags.interfaces import Nodetype
 from rosbags.rosbag1 import Writer as Bag1Writer
@@ -108,15 +109,24 @@ def write(
     embed: bool = True,
     name: str = "rec",
     chunk_size: int = 1024 * 1024,
+    compression: str = "zstd",
 ) -> Path:
     """Write ``specs`` as a recording of format ``fmt`` in ``directory``; its path.
 
-    ``embed=False`` writes MCAP schemas without their text (to test evlog's own).
+    ``embed=False`` writes MCAP schemas without their text (to test evlog's own);
+    ``chunk_size`` and ``compression`` (``zstd``, ``lz4``, ``none``) shape MCAP chunks.
     """
     specs = sorted(specs, key=lambda s: s.log_time_ns)
     if fmt in {"mcap", "mcap-ros1"}:
         path = directory / f"{name}.{fmt}.mcap"
-        _write_mcap(path, specs, ros1=fmt == "mcap-ros1", embed=embed, chunk_size=chunk_size)
+        _write_mcap(
+            path,
+            specs,
+            ros1=fmt == "mcap-ros1",
+            embed=embed,
+            chunk_size=chunk_size,
+            compression=CompressionType[compression.upper()],
+        )
     elif fmt in {"ros2-db3", "ros2-mcap"}:
         path = directory / f"{name}.{fmt}"
         plugin = StoragePlugin.SQLITE3 if fmt == "ros2-db3" else StoragePlugin.MCAP
@@ -149,10 +159,18 @@ def write(
     return path
 
 
-def _write_mcap(path: Path, specs: list[Spec], *, ros1: bool, embed: bool, chunk_size: int) -> None:
+def _write_mcap(
+    path: Path,
+    specs: list[Spec],
+    *,
+    ros1: bool,
+    embed: bool,
+    chunk_size: int,
+    compression: CompressionType,
+) -> None:
     typestore = ros1_typestore() if ros1 else ros2_typestore()
     with path.open("wb") as stream:
-        writer = McapWriter(stream, chunk_size=chunk_size)
+        writer = McapWriter(stream, chunk_size=chunk_size, compression=compression)
         writer.start(profile="ros1" if ros1 else "ros2", library="evlog-tests")
         schemas: dict[str, int] = {}
         channels: dict[str, int] = {}

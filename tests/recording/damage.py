@@ -1,0 +1,139 @@
+"""Damaged recordings for the robustness tests: a small drive, and ways to break files.
+
+:func:`drive` is a robot recording with every role (depth, people, sound, TF, a
+map) over ``frames`` scans 0.1 s apart; written with small chunks, an MCAP file of
+it has many chunks to damage one of. The damage helpers work on bytes, as a power
+cut or a bad disk would.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from mcap.reader import make_reader
+from mcap.writer import IndexType
+from mcap.writer import Writer as McapWriter
+
+from tests.recording.recordings import (
+    SEC,
+    Spec,
+    detections_3d,
+    occupancy_grid,
+    scan,
+    ssl,
+    tf,
+    transform,
+)
+
+MS = SEC // 1000
+SCAN = "sensor_msgs/msg/LaserScan"
+TF = "tf2_msgs/msg/TFMessage"
+PEOPLE = "vision_msgs/msg/Detection3DArray"
+SSL = "odas_ros_msgs/msg/OdasSslArrayStamped"
+MAP = "nav_msgs/msg/OccupancyGrid"
+
+
+def drive(frames: int = 20, beams: int = 60) -> list[Spec]:
+    """A robot driving along x at 0.5 m/s in a 4 x 4 m room, a scan every 0.1 s."""
+    specs = [
+        Spec("/tf_static", TF, 0, tf(transform(0, "base_link", "laser", 0.2, 0.0, 0.0))),
+        Spec("/map", MAP, 0, occupancy_grid(0, "map", np.zeros((20, 20)), 0.2, (-2.0, -2.0))),
+    ]
+    for i in range(frames + 2):
+        t = i * 100 * MS
+        specs.append(
+            Spec("/tf", TF, t, tf(transform(t, "map", "base_link", -1.0 + t / SEC / 2, 0, 0)))
+        )
+    angles = np.linspace(-math.pi / 2, math.pi / 2, beams)
+    for i in range(1, frames + 1):
+        t = i * 100 * MS + 5 * MS
+        ranges = (1.5 + 0.2 * np.cos(angles * 3)).tolist()
+        specs.append(
+            Spec(
+                "/scan",
+                SCAN,
+                t + MS,
+                scan(t, "laser", ranges, -math.pi / 2, math.pi / (beams - 1), 0.1, 5.0),
+            )
+        )
+        specs.append(Spec("/people", PEOPLE, t + 2 * MS, detections_3d(t, "laser", [(1.0, 0.2)])))
+        specs.append(Spec("/ssl", SSL, t + 3 * MS, ssl(t, "laser", [(1.0, 0.1, 0.0, 0.5)])))
+    return specs
+
+
+def chunks(path: Path) -> list[tuple[int, int]]:
+    """``(offset, length)`` of every chunk record of an MCAP file, in file order."""
+    with path.open("rb") as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary is not None
+    return sorted((c.chunk_start_offset, c.chunk_length) for c in summary.chunk_indexes)
+
+
+def summary_start(path: Path) -> int:
+    """Where an MCAP file's summary section starts (its footer says)."""
+    data = path.read_bytes()
+    # footer: opcode, length, summary_start, summary_offset_start, summary_crc; magic
+    (start,) = struct.unpack_from("<Q", data, len(data) - 8 - 20)
+    assert 0 < start < len(data)
+    return start
+
+
+def flip(data: bytes, offset: int) -> bytes:
+    """``data`` with the byte at ``offset`` inverted."""
+    damaged = bytearray(data)
+    damaged[offset] ^= 0xFF
+    return bytes(damaged)
+
+
+def zero(data: bytes, offset: int, length: int) -> bytes:
+    """``data`` with ``length`` bytes from ``offset`` zeroed (a bad disk block)."""
+    damaged = bytearray(data)
+    damaged[offset : offset + length] = bytes(min(length, len(data) - offset))
+    return bytes(damaged)
+
+
+def rewrite(
+    source: Path,
+    target: Path,
+    change: Callable[[str, int, bytes], bytes] = lambda topic, index, data: data,
+    *,
+    summary: bool = True,
+) -> Path:
+    """Copy an MCAP file message by message, ``change(topic, index on topic, data)``.
+
+    ``summary=False`` writes no summary section (a valid file, only less handy).
+    """
+    counts: dict[str, int] = {}
+    with source.open("rb") as inp, target.open("wb") as out:
+        reader = make_reader(inp)
+        options = (
+            {}
+            if summary
+            else {
+                "index_types": IndexType.NONE,
+                "repeat_channels": False,
+                "repeat_schemas": False,
+                "use_statistics": False,
+                "use_summary_offsets": False,
+            }
+        )
+        writer = McapWriter(out, chunk_size=2048, **options)  # type: ignore[arg-type]
+        writer.start(profile=reader.get_header().profile)
+        ids: dict[int, int] = {}
+        for schema, channel, message in reader.iter_messages():
+            if channel.id not in ids:
+                assert schema is not None
+                schema_id = writer.register_schema(schema.name, schema.encoding, schema.data)
+                ids[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schema_id
+                )
+            index = counts.get(channel.topic, 0)
+            counts[channel.topic] = index + 1
+            data = change(channel.topic, index, message.data)
+            writer.add_message(ids[channel.id], message.log_time, data, message.log_time)
+        writer.finish()
+    return target

@@ -1,0 +1,212 @@
+"""Damaged recordings: what can still be read is read, the rest is reported.
+
+Each test breaks a small hand-made recording (written with the real libraries) the
+way power cuts and bad disks do, then reads it into frames: the frames that the
+intact part holds come out, and the reading statistics say what was lost and why.
+Files that hold nothing readable are a :class:`RecordingError` naming the file.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from evlog.errors import RecordingError
+from evlog.measurements import Frame
+from evlog.recording import ReadingStats, frames, open_recording
+from tests.recording.damage import chunks, drive, flip, rewrite, summary_start, zero
+from tests.recording.recordings import write
+
+MCAP_FORMATS = ("mcap", "mcap-ros1")
+
+
+def read(path: Path) -> tuple[list[Frame], ReadingStats]:
+    stats = ReadingStats()
+    with open_recording(path) as recording:
+        return list(frames(recording, None, stats)), stats
+
+
+def stamps(found: list[Frame]) -> list[int]:
+    return [frame.stamp_ns for frame in found]
+
+
+@pytest.fixture(params=MCAP_FORMATS)
+def chunked(request: pytest.FixtureRequest, tmp_path: Path) -> Path:
+    """The drive as an MCAP file (ros2 or ros1 profile) of many small chunks."""
+    return write(tmp_path, request.param, drive(), chunk_size=2048)
+
+
+def damaged(path: Path, data: bytes) -> Path:
+    target = path.with_name(f"damaged-{path.name}")
+    target.write_bytes(data)
+    return target
+
+
+def test_an_intact_recording_reports_nothing(chunked: Path) -> None:
+    found, stats = read(chunked)
+    assert len(found) == 20
+    assert (stats.damage, stats.lost, stats.skipped, stats.invalid) == (None, {}, {}, {})
+    assert stats.problems == 0
+
+
+@pytest.mark.parametrize("where", ["crc field", "payload"])
+def test_a_chunk_with_a_bad_crc_is_skipped_and_the_next_ones_read(
+    chunked: Path, where: str
+) -> None:
+    whole, _ = read(chunked)
+    spans = chunks(chunked)
+    assert len(spans) >= 5
+    offset, length = spans[len(spans) // 2]
+    # chunk record: opcode, length, start, end, uncompressed size (8 bytes each), crc
+    at = offset + 1 + 8 + 3 * 8 if where == "crc field" else offset + length // 2
+    found, stats = read(damaged(chunked, flip(chunked.read_bytes(), at)))
+    assert stats.damage is not None
+    assert f"chunk at byte {offset} unreadable" in stats.damage
+    assert "skipped" in stats.damage
+    assert 0 < len(found) < len(whole)
+    assert set(stamps(found)) < set(stamps(whole))
+    assert stamps(found)[-1] == stamps(whole)[-1]  # read on after the damaged chunk
+    read_scans, listed = stats.lost["/scan"]
+    assert (listed, read_scans) == (20, len(found))
+    assert stats.problems > 0
+
+
+def test_a_bad_crc_in_an_uncompressed_chunk_is_caught(tmp_path: Path) -> None:
+    path = write(tmp_path, "mcap", drive(), chunk_size=2048, compression="none")
+    offset, length = chunks(path)[3]
+    found, stats = read(damaged(path, flip(path.read_bytes(), offset + length // 2)))
+    assert stats.damage is not None
+    assert "CRCValidationError" in stats.damage
+    assert 0 < len(found) < 20
+
+
+def test_an_mcap_truncated_in_the_middle_of_a_chunk(chunked: Path) -> None:
+    whole, _ = read(chunked)
+    spans = chunks(chunked)
+    offset, length = spans[len(spans) // 2]
+    found, stats = read(damaged(chunked, chunked.read_bytes()[: offset + length // 2]))
+    assert stats.damage is not None
+    assert "no usable summary section or footer" in stats.damage
+    assert "the rest of the file is unreadable" in stats.damage
+    assert 0 < len(found) < len(whole)
+    assert stamps(found) == stamps(whole)[: len(found)]  # everything before the cut
+    assert stats.lost == {}  # without the index, nobody knows how many were lost
+
+
+def test_an_mcap_without_its_summary_section_is_read_whole(chunked: Path) -> None:
+    whole, _ = read(chunked)
+    found, stats = read(damaged(chunked, chunked.read_bytes()[: summary_start(chunked)]))
+    assert stats.damage is not None
+    assert "no usable summary section or footer" in stats.damage
+    assert stamps(found) == stamps(whole)
+
+
+def test_an_mcap_written_without_a_summary_is_not_damaged(tmp_path: Path) -> None:
+    source = write(tmp_path, "mcap", drive(), chunk_size=2048)
+    found, stats = read(rewrite(source, tmp_path / "plain.mcap", summary=False))
+    assert stats.damage is None
+    assert stamps(found) == stamps(read(source)[0])
+
+
+def test_a_zeroed_block_in_the_data_section(chunked: Path) -> None:
+    offset, length = chunks(chunked)[2]
+    found, stats = read(damaged(chunked, zero(chunked.read_bytes(), offset, length)))
+    assert stats.damage is not None
+    assert f"chunk at byte {offset} unreadable" in stats.damage
+    assert 0 < len(found) < 20
+
+
+@pytest.mark.parametrize("fmt", ["ros2-db3", "ros2-mcap"])
+def test_a_bag_folder_without_metadata_yaml(tmp_path: Path, fmt: str) -> None:
+    path = write(tmp_path, fmt, drive())
+    whole, _ = read(path)
+    (path / "metadata.yaml").unlink()
+    found, stats = read(path)
+    assert stamps(found) == stamps(whole)
+    assert stats.damage is not None
+    assert "no metadata.yaml: read rec." in stats.damage
+
+
+def test_a_bag_folder_of_several_storage_files_without_metadata(tmp_path: Path) -> None:
+    path = write(tmp_path, "ros2-db3", drive())
+    (path / "metadata.yaml").unlink()
+    db3 = next(path.glob("*.db3"))
+    shutil.copy(db3, path / "second.db3")
+    with pytest.raises(RecordingError, match=r"no metadata\.yaml.*rec\.ros2-db3\.db3, second\.db3"):
+        open_recording(path)
+
+
+def test_a_damaged_db3_is_a_clear_error(tmp_path: Path) -> None:
+    path = write(tmp_path, "ros2-db3", drive())
+    db3 = next(path.glob("*.db3"))
+    db3.write_bytes(db3.read_bytes()[: db3.stat().st_size // 2])
+    with pytest.raises(RecordingError, match=r"not a readable ROS 2 bag folder.*malformed"):
+        open_recording(path)
+
+
+def test_a_truncated_ros1_bag_is_a_clear_error(tmp_path: Path) -> None:
+    # rosbags needs the bag's index (at its end): a cut bag is refused, not misread
+    path = write(tmp_path, "ros1", drive())
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(RecordingError, match=r"rec\.bag: not a readable ROS 1 bag"):
+        open_recording(path)
+
+
+def _png() -> bytes:
+    return b"\x89PNG\r\n\x1a\n" + bytes(64)
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "match"),
+    [
+        ("empty.mcap", b"", "not an MCAP file"),
+        ("empty.bag", b"", "not a readable ROS 1 bag"),
+        ("picture.mcap", _png(), "not an MCAP file"),
+        ("notes.bag", b"just some notes\n", "not a readable ROS 1 bag"),
+        ("magic-only.mcap", b"\x89MCAP0\r\n", "not a readable MCAP file"),
+        ("magic-and-garbage.mcap", b"\x89MCAP0\r\n" + bytes(range(256)) * 4, "MCAP"),
+        ("notes.yaml", b"a: 1\n", "unknown recording format '.yaml'"),
+    ],
+)
+def test_files_that_are_no_recording(tmp_path: Path, name: str, content: bytes, match: str) -> None:
+    path = tmp_path / name
+    path.write_bytes(content)
+    with pytest.raises(RecordingError, match=match) as caught:
+        open_recording(path)
+    assert name in str(caught.value)
+
+
+@pytest.mark.parametrize(
+    ("files", "match"),
+    [
+        ({}, r"no metadata\.yaml, and no \.db3 or \.mcap file"),
+        ({"metadata.yaml": b""}, "not a readable ROS 2 bag folder"),
+        ({"metadata.yaml": b"rosbag2_bagfile_information: 3\n"}, "not a readable ROS 2 bag"),
+        ({"rec.db3": b""}, "not a readable ROS 2 bag folder"),
+        ({"rec.mcap": b""}, "not an MCAP file"),
+    ],
+)
+def test_folders_that_are_no_bag(tmp_path: Path, files: dict[str, bytes], match: str) -> None:
+    folder = tmp_path / "bag"
+    folder.mkdir()
+    for name, content in files.items():
+        (folder / name).write_bytes(content)
+    with pytest.raises(RecordingError, match=match):
+        open_recording(folder)
+
+
+@pytest.mark.parametrize("fmt", MCAP_FORMATS)
+def test_an_undecodable_message_is_counted_and_skipped(tmp_path: Path, fmt: str) -> None:
+    source = write(tmp_path, fmt, drive())
+    cut = rewrite(
+        source,
+        tmp_path / "cut.mcap",
+        lambda topic, index, data: data[:30] if topic == "/scan" and index in {4, 9} else data,
+    )
+    found, stats = read(cut)
+    assert stats.invalid == {("/scan", "message does not decode"): 2}
+    assert len(found) == 18
+    assert stats.messages["/scan"] == 20
+    assert stats.damage is None  # the file itself is intact
