@@ -22,6 +22,7 @@ from evlog.pipeline import process_recording
 from evlog.recording.frames import frames
 from evlog.recording.reader import open_recording
 from evlog.recording.typestore import ros2_msgdef, ros2_typestore
+from evlog.replay import replay
 
 CORRIDOR = Path(__file__).resolve().parents[1] / "sample_data" / "corridor.mcap"
 
@@ -75,6 +76,11 @@ def main(path: Path = CORRIDOR) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as scratch:
         summary = process_recording(path, Path(scratch) / "run.mcap", load_config())
         write_seconds = write_only(Path(scratch) / "run.mcap", Path(scratch))
+        start = time.perf_counter()
+        replay(
+            Path(scratch) / "run.mcap", Path(scratch) / "g02.mcap", overrides=["filter.gamma=0.2"]
+        )
+        replay_seconds = time.perf_counter() - start
     fps = summary.frames / summary.seconds
     real = summary.recording_seconds / summary.seconds
     print(f"process {path.name}: {summary.frames} frames, every grid written")
@@ -87,6 +93,10 @@ def main(path: Path = CORRIDOR) -> dict[str, float]:
     print(f"  writing its output only (ref.) {write_seconds:7.2f} s  {write_fps:7.1f} frames/s")
     print(f"  process / writing only        {summary.seconds / write_seconds:8.2f} x")
     print(f"  output                        {summary.output_bytes / 2**20:8.1f} MiB")
+    print(
+        f"  replay, filter only (gamma)   {replay_seconds:8.2f} s  "
+        f"{summary.seconds / replay_seconds:5.2f}x faster than process (incl. the comparison)"
+    )
     total = sum(summary.stages.values())
     for stage, seconds in summary.stages.items():
         share = 100 * seconds / total
@@ -95,6 +105,7 @@ def main(path: Path = CORRIDOR) -> dict[str, float]:
         "frames_per_second": fps,
         "real_time": real,
         "write_only_s": write_seconds,
+        "replay_s": replay_seconds,
         **summary.stages,
     }
 

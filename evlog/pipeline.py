@@ -31,7 +31,7 @@ import numpy as np
 from evlog import __version__
 from evlog.config import Config, to_yaml
 from evlog.errors import ConfigError, RecordingError, SensorError
-from evlog.evidence import EvidentialFilter, PerceptionGrid, fuse_sensor_grids
+from evlog.evidence import CellReadings, EvidentialFilter, PerceptionGrid, fuse_sensor_grids
 from evlog.measurements import Frame, FrameIssues, GridGeometry, StaticMap
 from evlog.output.atomic import atomic_output, open_output
 from evlog.output.csv_tables import FramesTable, TimelineTable
@@ -228,8 +228,11 @@ class FilterRun:
         perception: PerceptionGrid,
         conflict_eq2: float,
         counts: dict[str, int],
-    ) -> None:
-        """Run one frame through the filter and write what this frame gets written."""
+    ) -> CellReadings:
+        """Run one frame through the filter and write what this frame gets written.
+
+        Returns the frame's readings; ``self.filter.planes(copy=False)`` holds its masses.
+        """
         index = self.frames
         report = self.filter.step(perception, stamp=stamp_ns * 1e-9)
         readings = self.filter.readings()
@@ -260,6 +263,7 @@ class FilterRun:
             self.frames_table.write(index, stamp_ns, readings.label, ignorance, conflicts, counts)
         self.frames += 1
         self.watch.lap("write")
+        return readings
 
 
 def _filter_kwargs(config: Config) -> dict[str, Any]:

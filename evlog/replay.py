@@ -96,7 +96,12 @@ def _find_recording(info: RunInfo, given: Path | None) -> Path:
 
 def _filter_only(
     info: RunInfo, target: Path, config: Config, csv_dir: Path | None, force: bool
-) -> RunSummary:
+) -> tuple[RunSummary, list[FrameChange]]:
+    """Re-run the filter from the stored perception grids.
+
+    The new estimate is compared with the stored one as the frames go by: one read of
+    the run, one write of the new one.
+    """
     started = time.perf_counter()
     summary = RunSummary(info.path, target)
     cells = timeline_cells(info.geometry, config, str(info.path))
@@ -112,6 +117,7 @@ def _filter_only(
         writer = RunWriter(stream, info.geometry, info.frame_id, config.output, metadata, cells)
         run = FilterRun(info.geometry, config, writer, frames_table, timeline_table)
         first: int | None = None
+        changes: list[FrameChange] = []
         static_map = run_static_map(info)
         for frame in run_frames(info):
             if frame.perception is None:
@@ -124,7 +130,17 @@ def _filter_only(
             conflict = float(stats.conflict_eq2) if stats is not None else 0.0
             # runs from before a count existed do not hold it: 0
             counts = {n: int(getattr(stats, n, 0)) for n in FRAME_COUNTS} if stats else {}
-            run.step(frame.stamp_ns, frame.perception, conflict, counts)
+            readings = run.step(frame.stamp_ns, frame.perception, conflict, counts)
+            if frame.masses is not None and frame.label is not None:
+                planes = run.filter.planes(copy=False)
+                changes.append(
+                    FrameChange(
+                        frame=run.frames - 1,
+                        stamp_ns=frame.stamp_ns,
+                        labels_changed=int(np.count_nonzero(frame.label != readings.label)),
+                        max_mass_difference=float(np.abs(frame.masses - planes).max()),
+                    )
+                )
             # the scene, copied as the run holds it: the map once, then pose and view
             if static_map is not None and run.frames == 1:
                 writer.write_static_map(frame.stamp_ns, static_map)
@@ -136,7 +152,7 @@ def _filter_only(
     summary.frames, summary.written = run.frames, run.written
     summary.seconds = time.perf_counter() - started
     summary.output_bytes = target.stat().st_size
-    return summary
+    return summary, changes
 
 
 def replay(
@@ -157,15 +173,12 @@ def replay(
     if target.resolve() == run.resolve():
         raise ConfigError(f"-o {target}: the replay cannot overwrite the run it replays")
     if recording is None and sections <= FILTER_ONLY_SECTIONS:
-        summary = _filter_only(info, target, config, csv_dir, force)
-        mode = "filter"
-    else:
-        source = _find_recording(info, recording)
-        summary = process_recording(source, target, config, csv_dir=csv_dir, force=force)
-        mode = "recording"
-    result = ReplayResult(summary, mode, changes)
-    result.frames = list(compare_runs(info, read_run_info(target)))
-    return result
+        summary, frames = _filter_only(info, target, config, csv_dir, force)
+        return ReplayResult(summary, "filter", changes, frames)
+    source = _find_recording(info, recording)
+    summary = process_recording(source, target, config, csv_dir=csv_dir, force=force)
+    frames = list(compare_runs(info, read_run_info(target)))
+    return ReplayResult(summary, "recording", changes, frames)
 
 
 def compare_runs(old: RunInfo, new: RunInfo) -> Iterator[FrameChange]:
