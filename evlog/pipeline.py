@@ -427,6 +427,7 @@ def process_recording(
                 summary.seconds = time.perf_counter() - started
                 raise StrictError(summary)
             writer.finish()
+            stream.flush()  # a full disk shows here, before any output is put in place
             run.watch.lap("write")
     summary.seconds = time.perf_counter() - started
     summary.output_bytes = target.stat().st_size

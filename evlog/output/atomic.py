@@ -43,6 +43,7 @@ def atomic_output(target: Path, *, force: bool) -> Iterator[Path]:
     target = Path(target)
     if (target.exists() or target.is_symlink()) and not force:
         raise OutputError(f"{target} exists already (use --force to replace it)")
+    made = _missing_folders(target.parent)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         scratch = Path(
@@ -50,16 +51,33 @@ def atomic_output(target: Path, *, force: bool) -> Iterator[Path]:
         )
     except OSError as err:
         raise OutputError(f"{target}: cannot write here: {err.strerror}") from err
+    done = False
     try:
         yield scratch / target.name
         if target.is_dir() and not target.is_symlink():
             # A folder cannot be replaced by a rename: move the old one aside first.
             os.replace(target, scratch / f"{target.name}.old")
         os.replace(scratch / target.name, target)
+        done = True
     except OSError as err:
         raise _cannot_write(target, err) from err
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
+        if not done:
+            for folder in made:  # the folders made for the output go with it, if empty
+                try:
+                    folder.rmdir()
+                except OSError:
+                    break
+
+
+def _missing_folders(folder: Path) -> list[Path]:
+    """``folder`` and its ancestors that do not exist yet, deepest first."""
+    missing = []
+    while not folder.exists() and folder != folder.parent:
+        missing.append(folder)
+        folder = folder.parent
+    return missing
 
 
 class _OutputFile(io.FileIO):
