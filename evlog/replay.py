@@ -21,10 +21,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any, Final
 
-import numpy as np
-
 from evlog.config import Config, changed_keys, load_config
 from evlog.errors import ConfigError, RecordingError
+from evlog.output._pack import estimate_difference
 from evlog.output.atomic import atomic_output
 from evlog.output.messages import FRAME_COUNTS
 from evlog.output.run_reader import (
@@ -132,15 +131,13 @@ def _filter_only(
             counts = {n: int(getattr(stats, n, 0)) for n in FRAME_COUNTS} if stats else {}
             readings = run.step(frame.stamp_ns, frame.perception, conflict, counts)
             if frame.masses is not None and frame.label is not None:
-                planes = run.filter.planes(copy=False)
-                changes.append(
-                    FrameChange(
-                        frame=run.frames - 1,
-                        stamp_ns=frame.stamp_ns,
-                        labels_changed=int(np.count_nonzero(frame.label != readings.label)),
-                        max_mass_difference=float(np.abs(frame.masses - planes).max()),
-                    )
+                changed, largest = estimate_difference(
+                    frame.masses.reshape(frame.masses.shape[0], -1),
+                    run.filter.planes(copy=False).reshape(frame.masses.shape[0], -1),
+                    frame.label.reshape(-1),
+                    readings.label.reshape(-1),
                 )
+                changes.append(FrameChange(run.frames - 1, frame.stamp_ns, changed, largest))
             # the scene, copied as the run holds it: the map once, then pose and view
             if static_map is not None and run.frames == 1:
                 writer.write_static_map(frame.stamp_ns, static_map)
@@ -206,12 +203,13 @@ def compare_runs(old: RunInfo, new: RunInfo) -> Iterator[FrameChange]:
             continue
         assert old_frame.label is not None
         assert frame.label is not None
-        yield FrameChange(
-            frame=index,
-            stamp_ns=frame.stamp_ns,
-            labels_changed=int(np.count_nonzero(old_frame.label != frame.label)),
-            max_mass_difference=float(np.abs(old_frame.masses - frame.masses).max()),
+        changed, largest = estimate_difference(
+            old_frame.masses.reshape(old_frame.masses.shape[0], -1),
+            frame.masses.reshape(frame.masses.shape[0], -1),
+            old_frame.label.reshape(-1),
+            frame.label.reshape(-1),
         )
+        yield FrameChange(index, frame.stamp_ns, changed, largest)
 
 
 @contextlib.contextmanager

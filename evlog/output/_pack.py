@@ -14,7 +14,13 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["pack_grid", "pack_planes"]
+__all__ = [
+    "estimate_difference",
+    "pack_grid",
+    "pack_planes",
+    "unpack_grid",
+    "unpack_planes",
+]
 
 _F = TypeVar("_F", bound=Callable[..., object])
 
@@ -53,3 +59,50 @@ def pack_planes(planes: NDArray[np.float32], cells: NDArray[np.float32]) -> None
     for i in range(planes.shape[1]):
         for k in range(planes.shape[0]):
             cells[i, k] = planes[k, i]
+
+
+@_compiled
+def unpack_grid(
+    floats: NDArray[np.float32],
+    raw: NDArray[np.uint8],
+    planes: NDArray[np.float32],
+    label: NDArray[np.uint8],
+    decision: NDArray[np.uint8],
+    occupancy: NDArray[np.int8],
+) -> None:
+    """The inverse of :func:`pack_grid`: cells back to planes and readings."""
+    for i in range(planes.shape[1]):
+        for k in range(8):
+            planes[k, i] = floats[i, k]
+        label[i] = raw[i, 32]
+        decision[i] = raw[i, 33]
+        occupancy[i] = np.int8(raw[i, 34])
+
+
+@_compiled
+def unpack_planes(cells: NDArray[np.float32], planes: NDArray[np.float32]) -> None:
+    """The inverse of :func:`pack_planes`: ``cells`` ``(n, k)`` into ``planes`` ``(k, n)``."""
+    for i in range(cells.shape[0]):
+        for k in range(cells.shape[1]):
+            planes[k, i] = cells[i, k]
+
+
+@_compiled
+def estimate_difference(
+    a: NDArray[np.float32],
+    b: NDArray[np.float32],
+    label_a: NDArray[np.uint8],
+    label_b: NDArray[np.uint8],
+) -> tuple[int, float]:
+    """Cells whose label differs, and the largest mass difference, of two estimates.
+
+    ``a``, ``b``: ``(k, n)`` mass planes; ``label_a``, ``label_b``: ``(n,)``.
+    """
+    changed = 0
+    largest = np.float32(0.0)
+    for i in range(label_a.shape[0]):
+        changed += 1 if label_a[i] != label_b[i] else 0
+    for k in range(a.shape[0]):
+        for i in range(a.shape[1]):
+            largest = max(largest, abs(a[k, i] - b[k, i]))
+    return changed, float(largest)

@@ -28,6 +28,7 @@ from rosbags.typesys.store import Typestore
 from evlog.errors import RecordingError
 from evlog.evidence import FILTER_SETS, PERCEPTION_SETS, PerceptionGrid
 from evlog.measurements import GridGeometry, Pose2D, StaticMap
+from evlog.output._pack import unpack_grid, unpack_planes
 from evlog.output.messages import GRID_CELL, PERCEPTION_CELL
 from evlog.output.run_writer import METADATA_NAME, TOPICS
 from evlog.output.scene import polygon_points, sensor_pose, static_map_of
@@ -193,23 +194,38 @@ def run_frames(info: RunInfo, skip: Collection[str] = ()) -> Iterator[RunFrame]:
     pending: dict[str, Any] = {}
     current: int | None = None
 
+    cells = shape[0] * shape[1]
+
     def frame() -> RunFrame:
-        perception = grid = None
+        perception = masses = label = decision = occupancy = None
         if "perception" in pending:
-            cells = _cells(pending["perception"], PERCEPTION_CELL, shape)
-            planes = np.ascontiguousarray(cells["masses"].T.reshape(len(PERCEPTION_SETS), *shape))
+            packed = _cells(pending["perception"], PERCEPTION_CELL, shape)
+            planes = np.empty((len(PERCEPTION_SETS), *shape), np.float32)
+            unpack_planes(
+                packed.view(np.float32).reshape(cells, -1), planes.reshape(len(PERCEPTION_SETS), -1)
+            )
             perception = PerceptionGrid(planes)
         if "grid" in pending:
-            grid = _cells(pending["grid"], GRID_CELL, shape)
+            packed = _cells(pending["grid"], GRID_CELL, shape)
+            masses = np.empty((len(FILTER_SETS), *shape), np.float32)
+            label = np.empty(shape, np.uint8)
+            decision = np.empty(shape, np.uint8)
+            occupancy = np.empty(shape, np.int8)
+            unpack_grid(
+                packed.view(np.float32).reshape(cells, -1),
+                packed.view(np.uint8).reshape(cells, -1),
+                masses.reshape(len(FILTER_SETS), -1),
+                label.reshape(-1),
+                decision.reshape(-1),
+                occupancy.reshape(-1),
+            )
         return RunFrame(
             stamp_ns=current or 0,
             perception=perception,
-            masses=None
-            if grid is None
-            else np.ascontiguousarray(grid["masses"].T.reshape(len(FILTER_SETS), *shape)),
-            label=None if grid is None else grid["label"].reshape(shape),
-            decision=None if grid is None else grid["decision"].reshape(shape),
-            occupancy=None if grid is None else grid["occupancy"].reshape(shape),
+            masses=masses,
+            label=label,
+            decision=decision,
+            occupancy=occupancy,
             timeline=pending.get("timeline"),
             stats=pending.get("frame_stats"),
             sensor=sensor_pose(pending["robot"]) if "robot" in pending else None,
