@@ -50,7 +50,9 @@ def atomic_output(target: Path, *, force: bool) -> Iterator[Path]:
             tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
         )
     except OSError as err:
-        raise OutputError(f"{target}: cannot write here: {err.strerror}") from err
+        blocker = next((p for p in target.parents if p.exists() and not p.is_dir()), None)
+        why = f"{blocker} is a file, not a folder" if blocker is not None else err.strerror
+        raise OutputError(f"{target}: cannot write here: {why}") from err
     done = False
     try:
         yield scratch / target.name
