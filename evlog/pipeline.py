@@ -218,6 +218,7 @@ class FilterRun:
         self.timeline_table = timeline_table
         self.cells = writer.timeline_cells
         self.centres = [geometry.centre_of(r, c) for r, c in self.cells]
+        self.flat_cells = np.array([r * geometry.cols + c for r, c in self.cells], np.intp)
         self.frames = 0
         self.written = 0
         self.watch = Stopwatch()
@@ -242,19 +243,15 @@ class FilterRun:
         if index % self.config.output.every == 0:
             self.writer.write_estimate(stamp_ns, planes, readings)
             self.written += 1
-        counter = self.filter.counter().astype(np.float64)
         if self.cells:
-            self.writer.write_timeline(index, stamp_ns, planes, readings.label, counter)
+            flat = self.flat_cells
+            masses = planes.reshape(planes.shape[0], -1)[:, flat].T
+            labels = readings.label.reshape(-1)[flat]
+            counters = self.filter.counter_at(flat)
+            self.writer.write_timeline(index, stamp_ns, masses, labels, counters)
             if self.timeline_table is not None:
-                flat = [r * self.geometry.cols + c for r, c in self.cells]
                 self.timeline_table.write(
-                    index,
-                    stamp_ns,
-                    self.cells,
-                    self.centres,
-                    planes.reshape(planes.shape[0], -1)[:, flat].T,
-                    readings.label.reshape(-1)[flat],
-                    counter.reshape(-1)[flat],
+                    index, stamp_ns, self.cells, self.centres, masses, labels, counters
                 )
         conflicts = (conflict_eq2, report.conflict_to_mobile, report.conflict_to_free)
         ignorance = float(planes[-1].mean(dtype=np.float64))

@@ -203,6 +203,10 @@ class EvidentialFilter:
             return counter.astype(np.int64)
         return counter.copy()
 
+    def counter_at(self, cells: NDArray[np.intp]) -> NDArray[np.float64]:
+        """The staticity counters (frames or seconds) of flat cell indices ``cells``."""
+        return self._counter[cells]
+
     def readings(self) -> CellReadings:
         """Max-mass label, decision and occupancy of every cell (spec section 6)."""
         cells = self._counter.size

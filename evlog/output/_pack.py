@@ -29,6 +29,7 @@ def _compiled(function: _F) -> _F:
     return cast(_F, numba.njit(cache=True, nogil=True)(function))
 
 
+
 @_compiled
 def pack_grid(
     planes: NDArray[np.float32],
@@ -99,10 +100,13 @@ def estimate_difference(
     ``a``, ``b``: ``(k, n)`` mass planes; ``label_a``, ``label_b``: ``(n,)``.
     """
     changed = 0
-    largest = np.float32(0.0)
     for i in range(label_a.shape[0]):
         changed += 1 if label_a[i] != label_b[i] else 0
+    largest = np.float32(0.0)
     for k in range(a.shape[0]):
-        for i in range(a.shape[1]):
-            largest = max(largest, abs(a[k, i] - b[k, i]))
+        row_a = a[k]
+        row_b = b[k]
+        for i in range(row_a.shape[0]):
+            gap = abs(row_a[i] - row_b[i])
+            largest = gap if gap > largest else largest
     return changed, float(largest)

@@ -94,9 +94,6 @@ class RunWriter:
         self.frame_id = frame_id
         self.params = params
         self.timeline_cells = tuple(timeline_cells)
-        self._flat_cells = np.array(
-            [r * geometry.cols + c for r, c in self.timeline_cells], dtype=np.intp
-        )
         self._writer = Writer(
             stream,
             chunk_size=params.chunk_size,
@@ -199,15 +196,17 @@ class RunWriter:
         self,
         frame: int,
         stamp_ns: int,
-        planes: NDArray[np.float32],
-        label: NDArray[np.uint8],
-        counter: NDArray[np.float64],
+        masses: NDArray[np.float32],
+        labels: NDArray[np.uint8],
+        counters: NDArray[np.float64],
     ) -> None:
-        """Write ``/evlog/timeline``: the tracked cells' masses at this frame."""
+        """Write ``/evlog/timeline``: the tracked cells at this frame.
+
+        ``masses``: ``(k, 8)`` in FILTER_SETS order, ``labels`` and ``counters``
+        ``(k,)``, for the ``k`` cells of :attr:`timeline_cells`, in that order.
+        """
         if not self.timeline_cells:
             return
-        flat = self._flat_cells
-        masses = planes.reshape(planes.shape[0], -1)[:, flat].T
         message = timeline_message(
             frame,
             stamp_ns,
@@ -215,8 +214,8 @@ class RunWriter:
             self.timeline_cells,
             self.geometry,
             masses,
-            label.reshape(-1)[flat],
-            counter.reshape(-1)[flat],
+            labels,
+            counters,
         )
         self._write("timeline", message, stamp_ns)
 
