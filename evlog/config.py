@@ -195,15 +195,42 @@ def _apply(tree: dict[str, Any], flat: Mapping[str, Any], where: str) -> None:
         tree[section][name] = value
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """YAML's safe loader, refusing a key given twice in one mapping.
+
+    PyYAML keeps the last one silently, which hides a forgotten copy of a setting.
+    """
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} appears twice", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _yaml_problem(err: yaml.YAMLError) -> str:
+    """PyYAML's error on one line: what and where (line and column from 1)."""
+    if isinstance(err, yaml.MarkedYAMLError) and err.problem_mark is not None:
+        mark = err.problem_mark
+        return f"{err.problem} (line {mark.line + 1}, column {mark.column + 1})"
+    return " ".join(str(err).split())
+
+
 def _read_file(path: Path) -> Mapping[str, Any]:
     try:
-        text = path.read_text()
-    except OSError as err:
-        raise ConfigError(f"{path}: cannot read the config file ({err.strerror})") from err
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        why = err.strerror if isinstance(err, OSError) else f"not UTF-8 text: {err}"
+        raise ConfigError(f"{path}: cannot read the config file ({why})") from err
     try:
-        loaded = yaml.safe_load(text)
+        loaded = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML: {err}") from err
+        raise ConfigError(f"{path}: not valid YAML: {_yaml_problem(err)}") from err
     if loaded is None:
         return {}
     if not isinstance(loaded, Mapping):
@@ -218,7 +245,9 @@ def _parse_set(assignment: str) -> tuple[str, Any]:
     try:
         value = yaml.safe_load(text) if text.strip() else None
     except yaml.YAMLError as err:
-        raise ConfigError(f"--set {assignment!r}: the value is not valid YAML: {err}") from err
+        raise ConfigError(
+            f"--set {assignment!r}: the value is not valid YAML: {_yaml_problem(err)}"
+        ) from err
     return dotted.strip(), value
 
 
@@ -238,6 +267,8 @@ class GridParams:
             raise ConfigError(f"grid.resolution must be > 0 metres, got {self.resolution!r}")
         if self.size is not None and not all(math.isfinite(v) and v > 0 for v in self.size):
             raise ConfigError(f"grid.size must be two lengths > 0 metres, got {list(self.size)!r}")
+        if self.origin is not None and not all(math.isfinite(v) for v in self.origin):
+            raise ConfigError(f"grid.origin must be two finite numbers, got {list(self.origin)!r}")
         explicit = (self.resolution, self.size, self.origin)
         if any(v is not None for v in explicit) and any(v is None for v in explicit):
             raise ConfigError(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal, get_args
 
@@ -46,6 +47,14 @@ class TimelineParams:
     """The cells whose masses are recorded at every frame (``/evlog/timeline``, CSV)."""
 
     cells: tuple[tuple[int, int], ...] = ()
-    """``(row, col)`` of grid cells."""
+    """``(row, col)`` of grid cells (checked against the grid when it is known)."""
     points: tuple[tuple[float, float], ...] = ()
     """World ``(x, y)`` points, each tracked in the cell that holds it."""
+
+    def __post_init__(self) -> None:
+        for row, col in self.cells:
+            if row < 0 or col < 0:
+                raise ConfigError(f"timeline.cells must hold [row, col] >= 0, got {[row, col]!r}")
+        for x, y in self.points:
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise ConfigError(f"timeline.points must be finite [x, y], got {[x, y]!r}")

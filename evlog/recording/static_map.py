@@ -92,11 +92,14 @@ def read_pgm(path: Path) -> NDArray[np.uint16]:
     """A PGM image (P2 ASCII or P5 binary) as ``(height, width)`` values, top row first.
 
     Raises:
-        RecordingError: not a PGM image.
+        RecordingError: not a readable PGM image.
 
     """
     try:
         data = path.read_bytes()
+    except OSError as err:
+        raise RecordingError(f"{path}: cannot read the map image ({err.strerror})") from err
+    try:
         magic = data[:2]
         if magic not in {b"P2", b"P5"}:
             raise RecordingError(
@@ -132,20 +135,36 @@ def load_map_yaml(path: str | Path) -> StaticMap:
     if missing:
         raise RecordingError(f"{path}: map.yaml lacks {', '.join(missing)}")
     origin = spec["origin"]
-    if not (isinstance(origin, list) and len(origin) == 3):
-        raise RecordingError(f"{path}: origin must be [x, y, yaw], got {origin!r}")
+    if not (
+        isinstance(origin, list)
+        and len(origin) == 3
+        and all(_is_number(v) and math.isfinite(v) for v in origin)
+    ):
+        raise RecordingError(f"{path}: origin must be [x, y, yaw] numbers, got {origin!r}")
     if abs(float(origin[2])) > 1e-6:
         raise RecordingError(f"{path}: map origin is rotated by {origin[2]!r} rad; evlog needs 0")
-    resolution = float(spec["resolution"])
-    if not (math.isfinite(resolution) and resolution > 0):
-        raise RecordingError(f"{path}: resolution must be > 0, got {spec['resolution']!r}")
+    resolution, negate, threshold = (
+        spec["resolution"],
+        spec.get("negate", 0),
+        spec.get("occupied_thresh", 0.65),
+    )
+    if not (_is_number(resolution) and math.isfinite(resolution) and resolution > 0):
+        raise RecordingError(f"{path}: resolution must be a number > 0, got {resolution!r}")
+    if negate not in {0, 1}:
+        raise RecordingError(f"{path}: negate must be 0 or 1, got {negate!r}")
+    if not (_is_number(threshold) and 0 <= threshold <= 1):
+        raise RecordingError(f"{path}: occupied_thresh must be in [0, 1], got {threshold!r}")
     pixels = read_pgm(path.parent / str(spec["image"])).astype(np.float64)
     maxval = 65535.0 if pixels.max(initial=0) > 255 else 255.0
-    occupancy = pixels / maxval if int(spec.get("negate", 0)) else (maxval - pixels) / maxval
-    occupied = occupancy > float(spec.get("occupied_thresh", 0.65))
+    occupancy = pixels / maxval if negate else (maxval - pixels) / maxval
+    occupied = occupancy > float(threshold)
     rows, cols = occupied.shape
-    geometry = GridGeometry(rows, cols, resolution, float(origin[0]), float(origin[1]))
+    geometry = GridGeometry(rows, cols, float(resolution), float(origin[0]), float(origin[1]))
     return StaticMap(geometry, occupied[::-1].copy())
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def recording_map(recording: Recording, roles: RoleAssignment) -> StaticMap | None:
