@@ -17,7 +17,6 @@ then no output is written and an existing one is left as it was.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
 import time
 from collections import Counter
@@ -37,6 +36,7 @@ from evlog.output.atomic import atomic_output, open_output
 from evlog.output.csv_tables import FramesTable, TimelineTable
 from evlog.output.run_writer import RunWriter
 from evlog.output.scene import field_of_view
+from evlog.recording.digest import file_digest
 from evlog.recording.frames import ReadingStats, frames
 from evlog.recording.reader import Recording, open_recording
 from evlog.recording.roles import assign_roles
@@ -137,19 +137,6 @@ class StrictError(RecordingError):
         more = f" and {len(problems) - 1} more" if len(problems) > 1 else ""
         super().__init__(f"{summary.input}: --strict: {problems[0]}{more}; no output written")
         self.summary = summary
-
-
-def file_digest(path: Path) -> str:
-    """SHA-256 of a recording: of the file, or of a bag folder's files in name order."""
-    digest = hashlib.sha256()
-    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
-    for item in files:
-        if path.is_dir():
-            digest.update(item.relative_to(path).as_posix().encode() + b"\0")
-        with item.open("rb") as stream:
-            for block in iter(lambda: stream.read(1 << 20), b""):
-                digest.update(block)
-    return digest.hexdigest()
 
 
 def input_records(paths: Sequence[Path]) -> list[dict[str, str]]:

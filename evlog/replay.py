@@ -29,6 +29,7 @@ from evlog.output.messages import FRAME_COUNTS
 from evlog.output.run_reader import (
     RunFrame,
     RunInfo,
+    find_run_input,
     read_run_info,
     run_frames,
     run_static_map,
@@ -71,26 +72,6 @@ class ReplayResult:
     """``"filter"`` (from the stored perception) or ``"recording"`` (read again)."""
     changes: dict[str, tuple[Any, Any]]
     frames: list[FrameChange] = field(default_factory=list)
-
-
-def _find_recording(info: RunInfo, given: Path | None) -> Path:
-    if len(info.inputs) != 1:
-        raise RecordingError(f"{info.path}: the run names {len(info.inputs)} inputs, not one")
-    expected = info.inputs[0]
-    candidates = [given] if given is not None else [info.path.parent / expected["name"]]
-    for path in candidates:
-        if path is not None and path.exists():
-            digest = file_digest(path)
-            if digest != expected["sha256"]:
-                raise RecordingError(
-                    f"{path}: SHA-256 {digest[:12]}... differs from the run's input "
-                    f"{expected['name']} ({expected['sha256'][:12]}...): not the same recording"
-                )
-            return path
-    raise RecordingError(
-        f"{info.path}: sensor-model changes need the original recording "
-        f"{expected['name']!r}, not found beside the run; give it with --input"
-    )
 
 
 def _filter_only(
@@ -172,7 +153,7 @@ def replay(
     if recording is None and sections <= FILTER_ONLY_SECTIONS:
         summary, frames = _filter_only(info, target, config, csv_dir, force)
         return ReplayResult(summary, "filter", changes, frames)
-    source = _find_recording(info, recording)
+    source, _ = find_run_input(info, recording, needed_for="sensor-model changes", option="--input")
     summary = process_recording(source, target, config, csv_dir=csv_dir, force=force)
     frames = list(compare_runs(info, read_run_info(target)))
     return ReplayResult(summary, "recording", changes, frames)

@@ -23,8 +23,7 @@ from numpy.typing import NDArray
 
 from evlog.errors import RecordingError
 from evlog.measurements import GridGeometry
-from evlog.output.run_reader import RunInfo
-from evlog.pipeline import file_digest
+from evlog.output.run_reader import RunInfo, find_run_input
 from evlog.recording import open_recording
 from evlog.simulate.ground_truth import decode_runs
 
@@ -117,31 +116,7 @@ def find_recording(info: RunInfo, given: Path | None, named: Path | None) -> tup
     ``given`` (``--recording``) must match; else ``named`` (the expectation file's
     ``recording``) and the file beside the run with the input's name are tried.
     """
-    if len(info.inputs) != 1:
-        raise RecordingError(f"{info.path}: the run names {len(info.inputs)} inputs, not one")
-    expected = info.inputs[0]
-    notes: list[str] = []
-    if given is not None:
-        digest = file_digest(given)
-        if digest != expected["sha256"]:
-            raise RecordingError(
-                f"{given}: SHA-256 {digest[:12]}... is not that of the run's input "
-                f"{expected['name']} ({expected['sha256'][:12]}...): not the recording of "
-                f"{info.path}"
-            )
-        return given, notes
-    tried = [p for p in (named, info.path.parent / expected["name"]) if p is not None]
-    for path in tried:
-        if not path.exists():
-            continue
-        if file_digest(path) == expected["sha256"]:
-            return path, notes
-        notes.append(f"{path}: another recording than the run's input (SHA-256 differs)")
-    raise RecordingError(
-        f"{info.path}: metrics need the run's recording {expected['name']!r} "
-        f"(SHA-256 {expected['sha256'][:12]}...), not found at "
-        f"{', '.join(str(p) for p in tried)}; give it with --recording"
-    )
+    return find_run_input(info, given, (named,), needed_for="metrics", option="--recording")
 
 
 def _agents(message: Any) -> tuple[AgentTruth, ...]:

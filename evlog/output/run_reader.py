@@ -10,7 +10,7 @@ map) when the run has it, decoded by rosbags from the file's own schemas.
 from __future__ import annotations
 
 import json
-from collections.abc import Collection, Iterator
+from collections.abc import Collection, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -32,9 +32,17 @@ from evlog.output._pack import unpack_grid, unpack_planes
 from evlog.output.messages import GRID_CELL, PERCEPTION_CELL
 from evlog.output.run_writer import METADATA_NAME, TOPICS
 from evlog.output.scene import polygon_points, sensor_pose, static_map_of
+from evlog.recording.digest import file_digest
 from evlog.recording.typestore import ros2_typestore, types_from_definition, typestore_with
 
-__all__ = ["RunFrame", "RunInfo", "read_run_info", "run_frames", "run_static_map"]
+__all__ = [
+    "RunFrame",
+    "RunInfo",
+    "find_run_input",
+    "read_run_info",
+    "run_frames",
+    "run_static_map",
+]
 
 _LAYERS: Final = {topic: layer for layer, topic in TOPICS.items()}
 
@@ -253,3 +261,44 @@ def run_static_map(info: RunInfo) -> StaticMap | None:
     for _, _, message in _decoded(info.path, [TOPICS["map"]]):
         return static_map_of(message, f"{info.path}: {TOPICS['map']}")
     return None
+
+
+def find_run_input(
+    info: RunInfo,
+    given: Path | None = None,
+    also: Sequence[Path | None] = (),
+    *,
+    needed_for: str,
+    option: str,
+) -> tuple[Path, list[str]]:
+    """The recording the run was made from, its SHA-256 checked against the metadata.
+
+    ``given`` (the user's path) must be that recording. Without it, ``also`` and then
+    the file beside the run with the input's name are tried. Returns the path and
+    notes on candidates that were another recording. ``needed_for`` and ``option``
+    (the command-line option that names the recording) go into the error message.
+    """
+    if len(info.inputs) != 1:
+        raise RecordingError(f"{info.path}: the run names {len(info.inputs)} inputs, not one")
+    expected = info.inputs[0]
+    wanted = f"{expected['name']!r} (SHA-256 {expected['sha256'][:12]}...)"
+    if given is not None:
+        digest = file_digest(given)
+        if digest != expected["sha256"]:
+            raise RecordingError(
+                f"{given}: SHA-256 {digest[:12]}... is not that of the run's input {wanted}: "
+                f"not the recording of {info.path}"
+            )
+        return given, []
+    notes: list[str] = []
+    tried = [p for p in (*also, info.path.parent / expected["name"]) if p is not None]
+    for path in tried:
+        if not path.exists():
+            continue
+        if file_digest(path) == expected["sha256"]:
+            return path, notes
+        notes.append(f"{path}: another recording than the run's input (SHA-256 differs)")
+    raise RecordingError(
+        f"{info.path}: {needed_for} need the run's recording {wanted}, not found at "
+        f"{', '.join(str(p) for p in tried)}; give it with {option}"
+    )

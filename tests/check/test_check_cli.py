@@ -132,4 +132,4 @@ def test_another_recording_is_refused(run_dir: Path, tmp_path: Path) -> None:
     other.write_bytes((run_dir / "paper.mcap").read_bytes() + b"\0")
     code, output = check(run_dir / "paper.run.mcap", expect, "--recording", str(other))
     assert code == 1
-    assert "is not that of the run's input paper.mcap" in output
+    assert "is not that of the run's input 'paper.mcap'" in output
