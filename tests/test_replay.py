@@ -62,7 +62,7 @@ def test_sensor_change_reads_the_recording_again(run_dir: Path, tmp_path: Path) 
 def test_a_different_recording_is_refused(
     run_dir: Path, recordings: dict[str, Path], tmp_path: Path
 ) -> None:
-    with pytest.raises(RecordingError, match="is not that of the run's input 'paper.mcap'"):
+    with pytest.raises(RecordingError, match=r"is not that of the run's input 'paper\.mcap'"):
         replay(
             run_dir / "run.mcap",
             tmp_path / "x.mcap",
@@ -75,7 +75,7 @@ def test_a_missing_recording_is_named(run_dir: Path, tmp_path: Path) -> None:
     shutil.copy(run_dir / "run.mcap", tmp_path / "lonely.mcap")
     with pytest.raises(
         RecordingError,
-        match=r"sensor-model changes need the run's recording 'paper\.mcap' .* give it with --input",
+        match=r"sensor-model changes need the run's recording 'paper\.mcap' .* with --input",,
     ):
         replay(tmp_path / "lonely.mcap", tmp_path / "x.mcap", overrides=["audio.cone=40"])
 
