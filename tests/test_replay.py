@@ -75,7 +75,7 @@ def test_a_missing_recording_is_named(run_dir: Path, tmp_path: Path) -> None:
     shutil.copy(run_dir / "run.mcap", tmp_path / "lonely.mcap")
     with pytest.raises(
         RecordingError,
-        match=r"sensor-model changes need the run's recording 'paper\.mcap' .* with --input",,
+        match=r"sensor-model changes need the run's recording 'paper\.mcap' .* with --input",
     ):
         replay(tmp_path / "lonely.mcap", tmp_path / "x.mcap", overrides=["audio.cone=40"])
 
