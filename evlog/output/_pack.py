@@ -29,7 +29,6 @@ def _compiled(function: _F) -> _F:
     return cast(_F, numba.njit(cache=True, nogil=True)(function))
 
 
-
 @_compiled
 def pack_grid(
     planes: NDArray[np.float32],

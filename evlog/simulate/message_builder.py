@@ -29,7 +29,7 @@ Values = Mapping[str, Any]
 _BASE, _NAME, _ARRAY, _SEQUENCE = 1, 2, 3, 4
 """rosbags' ``Nodetype`` values of a field definition."""
 
-_DTYPES: dict[str, type[np.generic]] = {
+NUMPY_TYPES: dict[str, type[np.generic]] = {
     "bool": np.bool_,
     "byte": np.uint8,
     "char": np.uint8,
@@ -97,7 +97,7 @@ class MessageBuilder:
         if nodetype == _ARRAY and value is None:
             value = [] if element[0] != _BASE or element[1][0] == "string" else None
             if value is None:
-                return np.zeros(length, dtype=_DTYPES[element[1][0]])
+                return np.zeros(length, dtype=NUMPY_TYPES[element[1][0]])
         items: Sequence[Any] = [] if value is None else value
         if nodetype == _ARRAY and len(items) != length:
             raise OutputError(f"{typename}.{name} needs {length} values, got {len(items)}")
@@ -105,7 +105,7 @@ class MessageBuilder:
             kind = element[1][0]
             if kind == "string":
                 return [str(item) for item in items]
-            return np.asarray(items, dtype=_DTYPES[kind])
+            return np.asarray(items, dtype=NUMPY_TYPES[kind])
         return [self._nested(element[1], item) for item in items]
 
     def _nested(self, typename: str, value: Any) -> object:

@@ -25,6 +25,7 @@ from rosbags.rosbag2 import Writer as Bag2Writer
 from rosbags.typesys.msg import denormalize_msgtype
 
 from evlog.recording import ros1_msgdef, ros1_typestore, ros2_msgdef, ros2_typestore
+from evlog.simulate.message_builder import NUMPY_TYPES
 
 if TYPE_CHECKING:
     from collections.abc import Iterable
@@ -33,21 +34,7 @@ if TYPE_CHECKING:
 
 FORMATS = ("mcap", "mcap-ros1", "ros2-db3", "ros2-mcap", "ros1")
 
-_NUMPY = {
-    "bool": np.bool_,
-    "int8": np.int8,
-    "uint8": np.uint8,
-    "byte": np.uint8,
-    "char": np.uint8,
-    "int16": np.int16,
-    "uint16": np.uint16,
-    "int32": np.int32,
-    "uint32": np.uint32,
-    "int64": np.int64,
-    "uint64": np.uint64,
-    "float32": np.float32,
-    "float64": np.float64,
-}
+_NUMPY = NUMPY_TYPES
 
 
 class Spec(NamedTuple):

@@ -26,6 +26,7 @@ from evlog.recording import (
     schema_typenames,
 )
 from evlog.recording.typestore import typestore_with
+from evlog.simulate.message_builder import NUMPY_TYPES
 
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
@@ -33,21 +34,7 @@ if TYPE_CHECKING:
 SHIPPED = schema_typenames()
 MSG_FILES = sorted(schema_dir().glob("*/msg/*.msg"))
 
-_NUMPY = {
-    "bool": np.bool_,
-    "int8": np.int8,
-    "uint8": np.uint8,
-    "byte": np.uint8,
-    "char": np.uint8,
-    "int16": np.int16,
-    "uint16": np.uint16,
-    "int32": np.int32,
-    "uint32": np.uint32,
-    "int64": np.int64,
-    "uint64": np.uint64,
-    "float32": np.float32,
-    "float64": np.float64,
-}
+_NUMPY = NUMPY_TYPES
 
 
 def _base_value(name: str, counter: itertools.count[int]) -> Any:
