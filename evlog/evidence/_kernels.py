@@ -9,13 +9,12 @@ beside this file. The kernels release the GIL, so output can be written meanwhil
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Final, TypeVar, cast
+from typing import Final
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from evlog._compile import compiled
 from evlog.evidence.frames import HM, HS, OM, OS, THETA, THETA_F, THETA_OCCUPIED
 
 __all__ = [
@@ -42,19 +41,12 @@ TINY_MASS: Final = 1e-30
 decays geometrically, and float32 values under 1e-38 would turn denormal, which
 makes every arithmetic operation on them tens of times slower."""
 
-_F = TypeVar("_F", bound=Callable[..., object])
-
-
-def _compiled(function: _F) -> _F:
-    return cast(_F, numba.njit(cache=True, nogil=True, error_model="numpy")(function))
-
-
 _ZERO: Final = np.float32(0.0)
 _ONE: Final = np.float32(1.0)
 _TINY: Final = np.float32(TINY_MASS)
 
 
-@_compiled
+@compiled
 def fuse_sensor_sets(
     audio_focal: NDArray[np.uint8],
     audio_mass: NDArray[np.float32],
@@ -91,7 +83,7 @@ def fuse_sensor_sets(
     return bool(other == 0)
 
 
-@_compiled
+@compiled
 def fuse_simple(
     audio_focal: NDArray[np.uint8],
     audio_mass: NDArray[np.float32],
@@ -152,7 +144,7 @@ def fuse_simple(
     return bad
 
 
-@_compiled
+@compiled
 def filter_step(  # noqa: PLR0915  (one fused pass: the equations in a row)
     state: NDArray[np.float32],
     counter: NDArray[np.float64],
@@ -248,7 +240,7 @@ def filter_step(  # noqa: PLR0915  (one fused pass: the equations in a row)
         state[7, i] = rest if rest > _ZERO else _ZERO
 
 
-@_compiled
+@compiled
 def read_cells(
     state: NDArray[np.float32],
     tie: float,

@@ -7,12 +7,10 @@ GIL released, into a fresh buffer that the writer thread then owns.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TypeVar, cast
-
-import numba
 import numpy as np
 from numpy.typing import NDArray
+
+from evlog._compile import compiled
 
 __all__ = [
     "estimate_difference",
@@ -22,14 +20,8 @@ __all__ = [
     "unpack_planes",
 ]
 
-_F = TypeVar("_F", bound=Callable[..., object])
 
-
-def _compiled(function: _F) -> _F:
-    return cast(_F, numba.njit(cache=True, nogil=True)(function))
-
-
-@_compiled
+@compiled
 def pack_grid(
     planes: NDArray[np.float32],
     label: NDArray[np.uint8],
@@ -53,7 +45,7 @@ def pack_grid(
         raw[i, 35] = 0
 
 
-@_compiled
+@compiled
 def pack_planes(planes: NDArray[np.float32], cells: NDArray[np.float32]) -> None:
     """Interleave ``planes`` ``(k, n)`` into ``cells`` ``(n, k)``."""
     for i in range(planes.shape[1]):
@@ -61,7 +53,7 @@ def pack_planes(planes: NDArray[np.float32], cells: NDArray[np.float32]) -> None
             cells[i, k] = planes[k, i]
 
 
-@_compiled
+@compiled
 def unpack_grid(
     floats: NDArray[np.float32],
     raw: NDArray[np.uint8],
@@ -79,7 +71,7 @@ def unpack_grid(
         occupancy[i] = np.int8(raw[i, 34])
 
 
-@_compiled
+@compiled
 def unpack_planes(cells: NDArray[np.float32], planes: NDArray[np.float32]) -> None:
     """The inverse of :func:`pack_planes`: ``cells`` ``(n, k)`` into ``planes`` ``(k, n)``."""
     for i in range(cells.shape[0]):
@@ -87,7 +79,7 @@ def unpack_planes(cells: NDArray[np.float32], planes: NDArray[np.float32]) -> No
             planes[k, i] = cells[i, k]
 
 
-@_compiled
+@compiled
 def estimate_difference(
     a: NDArray[np.float32],
     b: NDArray[np.float32],
