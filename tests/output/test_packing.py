@@ -22,8 +22,8 @@ def test_grid_cells_round_trip() -> None:
     decision = rng.integers(0, 4, n).astype(np.uint8)
     occupancy = rng.integers(-1, 101, n).astype(np.int8)
     cells = np.empty(n, GRID_CELL)
-    pack_grid(planes, label, decision, occupancy,
-              cells.view(np.float32).reshape(n, -1), cells.view(np.uint8).reshape(n, -1))  # fmt: skip
+    floats, raw = cells.view(np.float32).reshape(n, -1), cells.view(np.uint8).reshape(n, -1)
+    pack_grid(planes, label, decision, occupancy, floats, raw)
     np.testing.assert_array_equal(cells["masses"], planes.T)
     np.testing.assert_array_equal(cells["label"], label)
     np.testing.assert_array_equal(cells["occupancy"], occupancy)
@@ -34,7 +34,7 @@ def test_grid_cells_round_trip() -> None:
         np.empty_like(decision),
         np.empty_like(occupancy),
     )
-    unpack_grid(cells.view(np.float32).reshape(n, -1), cells.view(np.uint8).reshape(n, -1), *back)
+    unpack_grid(floats, raw, *back)
     for original, unpacked in zip((planes, label, decision, occupancy), back, strict=True):
         np.testing.assert_array_equal(original, unpacked)
 
