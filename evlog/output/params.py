@@ -20,8 +20,13 @@ class OutputParams:
     every: int = 1
     """Write the grids of every Nth frame (the filter still runs on every frame)."""
     compression: Compression = "zstd"
-    chunk_size: int = 4 * 1024 * 1024
-    """Target MCAP chunk size in bytes."""
+    chunk_size: int = 256 * 1024
+    """Target MCAP chunk size in bytes. Small enough that each grid is a chunk of its
+    own (a reader of one topic then decompresses that topic only), which also
+    measured fastest to write (256 KiB against 1 and 4 MiB, ``bench/``)."""
+    crc: bool = True
+    """Write each chunk's CRC-32, so that readers can detect damage (about 15 % of
+    the time spent writing 400 x 400 grids)."""
     perception: bool = True
     """Write ``/evlog/perception`` (``evlog replay`` re-runs the filter from it)."""
     occupancy: bool = True

@@ -98,6 +98,7 @@ class RunWriter:
             stream,
             chunk_size=params.chunk_size,
             compression=_COMPRESSION[params.compression],
+            enable_crcs=params.crc,
         )
         self._writer.start(profile="ros2", library=f"evlog {__version__}")
         self._channels: dict[str, tuple[int, str]] = {}
