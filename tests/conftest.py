@@ -2,11 +2,23 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 from evlog.simulate import RecordingFormat, load_scenario, simulate
+
+# make fuzz: many random examples for the tests marked fuzz (see tests/fuzzing.py)
+settings.register_profile(
+    "fuzz",
+    max_examples=int(os.environ.get("EVLOG_FUZZ_EXAMPLES", "2000")),
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+if os.environ.get("HYPOTHESIS_PROFILE"):
+    settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
 
 SAMPLES = Path(__file__).resolve().parents[1] / "sample_data"
 SUFFIX = {

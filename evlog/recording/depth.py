@@ -87,7 +87,8 @@ def laser_scan_beams(msg: Any) -> BeamReading:
             that are not ``0 <= range_min < range_max``.
 
     """
-    ranges = np.asarray(msg.ranges, dtype=np.float64)
+    with np.errstate(invalid="ignore"):  # a signalling NaN (a flipped bit) stays a NaN
+        ranges = np.asarray(msg.ranges, dtype=np.float64)
     increment = float(msg.angle_increment)
     start = float(msg.angle_min)
     low, high = float(msg.range_min), float(msg.range_max)
@@ -139,7 +140,8 @@ def _pixels(msg: Any) -> FloatArray:
             "truncated image", f"{data.size} bytes for {height}x{width}, step {step}"
         )
     rows = data[: step * height].reshape(height, step)[:, : width * dtype.itemsize]
-    values = np.ascontiguousarray(rows).view(dtype).astype(np.float64)
+    with np.errstate(invalid="ignore"):  # signalling NaNs of 32FC1 images stay NaNs
+        values = np.ascontiguousarray(rows).view(dtype).astype(np.float64)
     if scale != 1.0:
         values = np.where(values == 0, np.nan, values * scale)
     return values

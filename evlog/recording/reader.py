@@ -115,8 +115,13 @@ _BAG_ERRORS = (
     KeyError,
     ValueError,
     IndexError,
+    EOFError,
+    RuntimeError,
+    AssertionError,
 )
-"""What rosbags' readers raise on a damaged bag (apsw: rosbags' SQLite, a damaged .db3)."""
+"""What rosbags' readers raise on a damaged bag: apsw for its SQLite (a damaged
+.db3), RuntimeError for a damaged lz4 chunk of a ROS 1 bag, AssertionError for its
+index checks (a chunk's records that disagree with the index)."""
 
 
 class Recording:

@@ -217,8 +217,9 @@ def detect_roles(recording: Recording, options: RecordingOptions) -> RoleAssignm
         if pose in tf:
             pose = None
         if pose is None and not _moving(tf) and "pose" not in out["problems"]:
+            static = f" (only static TF: {', '.join(tf)})" if tf else ""
             out["problems"]["pose"] = (
-                "no pose topic: expected tf2_msgs/msg/TFMessage (/tf, /tf_static), "
+                f"no pose topic{static}: expected tf2_msgs/msg/TFMessage (/tf, /tf_static), "
                 "nav_msgs/msg/Odometry or geometry_msgs/msg/PoseStamped; name one with "
                 'inputs.pose, or set inputs.pose: "" for a fixed sensor'
             )

@@ -88,6 +88,7 @@ def hark_sources(msg: Any, power_full: float) -> SoundReading:
             [s.azimuth if hasattr(s, "azimuth") else s.theta for s in msg.src], dtype=np.float64
         ).reshape(-1)
     )
-    directions = np.stack([np.cos(azimuths), np.sin(azimuths)], axis=1)
+    with np.errstate(invalid="ignore"):  # a non-finite azimuth: left out by _reading
+        directions = np.stack([np.cos(azimuths), np.sin(azimuths)], axis=1)
     energies = np.array([s.power for s in msg.src], dtype=np.float64).reshape(-1) / power_full
     return _reading(msg, directions, energies)

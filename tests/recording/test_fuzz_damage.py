@@ -1,0 +1,120 @@
+"""Fuzzing the readers with random byte damage to real recordings.
+
+The sample recordings (``sample_data/``) and a many-chunk MCAP drive are
+truncated, have bytes flipped, runs of bytes zeroed or overwritten, at random; the
+damaged copy is opened, summarized (``evlog info``) and read into frames. Either
+that works, or it raises evlog's own error (:class:`EvlogError`): never anything
+else, never a hang.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import shutil
+import tempfile
+from functools import cache
+from pathlib import Path
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from evlog.errors import EvlogError
+from evlog.recording import ReadingStats, frames, open_recording, summarize
+from tests.fuzzing import LONG, budget
+from tests.recording.damage import drive
+from tests.recording.recordings import write
+
+pytestmark = [pytest.mark.fuzz, pytest.mark.filterwarnings("error::RuntimeWarning")]
+
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
+
+
+@cache
+def _drives() -> dict[str, bytes]:
+    """The drive as many-chunk MCAP files (ros2, ros1 profiles; zstd, lz4, none)."""
+    folder = Path(tempfile.mkdtemp(prefix="evlog-fuzz-"))
+    try:
+        out = {}
+        for fmt, compression in (("mcap", "zstd"), ("mcap-ros1", "lz4"), ("mcap", "none")):
+            path = write(folder, fmt, drive(frames=8, beams=20), chunk_size=1024,
+                         compression=compression, name=compression)  # fmt: skip
+            out[f"drive-{fmt}-{compression}.mcap"] = path.read_bytes()
+        return out
+    finally:
+        shutil.rmtree(folder)
+
+
+def sources() -> list[str]:
+    """The recordings to damage: the drives, and with ``make fuzz`` the samples too."""
+    names = sorted(_drives())
+    if LONG:
+        names += ["paper.mcap", "paper.bag", "paper_ros2", "depth_camera.mcap"]
+    return names
+
+
+def _original(name: str) -> bytes:
+    if name in _drives():
+        return _drives()[name]
+    path = SAMPLES / name
+    return (path / f"{name}.db3").read_bytes() if path.is_dir() else path.read_bytes()
+
+
+@st.composite
+def damage(draw: st.DrawFn, size: int) -> list[tuple[str, int, int]]:
+    """1 to 3 operations ``(kind, offset, length)`` on a file of ``size`` bytes."""
+    ops = []
+    for _ in range(draw(st.integers(1, 3))):
+        kind = draw(st.sampled_from(["truncate", "flip", "zero", "garbage", "duplicate"]))
+        offset = draw(st.integers(0, max(size - 1, 0)))
+        length = draw(st.one_of(st.integers(1, 8), st.integers(1, 4096)))
+        ops.append((kind, offset, length))
+    return ops
+
+
+def damaged(data: bytes, ops: list[tuple[str, int, int]], seed: int) -> bytes:
+    out = bytearray(data)
+    for kind, where, length in ops:
+        offset = min(where, max(len(out) - 1, 0))
+        if kind == "truncate":
+            del out[offset:]
+        elif kind == "flip":
+            for i in range(offset, min(offset + length, len(out)), max(1, length // 8)):
+                out[i] ^= 0xFF
+        elif kind == "zero":
+            out[offset : offset + length] = bytes(len(out[offset : offset + length]))
+        elif kind == "garbage":
+            out[offset : offset + length] = bytes((seed + 31 * i) % 256 for i in range(length))
+        else:  # a block written twice (a bad copy)
+            out[offset:offset] = out[offset : offset + length]
+    return bytes(out)
+
+
+def read_everything(path: Path) -> None:
+    """What evlog does with a recording: open, summarize, read all frames."""
+    summarize(path)
+    with open_recording(path) as recording:
+        stats = ReadingStats()
+        for _ in frames(recording, None, stats):
+            pass
+        assert stats.problems >= 0
+
+
+@budget(quick=60)
+@given(data=st.data(), name=st.sampled_from(sources()), seed=st.integers(0, 255))
+def test_damaged_files_read_or_raise_evlogs_errors(
+    data: st.DataObject, name: str, seed: int
+) -> None:
+    original = _original(name)
+    ops = data.draw(damage(len(original)))
+    with tempfile.TemporaryDirectory() as folder:
+        if name == "paper_ros2":
+            path = Path(folder) / name
+            path.mkdir()
+            shutil.copy(SAMPLES / name / "metadata.yaml", path)
+            (path / f"{name}.db3").write_bytes(damaged(original, ops, seed))
+        else:
+            path = Path(folder) / name
+            path.write_bytes(damaged(original, ops, seed))
+        with contextlib.suppress(EvlogError):
+            read_everything(path)
