@@ -57,5 +57,12 @@ samples: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m bench
 
+# Long fuzzing: the tests marked fuzz (random messages through the adapters and
+# frames, random damage to recordings through the readers) with the hypothesis
+# profile "fuzz": 2000 random examples each (EVLOG_FUZZ_EXAMPLES=N to change), the
+# sample recordings damaged too. make test runs them with a few fixed examples.
+fuzz: $(STAMP)
+	HYPOTHESIS_PROFILE=fuzz $(BIN)/pytest -q -m fuzz -p no:cacheprovider
+
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis
