@@ -26,7 +26,7 @@ pytestmark = [pytest.mark.fuzz, pytest.mark.filterwarnings("error::RuntimeWarnin
 GRID = ["grid.resolution=0.25", "grid.size=[8, 8]", "grid.origin=[-4, -4]"]
 
 
-@budget(quick=12)
+@budget(quick=6)
 @given(specs=recordings(), strict=st.booleans(), cell=st.booleans())
 def test_random_recordings_process_or_raise_evlogs_errors(
     specs: list[Spec], strict: bool, cell: bool

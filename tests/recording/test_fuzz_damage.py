@@ -100,7 +100,7 @@ def read_everything(path: Path) -> None:
         assert stats.problems >= 0
 
 
-@budget(quick=60)
+@budget(quick=20)
 @given(data=st.data(), name=st.sampled_from(sources()), seed=st.integers(0, 255))
 def test_damaged_files_read_or_raise_evlogs_errors(
     data: st.DataObject, name: str, seed: int

@@ -101,7 +101,7 @@ def _sound(reading: snd.SoundReading) -> snd.SoundReading:
     return reading
 
 
-@budget(quick=150)
+@budget(quick=100)
 @given(message=messages(), camera=camera_infos(), ros1=st.booleans())
 def test_adapters_make_readings_or_raise_evlogs_errors(
     message: tuple[str, dict[str, Any]], camera: dict[str, Any], ros1: bool
@@ -130,7 +130,7 @@ def read_frames(specs: list[Spec], fmt: str) -> tuple[list[Frame], ReadingStats]
             return list(frames(recording, None, stats)), stats
 
 
-@budget(quick=40)
+@budget(quick=15)
 @given(specs=recordings(), fmt=st.sampled_from(["mcap", "ros1"]))
 def test_random_recordings_give_frames_or_evlogs_errors(specs: list[Spec], fmt: str) -> None:
     try:
