@@ -183,3 +183,14 @@ def test_a_map_lost_to_damage_is_a_recording_error(tmp_path: Path) -> None:
     summary = process(damaged, tmp_path / "run.mcap", "grid.resolution=0.2",
                       "grid.size=[4, 4]", "grid.origin=[-2, -2]")  # fmt: skip
     assert summary.frames > 0
+
+
+def test_a_run_whose_every_frame_is_refused_writes_nothing(tmp_path: Path) -> None:
+    specs = copy.deepcopy(drive(frames=3))
+    for i in range(3):
+        specs[nth(specs, "/scan", i)].fields["range_max"] = math.inf
+    with pytest.raises(
+        RecordingError, match=rf"no frame could be made \(skipped 3 frame\(s\): {SENSOR_REFUSED}"
+    ):
+        process(write(tmp_path, "mcap", specs), tmp_path / "out" / "run.mcap")
+    assert not (tmp_path / "out").exists()
