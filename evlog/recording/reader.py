@@ -4,8 +4,10 @@ Formats: MCAP (``ros2`` profile with CDR, ``ros1`` profile), ROS 2 bag folders
 (``.db3`` or ``.mcap`` storage, with ``metadata.yaml``) and ROS 1 ``.bag`` files.
 rosbags' :class:`~rosbags.highlevel.AnyReader` reads bag folders and ``.bag`` files;
 mcap's own reader reads MCAP files (:mod:`evlog.recording.mcap_source`: it reads
-around damaged chunks, and is faster). Messages of every format are decoded by
-rosbags into the same classes, so adapters see one shape whatever the container.
+around damaged chunks, and is faster); a ``.bag`` whose index rosbags refuses (a
+truncated bag) is read from the start (:mod:`evlog.recording.bag1_salvage`).
+Messages of every format are decoded by rosbags into the same classes, so adapters
+see one shape whatever the container.
 
 Damage: a file that breaks while it is read is read up to the damage (around it,
 for MCAP) and :attr:`Recording.damage` says what was lost; a message that does not
@@ -23,7 +25,7 @@ import enum
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple, Self
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, Self
 
 import apsw
 from rosbags.highlevel import AnyReader, AnyReaderError
@@ -34,6 +36,7 @@ from rosbags.serde import SerdeError
 from rosbags.typesys import TypesysError
 
 from evlog.errors import RecordingError
+from evlog.recording.bag1_salvage import Bag1Salvage
 from evlog.recording.mcap_source import McapSource, mcap_profile
 from evlog.recording.typestore import (
     ros1_typestore,
@@ -52,6 +55,7 @@ if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
 
 __all__ = [
+    "RawSource",
     "RecordedMessage",
     "Recording",
     "RecordingFormat",
@@ -82,6 +86,31 @@ class TopicInfo:
     """Whether the file carries the type's definition."""
     decodable: bool
     """Whether a definition is known (the file's or evlog's), so messages decode."""
+
+
+class RawSource(Protocol):
+    """A file evlog reads itself, not through rosbags: MCAP, a ROS 1 bag's salvage."""
+
+    ros1: bool
+    """Whether messages are ROS 1 serialized (else CDR)."""
+
+    @property
+    def damage(self) -> str | None:
+        """What was read around, or None."""
+
+    def topics(self) -> dict[str, tuple[str, int, bool]]:
+        """Topic -> ``(typename, message count, embeds a definition)``."""
+
+    def definitions(self) -> Typesdict:
+        """The parse trees of the definitions the file embeds."""
+
+    def messages(
+        self, topics: Collection[str]
+    ) -> Iterator[tuple[str, str, int, bytes | memoryview]]:
+        """``(topic, typename, log_time_ns, raw)`` of ``topics``."""
+
+    def close(self) -> None:
+        """Close the file."""
 
 
 class RecordedMessage(NamedTuple):
@@ -138,7 +167,7 @@ class Recording:
         typestore: Typestore,
         *,
         reader: AnyReader | None = None,
-        mcap: McapSource | None = None,
+        source: RawSource | None = None,
     ) -> None:
         self.path = path
         self.format = fmt
@@ -146,7 +175,7 @@ class Recording:
         """Topic name -> :class:`TopicInfo`, sorted by name."""
         self._typestore = typestore
         self._reader = reader
-        self._mcap = mcap
+        self._source = source
         self._ros1 = fmt in {RecordingFormat.ROS1_BAG, RecordingFormat.MCAP_ROS1}
         self._damage: list[str] = []
 
@@ -156,7 +185,7 @@ class Recording:
 
         Known once the damaged part has been read; None for an intact file.
         """
-        notes = [self._mcap.damage] if self._mcap is not None and self._mcap.damage else []
+        notes = [self._source.damage] if self._source is not None and self._source.damage else []
         notes += self._damage
         return "; ".join(notes) if notes else None
 
@@ -180,8 +209,8 @@ class Recording:
         """Close the underlying files."""
         if self._reader is not None and self._reader.stack is not None:
             self._reader.close()
-        if self._mcap is not None:
-            self._mcap.close()
+        if self._source is not None:
+            self._source.close()
 
     def topics_of_type(self, *typenames: str) -> list[str]:
         """The topics whose type is one of ``typenames``, sorted."""
@@ -217,8 +246,8 @@ class Recording:
         """``(topic, typename, log_time_ns, raw bytes)`` in log order, undecoded."""
         wanted = list(self.topics) if topics is None else list(topics)
         self._check_topics(wanted, decoding=False)
-        if self._mcap is not None:
-            yield from self._mcap.messages(set(wanted))
+        if self._source is not None:
+            yield from self._source.messages(set(wanted))
             return
         assert self._reader is not None
         connections = [c for c in self._reader.connections if c.topic in set(wanted)]
@@ -313,6 +342,23 @@ def _open_mcap(path: Path) -> Recording:
         source = McapSource(path)
     except OSError as err:
         raise RecordingError(f"{path}: cannot read the file ({err.strerror})") from err
+    fmt = RecordingFormat.MCAP_ROS1 if source.ros1 else RecordingFormat.MCAP_ROS2
+    return _open_source(path, source, fmt)
+
+
+def _open_bag1(path: Path) -> Recording:
+    try:
+        return _open_with_rosbags(path, RecordingFormat.ROS1_BAG)
+    except RecordingError as refused:
+        why = str(refused).removeprefix(f"{path}: not a readable ROS 1 bag: ")
+        try:
+            source = Bag1Salvage(path, why)
+        except (RecordingError, OSError):
+            raise refused from None
+    return _open_source(path, source, RecordingFormat.ROS1_BAG)
+
+
+def _open_source(path: Path, source: RawSource, fmt: RecordingFormat) -> Recording:
     ros1 = source.ros1
     base = ros1_typestore() if ros1 else ros2_typestore()
     try:
@@ -320,12 +366,11 @@ def _open_mcap(path: Path) -> Recording:
     except (TypesysError, ValueError) as err:
         source.close()
         raise RecordingError(f"{path}: embedded message definitions do not parse: {err}") from err
-    fmt = RecordingFormat.MCAP_ROS1 if ros1 else RecordingFormat.MCAP_ROS2
     topics = {
         name: TopicInfo(name, typename, count, embedded, typename in typestore.fielddefs)
         for name, (typename, count, embedded) in sorted(source.topics().items())
     }
-    return Recording(path, fmt, topics, typestore, mcap=source)
+    return Recording(path, fmt, topics, typestore, source=source)
 
 
 def _open_bag_without_metadata(path: Path) -> Recording:
@@ -369,7 +414,7 @@ def open_recording(path: str | Path) -> Recording:
             return _open_bag_without_metadata(path)
         return _open_with_rosbags(path, RecordingFormat.ROS2_BAG)
     if path.suffix == ".bag":
-        return _open_with_rosbags(path, RecordingFormat.ROS1_BAG)
+        return _open_bag1(path)
     if path.suffix == ".mcap":
         return _open_mcap(path)
     if path.suffix == ".db3":

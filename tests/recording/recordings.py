@@ -101,7 +101,8 @@ def write(
     """Write ``specs`` as a recording of format ``fmt`` in ``directory``; its path.
 
     ``embed=False`` writes MCAP schemas without their text (to test evlog's own);
-    ``chunk_size`` and ``compression`` (``zstd``, ``lz4``, ``none``) shape MCAP chunks.
+    ``chunk_size`` and ``compression`` shape MCAP chunks (``zstd``, ``lz4``, ``none``) and
+    ROS 1 bag chunks (``bz2``, ``lz4``; anything else: uncompressed).
     """
     specs = sorted(specs, key=lambda s: s.log_time_ns)
     if fmt in {"mcap", "mcap-ros1"}:
@@ -131,7 +132,11 @@ def write(
     elif fmt == "ros1":
         path = directory / f"{name}.bag"
         typestore = ros1_typestore()
-        with Bag1Writer(path) as writer:
+        writer = Bag1Writer(path)
+        if compression in {"bz2", "lz4"}:
+            writer.set_compression(Bag1Writer.CompressionFormat[compression.upper()])
+        writer.chunk_threshold = chunk_size
+        with writer:
             connections = {}
             for spec in specs:
                 if spec.topic not in connections:

@@ -146,9 +146,22 @@ def test_a_damaged_db3_is_a_clear_error(tmp_path: Path) -> None:
         open_recording(path)
 
 
-def test_a_truncated_ros1_bag_is_a_clear_error(tmp_path: Path) -> None:
-    # rosbags needs the bag's index (at its end): a cut bag is refused, not misread
-    path = write(tmp_path, "ros1", drive())
+@pytest.mark.parametrize("compression", ["none", "bz2", "lz4"])
+def test_a_truncated_ros1_bag_is_read_up_to_the_cut(tmp_path: Path, compression: str) -> None:
+    # its index (at the end) is lost: read from the start, chunk by chunk
+    path = write(tmp_path, "ros1", drive(), chunk_size=2048, compression=compression)
+    whole, _ = read(path)
+    found, stats = read(damaged(path, path.read_bytes()[: path.stat().st_size * 6 // 10]))
+    assert stats.damage is not None
+    assert stats.damage.startswith("no usable index (Bag index looks damaged")
+    assert "read from the start" in stats.damage
+    assert 0 < len(found) < len(whole)
+    assert stamps(found) == stamps(whole)[: len(found)]
+
+
+def test_a_ros1_bag_cut_inside_its_only_chunk_is_a_clear_error(tmp_path: Path) -> None:
+    # one compressed chunk holds every connection: nothing is left to read
+    path = write(tmp_path, "ros1", drive(), compression="lz4")
     path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
     with pytest.raises(RecordingError, match=r"rec\.bag: not a readable ROS 1 bag"):
         open_recording(path)

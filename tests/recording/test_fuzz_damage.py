@@ -32,14 +32,16 @@ SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
 
 @cache
 def _drives() -> dict[str, bytes]:
-    """The drive as many-chunk MCAP files (ros2, ros1 profiles; zstd, lz4, none)."""
+    """The drive as many-chunk files: MCAP (ros2, ros1 profiles; zstd, lz4, none) and a
+    ROS 1 bag (bz2)."""
     folder = Path(tempfile.mkdtemp(prefix="evlog-fuzz-"))
     try:
         out = {}
-        for fmt, compression in (("mcap", "zstd"), ("mcap-ros1", "lz4"), ("mcap", "none")):
+        drives = (("mcap", "zstd"), ("mcap-ros1", "lz4"), ("mcap", "none"), ("ros1", "bz2"))
+        for fmt, compression in drives:
             path = write(folder, fmt, drive(frames=8, beams=20), chunk_size=1024,
                          compression=compression, name=compression)  # fmt: skip
-            out[f"drive-{fmt}-{compression}.mcap"] = path.read_bytes()
+            out[f"drive-{fmt}-{compression}{path.suffix}"] = path.read_bytes()
         return out
     finally:
         shutil.rmtree(folder)
