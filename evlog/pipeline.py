@@ -351,71 +351,97 @@ def process_recording(
     started = time.perf_counter()
     summary = RunSummary(source, target)
     with open_recording(source) as recording:
-        geometry, static_map, grid_from = _grid_source(recording, config)
-        summary.notes.append(
-            f"grid {geometry.rows} x {geometry.cols} cells of {geometry.resolution:g} m "
-            f"from {grid_from}"
-        )
-        cells = timeline_cells(geometry, config, str(source))
-        video_model = VideoDepthModel(geometry, config.video, static_map, config.map)
-        audio_model = AudioModel(geometry, config.audio, static_map, config.map)
+        scene = _Scene.of(recording, config, summary)
         stats = ReadingStats()
         metadata = run_metadata(config, input_records([source]))
-        first_stamp: int | None = None
         with (
             atomic_output(target, force=force) as scratch,
             open_output(scratch, target) as stream,
-            csv_tables(csv_dir, force, bool(cells)) as (frames_table, timeline_table),
+            csv_tables(csv_dir, force, bool(scene.cells)) as (frames_table, timeline_table),
         ):
             run: FilterRun | None = None
-            writer: RunWriter | None = None
+            first_stamp = 0
             refused = 0  # frames the sensor models refused since the last one made
             for frame in frames(recording, config.recording, stats):
                 if run is None:
+                    world = stats.world_frame or "map"
                     writer = RunWriter(
-                        stream,
-                        geometry,
-                        stats.world_frame or "map",
-                        config.output,
-                        metadata,
-                        cells,
+                        stream, scene.geometry, world, config.output, metadata, scene.cells
                     )
-                    run = FilterRun(geometry, config, writer, frames_table, timeline_table)
+                    run = FilterRun(scene.geometry, config, writer, frames_table, timeline_table)
                     first_stamp = frame.stamp_ns
                 run.watch.lap("read")
-                try:
-                    perception, conflict, counts = _perceive(
-                        frame, video_model, audio_model, run.watch
-                    )
-                except SensorError as err:
-                    summary.skipped[SENSOR_REFUSED] += 1
-                    summary.examples.setdefault(SENSOR_REFUSED, str(err))
-                    refused += 1
-                    continue
-                counts |= _issue_counts(frame.issues, refused)
-                refused = 0
-                summary.totals.update(counts)
-                run.step(frame.stamp_ns, perception, conflict, counts)
-                _write_scene(run.writer, frame, config, static_map if run.frames == 1 else None)
-                summary.recording_seconds = (frame.stamp_ns - (first_stamp or 0)) * 1e-9
-                if progress is not None:
+                refused = _process_frame(frame, run, scene, config, summary, refused)
+                summary.recording_seconds = (frame.stamp_ns - first_stamp) * 1e-9
+                if progress is not None and refused == 0:
                     progress(run.frames, frame.stamp)
             _fill(summary, stats)
-            if run is None or writer is None or run.frames == 0:
+            if run is None or run.frames == 0:
                 reasons = "; ".join(summary.problems()) or "no depth message"
                 raise RecordingError(f"{source}: no frame could be made ({reasons})")
-            summary.frames = run.frames
+            summary.frames, summary.written = run.frames, run.written
             summary.stages = run.watch.seconds
-            summary.written = run.written
             if strict and summary.problems():
                 summary.seconds = time.perf_counter() - started
                 raise StrictError(summary)
-            writer.finish()
+            run.writer.finish()
             stream.flush()  # a full disk shows here, before any output is put in place
             run.watch.lap("write")
     summary.seconds = time.perf_counter() - started
     summary.output_bytes = target.stat().st_size
     return summary
+
+
+@dataclass(frozen=True, slots=True)
+class _Scene:
+    """What a recording's frames are turned into grids with."""
+
+    geometry: GridGeometry
+    static_map: StaticMap | None
+    video: VideoDepthModel
+    audio: AudioModel
+    cells: list[tuple[int, int]]
+
+    @classmethod
+    def of(cls, recording: Recording, config: Config, summary: RunSummary) -> _Scene:
+        geometry, static_map, grid_from = _grid_source(recording, config)
+        summary.notes.append(
+            f"grid {geometry.rows} x {geometry.cols} cells of {geometry.resolution:g} m "
+            f"from {grid_from}"
+        )
+        return cls(
+            geometry,
+            static_map,
+            VideoDepthModel(geometry, config.video, static_map, config.map),
+            AudioModel(geometry, config.audio, static_map, config.map),
+            timeline_cells(geometry, config, str(recording.path)),
+        )
+
+
+def _process_frame(
+    frame: Frame,
+    run: FilterRun,
+    scene: _Scene,
+    config: Config,
+    summary: RunSummary,
+    refused: int,
+) -> int:
+    """One frame through sensor grids, fusion, filter and outputs.
+
+    ``refused``: frames the sensor models refused since the last one made; returns
+    the new count (0 when this frame was made).
+    """
+    try:
+        perception, conflict, counts = _perceive(frame, scene.video, scene.audio, run.watch)
+    except SensorError as err:
+        summary.skipped[SENSOR_REFUSED] += 1
+        summary.examples.setdefault(SENSOR_REFUSED, str(err))
+        return refused + 1
+    counts |= _issue_counts(frame.issues, refused)
+    summary.totals.update(counts)
+    run.step(frame.stamp_ns, perception, conflict, counts)
+    _write_scene(run.writer, frame, config, scene.static_map if run.frames == 1 else None)
+    return 0
 
 
 def _write_scene(
