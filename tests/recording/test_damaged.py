@@ -223,3 +223,20 @@ def test_an_undecodable_message_is_counted_and_skipped(tmp_path: Path, fmt: str)
     assert len(found) == 18
     assert stats.messages["/scan"] == 20
     assert stats.damage is None  # the file itself is intact
+
+
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
+
+
+@pytest.mark.parametrize(
+    "name", ["paper.mcap", "paper.bag", "paper_ros2", "corridor.mcap", "occlusion.mcap",
+             "depth_camera.mcap"],
+)  # fmt: skip
+def test_the_intact_samples_report_no_damage(name: str) -> None:
+    # guards against false alarms: every chunk of an intact file is read (depth images
+    # and grids compress a thousandfold; such a chunk is no damage)
+    with open_recording(SAMPLES / name) as recording:
+        for _ in recording.raw_messages():
+            pass
+        assert recording.damage is None
+        assert all(info.count > 0 for info in recording.topics.values())
