@@ -11,7 +11,6 @@
 from __future__ import annotations
 
 import dataclasses
-import os
 import shutil
 import statistics
 import subprocess
@@ -29,16 +28,34 @@ from tests.evidence.strategies import random_perception
 SAMPLES = Path(__file__).resolve().parents[1] / "sample_data"
 
 
+_MEASURED = """
+import runpy, sys
+sys.argv = ["evlog", *sys.argv[1:]]
+try:
+    runpy.run_module("evlog", run_name="__main__")
+finally:
+    # VmHWM: the peak resident set of this process since its exec (getrusage's
+    # ru_maxrss would also count the forked parent's pages)
+    status = open("/proc/self/status").read()
+    peak = next(line for line in status.splitlines() if line.startswith("VmHWM"))
+    print(int(peak.split()[1]), file=sys.stderr)
+"""
+
+
 def peak_rss_mib(args: list[str]) -> tuple[float, float]:
     """Run ``evlog args`` in a child; its peak resident memory (MiB) and seconds."""
     start = time.perf_counter()
-    child = subprocess.Popen(
-        [sys.executable, "-m", "evlog", *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    done = subprocess.run(
+        [sys.executable, "-c", _MEASURED, *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        check=False,
     )
-    _, status, usage = os.wait4(child.pid, 0)
-    if status != 0:
-        raise RuntimeError(f"evlog {' '.join(args)} failed: {child.stderr and child.stderr.read()}")
-    return usage.ru_maxrss / 1024, time.perf_counter() - start
+    seconds = time.perf_counter() - start
+    if done.returncode != 0:
+        raise RuntimeError(f"evlog {' '.join(args)} failed: {done.stderr}")
+    return int(done.stderr.strip().splitlines()[-1]) / 1024, seconds
 
 
 def longer_corridor(folder: Path, factor: int) -> Path:
