@@ -3,28 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import click
 
+from evlog.cli._options import cell_pairs, point_pairs
 from evlog.export import ExportFormat, ExportRequest, chosen_fields, export_run, parse_frames
 
 __all__ = ["export"]
-
-
-def _pairs(values: tuple[str, ...], option: str, kind: type[int] | type[float]) -> list[Any]:
-    """``('36,28', ...)`` -> ``[(36, 28), ...]``; a usage error names the bad value."""
-    pairs = []
-    for value in values:
-        parts = value.split(",")
-        try:
-            if len(parts) != 2:
-                raise ValueError(value)
-            pairs.append((kind(parts[0]), kind(parts[1])))
-        except ValueError:
-            name = "ROW,COL" if kind is int else "X,Y"
-            raise click.BadParameter(f"{value!r} is not {name}", param_hint=option) from None
-    return pairs
 
 
 def _crop(value: str | None) -> tuple[float, float, float, float] | None:
@@ -127,8 +112,8 @@ def export(
         run=run,
         out_dir=out_dir,
         fmt=ExportFormat(fmt),
-        cells=_pairs(cells, "--cell", int),
-        points=_pairs(points, "--point", float),
+        cells=cell_pairs(cells),
+        points=point_pairs(points),
         frames=parse_frames(frames),
         fields=chosen_fields(fields),
         force=force,

@@ -8,26 +8,13 @@ from pathlib import Path
 import click
 
 from evlog.batch import Job, JobResult, run_jobs
+from evlog.cli._options import cell_pairs, point_pairs
 from evlog.cli._progress import FrameProgress, human_bytes
 from evlog.config import Config, load_config, to_yaml
 from evlog.errors import ConfigError
 from evlog.pipeline import RunSummary, StrictError, process_recording
 
 __all__ = ["process"]
-
-
-def _pairs(values: tuple[str, ...], option: str, kind: type) -> list[list[float]]:
-    pairs = []
-    for value in values:
-        parts = value.split(",")
-        try:
-            if len(parts) != 2:
-                raise ValueError(value)
-            pairs.append([kind(p) for p in parts])
-        except ValueError:
-            name = "ROW,COL" if kind is int else "X,Y"
-            raise click.BadParameter(f"{value!r} is not {name}", param_hint=option) from None
-    return pairs
 
 
 def _config(
@@ -38,8 +25,8 @@ def _config(
 ) -> Config:
     overrides = list(settings)
     base = load_config(config_file, overrides)
-    extra_cells = [list(p) for p in base.timeline.cells] + _pairs(cells, "--cell", int)
-    extra_points = [list(p) for p in base.timeline.points] + _pairs(points, "--point", float)
+    extra_cells = [list(p) for p in (*base.timeline.cells, *cell_pairs(cells))]
+    extra_points = [list(p) for p in (*base.timeline.points, *point_pairs(points))]
     if cells:
         overrides.append(f"timeline.cells={extra_cells}")
     if points:
