@@ -16,6 +16,7 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
+from evlog.allocator import keep_large_buffers
 from evlog.config import load_config
 from evlog.output.params import OutputParams
 from evlog.pipeline import process_recording
@@ -72,6 +73,7 @@ def write_only(run: Path, scratch: Path) -> float:
 
 def main(path: Path = CORRIDOR) -> dict[str, float]:
     """Measure and print; return the figures."""
+    keep_large_buffers()  # as the evlog command does, for the references too
     count, read_seconds = read_only(path)
     with tempfile.TemporaryDirectory() as scratch:
         summary = process_recording(path, Path(scratch) / "run.mcap", load_config())

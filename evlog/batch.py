@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from evlog.allocator import keep_large_buffers
 from evlog.config import Config, load_config
 from evlog.errors import ConfigError, EvlogError
 from evlog.interrupts import busy, exit_code, install_worker_handlers
@@ -56,6 +57,7 @@ def run_job(job: Job, config: Config | Mapping[str, Any]) -> JobResult:
 
     ``config``: a :class:`Config`, or its plain tree (what crosses to other processes).
     """
+    keep_large_buffers()  # a worker process is the CLI's peer (evlog.allocator)
     try:
         if not isinstance(config, Config):
             config = load_config(base=config, base_name="the batch's config")

@@ -15,6 +15,7 @@ from typing import Any
 import click
 
 from evlog import __version__
+from evlog.allocator import keep_large_buffers
 from evlog.cli.check import check
 from evlog.cli.export import export
 from evlog.cli.info import info
@@ -78,4 +79,5 @@ for _command in _COMMANDS:
 
 def main() -> None:
     """Entry point of the ``evlog`` script and of ``python -m evlog``."""
+    keep_large_buffers()
     cli(prog_name="evlog")
