@@ -50,6 +50,7 @@ __all__ = [
     "StrictError",
     "csv_tables",
     "file_digest",
+    "filter_arguments",
     "input_records",
     "process_recording",
     "run_metadata",
@@ -199,7 +200,7 @@ class FilterRun:
     ) -> None:
         self.geometry = geometry
         self.config = config
-        self.filter = EvidentialFilter(geometry.shape, **_filter_kwargs(config))
+        self.filter = EvidentialFilter(geometry.shape, **filter_arguments(config))
         self.writer = writer
         self.frames_table = frames_table
         self.timeline_table = timeline_table
@@ -216,17 +217,20 @@ class FilterRun:
         perception: PerceptionGrid,
         conflict_eq2: float,
         counts: dict[str, int],
+        perception_cdr: bytes | None = None,
     ) -> CellReadings:
         """Run one frame through the filter and write what this frame gets written.
 
-        Returns the frame's readings; ``self.filter.planes(copy=False)`` holds its masses.
+        ``perception_cdr``: the ``/evlog/perception`` message already serialized
+        (:meth:`RunWriter.write_perception`). Returns the frame's readings;
+        ``self.filter.planes(copy=False)`` holds its masses.
         """
         index = self.frames
         report = self.filter.step(perception, stamp=stamp_ns * 1e-9)
         readings = self.filter.readings()
         planes = self.filter.planes(copy=False)  # packed for the writer before the next step
         self.watch.lap("filter")
-        self.writer.write_perception(stamp_ns, perception)
+        self.writer.write_perception(stamp_ns, perception, perception_cdr)
         if index % self.config.output.every == 0:
             self.writer.write_estimate(stamp_ns, planes, readings)
             self.written += 1
@@ -250,7 +254,8 @@ class FilterRun:
         return readings
 
 
-def _filter_kwargs(config: Config) -> dict[str, Any]:
+def filter_arguments(config: Config) -> dict[str, Any]:
+    """The :class:`EvidentialFilter` keyword arguments of ``config``'s filter section."""
     f = config.filter
     return {"gamma": f.gamma, "delta": f.delta, "delta_t": f.delta_t, "decay": f.decay}
 

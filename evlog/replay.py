@@ -9,6 +9,12 @@ again (found by its name beside the run, or given with ``--input``) after checki
 its SHA-256 against the run's metadata. Either way the new run is then compared
 with the old one, frame by frame: cells whose max-mass label changed, and the
 largest mass difference.
+
+A filter-only replay reads the run's perception grids and nothing of its (larger)
+estimate grids when it can recompute the run's estimate itself: when the run was
+written by this evlog version and the run's first two grids are reproduced bit for
+bit by a filter with the run's own parameters (:class:`_RunEstimate`). Otherwise it reads
+the stored grids to compare with.
 """
 
 from __future__ import annotations
@@ -21,8 +27,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any, Final
 
+import numpy as np
+from numpy.typing import NDArray
+
+from evlog import __version__
 from evlog.config import Config, changed_keys, load_config
 from evlog.errors import ConfigError, RecordingError
+from evlog.evidence import CellReadings, EvidentialFilter
 from evlog.output._pack import estimate_difference
 from evlog.output.atomic import atomic_output
 from evlog.output.messages import FRAME_COUNTS
@@ -40,6 +51,7 @@ from evlog.pipeline import (
     RunSummary,
     csv_tables,
     file_digest,
+    filter_arguments,
     process_recording,
     run_metadata,
     timeline_cells,
@@ -72,17 +84,113 @@ class ReplayResult:
     """``"filter"`` (from the stored perception) or ``"recording"`` (read again)."""
     changes: dict[str, tuple[Any, Any]]
     frames: list[FrameChange] = field(default_factory=list)
+    compared_with: str = "the run's grids"
+    """What the new estimate was compared with: the run's stored grids, or the run's
+    estimate recomputed from its perception grids (filter-only replays)."""
+
+
+class _RunEstimate:
+    """The replayed run's own estimate at each frame, to compare the new one with.
+
+    Recomputed from the perception grids by a second filter with the run's own
+    parameters when this evlog reproduces the run's first grids bit for bit (the run
+    was written by this version), else read from the run's stored grids. When the
+    filter parameters did not change either, the two estimates are the same and
+    nothing is computed.
+    """
+
+    __slots__ = ("every", "identical", "reads_grids", "shadow")
+
+    def __init__(self, info: RunInfo, old: Config, new: Config) -> None:
+        self.every = old.output.every
+        exact = _reproduces_run(info, old)
+        self.identical = exact and filter_arguments(old) == filter_arguments(new)
+        self.reads_grids = not exact
+        self.shadow = (
+            EvidentialFilter(info.geometry.shape, **filter_arguments(old))
+            if exact and not self.identical
+            else None
+        )
+
+    @property
+    def description(self) -> str:
+        """What the comparison is made against, for the user."""
+        if self.reads_grids:
+            return "the run's stored grids"
+        if self.identical:
+            return "the run's estimate (the same filter parameters: no change)"
+        return "the run's estimate, recomputed from its perception grids"
+
+    def change(
+        self, index: int, frame: RunFrame, planes: NDArray[np.float32], readings: CellReadings
+    ) -> FrameChange | None:
+        """How the new estimate ``planes`` / ``readings`` differs at frame ``index``.
+
+        None at frames the run wrote no grid for. Call once per frame, in order.
+        """
+        if self.shadow is not None and frame.perception is not None:
+            self.shadow.step(frame.perception, stamp=frame.stamp_ns * 1e-9)
+        if index % self.every:
+            return None
+        if self.identical:
+            return FrameChange(index, frame.stamp_ns, 0, 0.0)
+        if self.shadow is not None:
+            theirs, label = self.shadow.planes(copy=False), self.shadow.readings().label
+        elif frame.masses is not None and frame.label is not None:
+            theirs, label = frame.masses, frame.label
+        else:
+            return None
+        changed, largest = estimate_difference(
+            theirs.reshape(theirs.shape[0], -1),
+            planes.reshape(planes.shape[0], -1),
+            label.reshape(-1),
+            readings.label.reshape(-1),
+        )
+        return FrameChange(index, frame.stamp_ns, changed, largest)
+
+
+def _reproduces_run(info: RunInfo, old: Config, grids: int = 2) -> bool:
+    """Whether a filter with the run's parameters gives the run's first ``grids`` grids.
+
+    Two grids: the first frame is the perception alone, the second also goes
+    through the discounting and the conflict rules.
+    """
+    if info.version != __version__:
+        return False
+    probe = EvidentialFilter(info.geometry.shape, **filter_arguments(old))
+    frames = run_frames(info, skip=("timeline", "frame_stats", "robot", "field_of_view"))
+    try:
+        for frame in frames:
+            if frame.perception is None:
+                return False
+            probe.step(frame.perception, stamp=frame.stamp_ns * 1e-9)
+            if frame.masses is None or frame.label is None:
+                continue
+            if not (
+                np.array_equal(probe.planes(copy=False), frame.masses)
+                and np.array_equal(probe.readings().label, frame.label)
+            ):
+                return False
+            grids -= 1
+            if grids == 0:
+                break
+    finally:
+        frames.close()
+    return True
 
 
 def _filter_only(
     info: RunInfo, target: Path, config: Config, csv_dir: Path | None, force: bool
-) -> tuple[RunSummary, list[FrameChange]]:
+) -> tuple[RunSummary, list[FrameChange], str]:
     """Re-run the filter from the stored perception grids.
 
-    The new estimate is compared with the stored one as the frames go by: one read of
-    the run, one write of the new one.
+    The new estimate is compared with the run's as the frames go by: one read of the
+    run (of its perception grids only, when :class:`_RunEstimate` recomputes the
+    run's estimate), one write of the new one.
     """
     started = time.perf_counter()
+    old = load_config(base=info.config, base_name=f"{info.path} metadata")
+    baseline = _RunEstimate(info, old, config)
     summary = RunSummary(info.path, target)
     cells = timeline_cells(info.geometry, config, str(info.path))
     metadata = run_metadata(config, info.inputs)
@@ -99,7 +207,7 @@ def _filter_only(
         first: int | None = None
         changes: list[FrameChange] = []
         static_map = run_static_map(info)
-        for frame in run_frames(info):
+        for frame in run_frames(info, skip=() if baseline.reads_grids else ("grid",)):
             if frame.perception is None:
                 raise RecordingError(
                     f"{info.path}: frame at {frame.stamp_ns * 1e-9:.3f} s has no "
@@ -110,15 +218,12 @@ def _filter_only(
             conflict = float(stats.conflict_eq2) if stats is not None else 0.0
             # runs from before a count existed do not hold it: 0
             counts = {n: int(getattr(stats, n, 0)) for n in FRAME_COUNTS} if stats else {}
-            readings = run.step(frame.stamp_ns, frame.perception, conflict, counts)
-            if frame.masses is not None and frame.label is not None:
-                changed, largest = estimate_difference(
-                    frame.masses.reshape(frame.masses.shape[0], -1),
-                    run.filter.planes(copy=False).reshape(frame.masses.shape[0], -1),
-                    frame.label.reshape(-1),
-                    readings.label.reshape(-1),
-                )
-                changes.append(FrameChange(run.frames - 1, frame.stamp_ns, changed, largest))
+            # the perception is the run's own: copied as stored when the layouts are too
+            cdr = frame.perception_cdr if info.same_layouts else None
+            readings = run.step(frame.stamp_ns, frame.perception, conflict, counts, cdr)
+            change = baseline.change(run.frames - 1, frame, run.filter.planes(copy=False), readings)
+            if change is not None:
+                changes.append(change)
             # the scene, copied as the run holds it: the map once, then pose and view
             if static_map is not None and run.frames == 1:
                 writer.write_static_map(frame.stamp_ns, static_map)
@@ -130,7 +235,7 @@ def _filter_only(
     summary.frames, summary.written = run.frames, run.written
     summary.seconds = time.perf_counter() - started
     summary.output_bytes = target.stat().st_size
-    return summary, changes
+    return summary, changes, baseline.description
 
 
 def replay(
@@ -151,8 +256,8 @@ def replay(
     if target.resolve() == run.resolve():
         raise ConfigError(f"-o {target}: the replay cannot overwrite the run it replays")
     if recording is None and sections <= FILTER_ONLY_SECTIONS:
-        summary, frames = _filter_only(info, target, config, csv_dir, force)
-        return ReplayResult(summary, "filter", changes, frames)
+        summary, frames, compared_with = _filter_only(info, target, config, csv_dir, force)
+        return ReplayResult(summary, "filter", changes, frames, compared_with)
     source, _ = find_run_input(info, recording, needed_for="sensor-model changes", option="--input")
     summary = process_recording(source, target, config, csv_dir=csv_dir, force=force)
     frames = list(compare_runs(info, read_run_info(target)))

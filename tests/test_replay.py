@@ -107,3 +107,68 @@ def test_cli_reports_a_bad_key_with_exit_2(run_dir: Path, tmp_path: Path) -> Non
     )  # fmt: skip
     assert result.exit_code == 2
     assert "did you mean 'filter.gamma'" in result.output
+
+
+def test_the_recomputed_estimate_compares_as_the_stored_grids_do(
+    run_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A filter-only replay recomputes the run's estimate instead of reading its grids.
+
+    With another evlog version in the run's metadata it must read the stored grids:
+    both ways give the same comparison and the same output bytes.
+    """
+    recomputed = replay(run_dir / "run.mcap", tmp_path / "a.mcap", overrides=["filter.gamma=0.2"])
+    assert recomputed.compared_with == "the run's estimate, recomputed from its perception grids"
+    monkeypatch.setattr("evlog.replay.__version__", "0.0.0+another")
+    stored = replay(run_dir / "run.mcap", tmp_path / "b.mcap", overrides=["filter.gamma=0.2"])
+    assert stored.compared_with == "the run's stored grids"
+    assert recomputed.frames == stored.frames
+    assert (tmp_path / "a.mcap").read_bytes() == (tmp_path / "b.mcap").read_bytes()
+
+
+def test_the_perception_is_copied_as_stored_or_packed_again_to_the_same_bytes(
+    run_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A run of this evlog's layouts has its perception messages copied unchanged."""
+    assert read_run_info(run_dir / "run.mcap").same_layouts
+    replay(run_dir / "run.mcap", tmp_path / "copied.mcap", overrides=["filter.gamma=0.2"])
+    monkeypatch.setattr("evlog.output.run_reader._own_definition", lambda name: None)
+    assert not read_run_info(run_dir / "run.mcap").same_layouts
+    replay(run_dir / "run.mcap", tmp_path / "packed.mcap", overrides=["filter.gamma=0.2"])
+    assert (tmp_path / "copied.mcap").read_bytes() == (tmp_path / "packed.mcap").read_bytes()
+
+
+def test_unchanged_filter_parameters_compare_without_recomputing(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    result = replay(run_dir / "run.mcap", tmp_path / "c.mcap", overrides=["output.crc=false"])
+    assert result.compared_with.startswith("the run's estimate (the same filter parameters")
+    assert len(result.frames) == 26
+    assert all(c.labels_changed == 0 and c.max_mass_difference == 0 for c in result.frames)
+
+
+def test_a_run_written_every_other_frame_is_compared_where_it_has_grids(
+    run_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    config = load_config(overrides=["output.every=2"])
+    process_recording(run_dir / "paper.mcap", tmp_path / "every2.mcap", config)
+    recomputed = replay(
+        tmp_path / "every2.mcap", tmp_path / "a.mcap", overrides=["filter.gamma=0.2"]
+    )
+    monkeypatch.setattr("evlog.replay.__version__", "0.0.0+another")
+    stored = replay(tmp_path / "every2.mcap", tmp_path / "b.mcap", overrides=["filter.gamma=0.2"])
+    assert [c.frame for c in recomputed.frames] == list(range(0, 26, 2))
+    assert recomputed.frames == stored.frames
+
+
+def test_a_run_this_evlog_does_not_reproduce_is_not_recomputed(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    """The check on the run's first grids: a run made with other filter parameters."""
+    process_recording(run_dir / "paper.mcap", tmp_path / "other.mcap", load_config())
+    info = read_run_info(tmp_path / "other.mcap")
+    tampered = dict(info.config, filter=dict(info.config["filter"], gamma=0.3))
+    from evlog.replay import _reproduces_run  # noqa: PLC0415
+
+    assert _reproduces_run(info, load_config(base=info.config))
+    assert not _reproduces_run(info, load_config(base=tampered))

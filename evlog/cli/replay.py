@@ -71,6 +71,7 @@ def replay_command(
             click.echo(f"  {key}: {before!r} -> {after!r}")
     else:
         click.echo("changed: nothing (the grids must be RUN's own)")
+    click.echo(f"compared with {result.compared_with}")
     click.echo(f"{'frame':>6} {'stamp [s]':>16} {'labels changed':>15} {'max mass diff':>14}")
     with comparison_table(csv_dir, force) as table:
         for change in result.frames:

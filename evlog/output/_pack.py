@@ -79,6 +79,10 @@ def unpack_planes(cells: NDArray[np.float32], planes: NDArray[np.float32]) -> No
             planes[k, i] = cells[i, k]
 
 
+_LANES = 16
+"""Running maxima kept side by side, so that the largest difference vectorizes."""
+
+
 @compiled
 def estimate_difference(
     a: NDArray[np.float32],
@@ -93,11 +97,20 @@ def estimate_difference(
     changed = 0
     for i in range(label_a.shape[0]):
         changed += 1 if label_a[i] != label_b[i] else 0
-    largest = np.float32(0.0)
+    lanes = np.zeros(_LANES, np.float32)
+    n = a.shape[1]
+    whole = n - n % _LANES
     for k in range(a.shape[0]):
         row_a = a[k]
         row_b = b[k]
-        for i in range(row_a.shape[0]):
+        for i in range(0, whole, _LANES):
+            for j in range(_LANES):
+                gap = abs(row_a[i + j] - row_b[i + j])
+                lanes[j] = gap if gap > lanes[j] else lanes[j]
+        for i in range(whole, n):
             gap = abs(row_a[i] - row_b[i])
-            largest = gap if gap > largest else largest
+            lanes[0] = gap if gap > lanes[0] else lanes[0]
+    largest = np.float32(0.0)
+    for j in range(_LANES):
+        largest = lanes[j] if lanes[j] > largest else largest
     return changed, float(largest)

@@ -10,7 +10,7 @@ map) when the run has it, decoded by rosbags from the file's own schemas.
 from __future__ import annotations
 
 import json
-from collections.abc import Collection, Iterator, Sequence
+from collections.abc import Collection, Generator, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -33,7 +33,12 @@ from evlog.output.messages import GRID_CELL, PERCEPTION_CELL
 from evlog.output.run_writer import METADATA_NAME, TOPICS
 from evlog.output.scene import polygon_points, sensor_pose, static_map_of
 from evlog.recording.digest import file_digest
-from evlog.recording.typestore import ros2_typestore, types_from_definition, typestore_with
+from evlog.recording.typestore import (
+    ros2_msgdef,
+    ros2_typestore,
+    types_from_definition,
+    typestore_with,
+)
 
 __all__ = [
     "RunFrame",
@@ -65,6 +70,9 @@ class RunInfo:
     """Messages on ``/evlog/grid`` (frames written, ``output.every``)."""
     messages: dict[str, int] = field(default_factory=dict)
     """Topic -> messages in the run."""
+    same_layouts: bool = False
+    """Whether every message definition in the run is this evlog's own, so that its
+    messages can be copied into a new run as they are (:attr:`RunFrame.perception_cdr`)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,6 +94,8 @@ class RunFrame:
     """The depth sensor's pose in the grid's frame (``/evlog/robot``), if written."""
     field_of_view: NDArray[np.float64] | None = None
     """``(k, 2)`` corners of the depth sensor's field of view in metres, if written."""
+    perception_cdr: bytes | None = None
+    """The ``/evlog/perception`` message as stored (CDR), when :attr:`perception` is."""
 
 
 def _open(path: Path) -> Any:
@@ -113,6 +123,10 @@ def read_run_info(path: Path) -> RunInfo:
             summary.channels[cid].topic: n
             for cid, n in summary.statistics.channel_message_counts.items()
         }
+        same_layouts = all(
+            schema.encoding == "ros2msg" and bytes(schema.data) == _own_definition(schema.name)
+            for schema in summary.schemas.values()
+        )
         first = next(_decoded(path, [TOPICS["perception"], TOPICS["grid"]]), None)
     if first is None:
         raise RecordingError(f"{path}: the run holds no grid")
@@ -136,7 +150,17 @@ def read_run_info(path: Path) -> RunInfo:
         frames=counts.get(TOPICS["perception"], 0),
         grids=counts.get(TOPICS["grid"], 0),
         messages=counts,
+        same_layouts=same_layouts,
     )
+
+
+@cache
+def _own_definition(typename: str) -> bytes | None:
+    """The ``ros2msg`` definition evlog writes for ``typename``; None for a type it lacks."""
+    try:
+        return ros2_msgdef(typename).encode()
+    except RecordingError:
+        return None
 
 
 def _run_typestore(reader: Any, path: Path) -> Typestore:
@@ -166,7 +190,8 @@ def _typestore_of(schemas: tuple[tuple[str, bytes], ...]) -> Typestore:
     return typestore_with(ros2_typestore(), definitions) if definitions else ros2_typestore()
 
 
-def _decoded(path: Path, topics: list[str]) -> Iterator[tuple[str, int, Any]]:
+def _decoded(path: Path, topics: list[str]) -> Iterator[tuple[str, int, Any, bytes]]:
+    """``(topic, log time, decoded message, CDR bytes)`` of ``topics``, in log order."""
     with _open(path) as stream:
         reader = make_reader(stream)
         try:
@@ -177,6 +202,7 @@ def _decoded(path: Path, topics: list[str]) -> Iterator[tuple[str, int, Any]]:
                     channel.topic,
                     message.log_time,
                     typestore.deserialize_cdr(message.data, typename),
+                    message.data,
                 )
         except (McapError, ValueError, SerdeError) as err:
             raise RecordingError(f"{path}: damaged run file ({err})") from err
@@ -192,7 +218,7 @@ def _cells(grid: Any, dtype: np.dtype[np.void], shape: tuple[int, int]) -> NDArr
     return data.view(dtype)
 
 
-def run_frames(info: RunInfo, skip: Collection[str] = ()) -> Iterator[RunFrame]:
+def run_frames(info: RunInfo, skip: Collection[str] = ()) -> Generator[RunFrame, None, None]:
     """The frames of the run ``info`` describes, in stamp order.
 
     ``skip``: layers not to read (``"perception"``, ``"timeline"``, ...), left None
@@ -206,6 +232,7 @@ def run_frames(info: RunInfo, skip: Collection[str] = ()) -> Iterator[RunFrame]:
 
     def frame() -> RunFrame:
         perception = masses = label = decision = occupancy = None
+        perception_cdr = None
         if "perception" in pending:
             packed = _cells(pending["perception"], PERCEPTION_CELL, shape)
             planes = np.empty((len(PERCEPTION_SETS), *shape), np.float32)
@@ -213,6 +240,7 @@ def run_frames(info: RunInfo, skip: Collection[str] = ()) -> Iterator[RunFrame]:
                 packed.view(np.float32).reshape(cells, -1), planes.reshape(len(PERCEPTION_SETS), -1)
             )
             perception = PerceptionGrid(planes)
+            perception_cdr = raw.get("perception")
         if "grid" in pending:
             packed = _cells(pending["grid"], GRID_CELL, shape)
             masses = np.empty((len(FILTER_SETS), *shape), np.float32)
@@ -240,25 +268,29 @@ def run_frames(info: RunInfo, skip: Collection[str] = ()) -> Iterator[RunFrame]:
             field_of_view=polygon_points(pending["field_of_view"])
             if "field_of_view" in pending
             else None,
+            perception_cdr=perception_cdr,
         )
 
     layers = ("perception", "grid", "timeline", "frame_stats", "robot", "field_of_view")
     topics = [TOPICS[layer] for layer in layers if layer not in skip]
-    for topic, stamp, message in _decoded(info.path, topics):
+    raw: dict[str, bytes] = {}
+    for topic, stamp, message, data in _decoded(info.path, topics):
         layer = _LAYERS[topic]
         # a new stamp, or a layer seen twice at one stamp (duplicated frames), opens a frame
         if current is not None and (stamp != current or layer in pending):
             yield frame()
-            pending = {}
+            pending, raw = {}, {}
         current = stamp
         pending[layer] = message
+        if layer == "perception":
+            raw[layer] = data
     if pending:
         yield frame()
 
 
 def run_static_map(info: RunInfo) -> StaticMap | None:
     """The static map the run stored (``/evlog/map``), or None when it has none."""
-    for _, _, message in _decoded(info.path, [TOPICS["map"]]):
+    for _, _, message, _ in _decoded(info.path, [TOPICS["map"]]):
         return static_map_of(message, f"{info.path}: {TOPICS['map']}")
     return None
 

@@ -140,7 +140,11 @@ class RunWriter:
             channel, typename, message, stamp_ns = item
             try:
                 # a memoryview: mcap's writer takes any buffer, and a copy costs time
-                data = cast(bytes, typestore.serialize_cdr(message, typename))
+                data = (
+                    message
+                    if isinstance(message, bytes)
+                    else cast(bytes, typestore.serialize_cdr(message, typename))
+                )
                 self._writer.add_message(
                     channel, log_time=stamp_ns, data=data, publish_time=stamp_ns
                 )
@@ -157,9 +161,18 @@ class RunWriter:
         self._queue.put((channel, typename, message, stamp_ns))
         self.messages += 1
 
-    def write_perception(self, stamp_ns: int, perception: PerceptionGrid) -> None:
-        """Write ``/evlog/perception`` for a frame (every frame: replay needs them all)."""
+    def write_perception(
+        self, stamp_ns: int, perception: PerceptionGrid, cdr: bytes | None = None
+    ) -> None:
+        """Write ``/evlog/perception`` for a frame (every frame: replay needs them all).
+
+        ``cdr``: the message already serialized, as another run of the same layouts
+        and grid holds it (a replay copies it instead of packing it again).
+        """
         if "perception" not in self._channels:
+            return
+        if cdr is not None:
+            self._write("perception", cdr, stamp_ns)
             return
         cells = np.empty(self._cells, PERCEPTION_CELL)
         pack_planes(
