@@ -194,17 +194,25 @@ class FilterRun:
         self,
         geometry: GridGeometry,
         config: Config,
-        writer: RunWriter,
+        writer: RunWriter | None,
         frames_table: FramesTable | None,
         timeline_table: TimelineTable | None,
+        cells: Sequence[tuple[int, int]] | None = None,
     ) -> None:
+        """Start a run of the filter on ``geometry``.
+
+        ``writer``: None to write no run (a replay that only compares); ``cells``:
+        the tracked cells, by default the writer's.
+        """
         self.geometry = geometry
         self.config = config
         self.filter = EvidentialFilter(geometry.shape, **filter_arguments(config))
         self.writer = writer
         self.frames_table = frames_table
         self.timeline_table = timeline_table
-        self.cells = writer.timeline_cells
+        if cells is None:
+            cells = writer.timeline_cells if writer is not None else ()
+        self.cells = tuple(cells)
         self.centres = [geometry.centre_of(r, c) for r, c in self.cells]
         self.flat_cells = np.array([r * geometry.cols + c for r, c in self.cells], np.intp)
         self.frames = 0
@@ -230,23 +238,27 @@ class FilterRun:
         readings = self.filter.readings()
         planes = self.filter.planes(copy=False)  # packed for the writer before the next step
         self.watch.lap("filter")
-        self.writer.write_perception(stamp_ns, perception, perception_cdr)
-        if index % self.config.output.every == 0:
-            self.writer.write_estimate(stamp_ns, planes, readings)
+        writer = self.writer
+        if writer is not None:
+            writer.write_perception(stamp_ns, perception, perception_cdr)
+        if writer is not None and index % self.config.output.every == 0:
+            writer.write_estimate(stamp_ns, planes, readings)
             self.written += 1
         if self.cells:
             flat = self.flat_cells
             masses = planes.reshape(planes.shape[0], -1)[:, flat].T
             labels = readings.label.reshape(-1)[flat]
             counters = self.filter.counter_at(flat)
-            self.writer.write_timeline(index, stamp_ns, masses, labels, counters)
+            if writer is not None:
+                writer.write_timeline(index, stamp_ns, masses, labels, counters)
             if self.timeline_table is not None:
                 self.timeline_table.write(
                     index, stamp_ns, self.cells, self.centres, masses, labels, counters
                 )
         conflicts = (conflict_eq2, report.conflict_to_mobile, report.conflict_to_free)
         ignorance = float(planes[-1].mean(dtype=np.float64))
-        self.writer.write_stats(index, stamp_ns, conflicts, ignorance, counts)
+        if writer is not None:
+            writer.write_stats(index, stamp_ns, conflicts, ignorance, counts)
         if self.frames_table is not None:
             self.frames_table.write(index, stamp_ns, readings.label, ignorance, conflicts, counts)
         self.frames += 1
@@ -389,6 +401,7 @@ def process_recording(
             if strict and summary.problems():
                 summary.seconds = time.perf_counter() - started
                 raise StrictError(summary)
+            assert run.writer is not None  # process always writes a run
             run.writer.finish()
             stream.flush()  # a full disk shows here, before any output is put in place
             run.watch.lap("write")
@@ -450,9 +463,11 @@ def _process_frame(
 
 
 def _write_scene(
-    writer: RunWriter, frame: Frame, config: Config, static_map: StaticMap | None
+    writer: RunWriter | None, frame: Frame, config: Config, static_map: StaticMap | None
 ) -> None:
     """The depth sensor's pose and field of view (and once, the map) for pictures."""
+    if writer is None:
+        return
     if static_map is not None:
         writer.write_static_map(frame.stamp_ns, static_map)
     view_range = config.video.max_range or frame.depth.range_max

@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
+import tempfile
 import time
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -180,33 +182,37 @@ def _reproduces_run(info: RunInfo, old: Config, grids: int = 2) -> bool:
 
 
 def _filter_only(
-    info: RunInfo, target: Path, config: Config, csv_dir: Path | None, force: bool
+    info: RunInfo, target: Path | None, config: Config, csv_dir: Path | None, force: bool
 ) -> tuple[RunSummary, list[FrameChange], str]:
-    """Re-run the filter from the stored perception grids.
+    """Re-run the filter from the stored perception grids (into ``target``, if given).
 
     The new estimate is compared with the run's as the frames go by: one read of the
     run (of its perception grids only, when :class:`_RunEstimate` recomputes the
-    run's estimate), one write of the new one.
+    run's estimate), one write of the new one. With no ``target`` nothing is
+    written but the CSV tables.
     """
     started = time.perf_counter()
     old = load_config(base=info.config, base_name=f"{info.path} metadata")
     baseline = _RunEstimate(info, old, config)
-    summary = RunSummary(info.path, target)
+    summary = RunSummary(info.path, target if target is not None else Path(os.devnull))
     cells = timeline_cells(info.geometry, config, str(info.path))
-    metadata = run_metadata(config, info.inputs)
-    metadata["replayed_from"] = json.dumps(
-        {"name": info.path.name, "sha256": file_digest(info.path)}
-    )
-    with (
-        atomic_output(target, force=force) as scratch,
-        scratch.open("wb") as stream,
-        csv_tables(csv_dir, force, bool(cells)) as (frames_table, timeline_table),
-    ):
-        writer = RunWriter(stream, info.geometry, info.frame_id, config.output, metadata, cells)
-        run = FilterRun(info.geometry, config, writer, frames_table, timeline_table)
+    with contextlib.ExitStack() as outputs:
+        writer = None
+        if target is not None:
+            scratch = outputs.enter_context(atomic_output(target, force=force))
+            stream = outputs.enter_context(scratch.open("wb"))
+            metadata = run_metadata(config, info.inputs)
+            metadata["replayed_from"] = json.dumps(
+                {"name": info.path.name, "sha256": file_digest(info.path)}
+            )
+            writer = RunWriter(stream, info.geometry, info.frame_id, config.output, metadata, cells)
+        frames_table, timeline_table = outputs.enter_context(
+            csv_tables(csv_dir, force, bool(cells))
+        )
+        run = FilterRun(info.geometry, config, writer, frames_table, timeline_table, cells)
         first: int | None = None
         changes: list[FrameChange] = []
-        static_map = run_static_map(info)
+        static_map = run_static_map(info) if writer is not None else None
         for frame in run_frames(info, skip=() if baseline.reads_grids else ("grid",)):
             if frame.perception is None:
                 raise RecordingError(
@@ -225,22 +231,23 @@ def _filter_only(
             if change is not None:
                 changes.append(change)
             # the scene, copied as the run holds it: the map once, then pose and view
-            if static_map is not None and run.frames == 1:
+            if writer is not None and static_map is not None and run.frames == 1:
                 writer.write_static_map(frame.stamp_ns, static_map)
-            if frame.sensor is not None and frame.field_of_view is not None:
+            if writer is not None and frame.sensor is not None and frame.field_of_view is not None:
                 writer.write_scene(frame.stamp_ns, frame.sensor, frame.field_of_view)
             first = frame.stamp_ns if first is None else first
             summary.recording_seconds = (frame.stamp_ns - first) * 1e-9
-        writer.finish()
+        if writer is not None:
+            writer.finish()
     summary.frames, summary.written = run.frames, run.written
     summary.seconds = time.perf_counter() - started
-    summary.output_bytes = target.stat().st_size
+    summary.output_bytes = target.stat().st_size if target is not None else 0
     return summary, changes, baseline.description
 
 
 def replay(
     run: Path,
-    target: Path,
+    target: Path | None,
     *,
     config_file: Path | None = None,
     overrides: Iterable[str] = (),
@@ -248,19 +255,25 @@ def replay(
     csv_dir: Path | None = None,
     force: bool = False,
 ) -> ReplayResult:
-    """Re-run ``run`` with altered parameters into ``target``; compare the two."""
+    """Re-run ``run`` with altered parameters into ``target``; compare the two.
+
+    ``target`` None: write no new run, only compare (and the CSV tables).
+    """
     info = read_run_info(run)
     config = load_config(config_file, overrides, base=info.config, base_name=f"{run} metadata")
     changes = changed_keys(info.config, config.tree)
     sections = {key.split(".")[0] for key in changes}
-    if target.resolve() == run.resolve():
+    if target is not None and target.resolve() == run.resolve():
         raise ConfigError(f"-o {target}: the replay cannot overwrite the run it replays")
     if recording is None and sections <= FILTER_ONLY_SECTIONS:
         summary, frames, compared_with = _filter_only(info, target, config, csv_dir, force)
         return ReplayResult(summary, "filter", changes, frames, compared_with)
     source, _ = find_run_input(info, recording, needed_for="sensor-model changes", option="--input")
-    summary = process_recording(source, target, config, csv_dir=csv_dir, force=force)
-    frames = list(compare_runs(info, read_run_info(target)))
+    with contextlib.ExitStack() as scratch:
+        if target is None:  # compared, then thrown away
+            target = Path(scratch.enter_context(tempfile.TemporaryDirectory())) / run.name
+        summary = process_recording(source, target, config, csv_dir=csv_dir, force=force)
+        frames = list(compare_runs(info, read_run_info(target)))
     return ReplayResult(summary, "recording", changes, frames)
 
 

@@ -100,6 +100,36 @@ def test_cli_prints_the_changes_and_writes_the_comparison(run_dir: Path, tmp_pat
     assert (tmp_path / "csv" / "frames.csv").exists()
 
 
+def test_without_output_only_the_comparison_is_made(run_dir: Path, tmp_path: Path) -> None:
+    """No -o: the same comparison and CSV tables as a replay that writes its run."""
+    written = replay(run_dir / "run.mcap", tmp_path / "new.mcap", overrides=["filter.gamma=0.2"],
+                     csv_dir=tmp_path / "a")  # fmt: skip
+    result = CliRunner().invoke(
+        cli, ["replay", str(run_dir / "run.mcap"), "--set", "filter.gamma=0.2",
+              "--csv", str(tmp_path / "b")],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert "(no -o: no run written)" in result.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "b", "new.mcap"]
+    assert sorted(p.name for p in (tmp_path / "b").iterdir()) == ["comparison.csv", "frames.csv"]
+    assert (tmp_path / "a" / "frames.csv").read_bytes() == (
+        tmp_path / "b" / "frames.csv"
+    ).read_bytes()
+    compared = replay(run_dir / "run.mcap", None, overrides=["filter.gamma=0.2"])
+    assert compared.frames == written.frames
+    assert compared.summary.frames == written.summary.frames == 26
+
+
+def test_without_output_a_sensor_change_leaves_nothing_behind(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    before = sorted(run_dir.iterdir())
+    result = replay(run_dir / "run.mcap", None, overrides=["audio.cone=40"])
+    assert result.mode == "recording"
+    assert any(c.labels_changed for c in result.frames)
+    assert sorted(run_dir.iterdir()) == before
+
+
 def test_cli_reports_a_bad_key_with_exit_2(run_dir: Path, tmp_path: Path) -> None:
     result = CliRunner().invoke(
         cli, ["replay", str(run_dir / "run.mcap"), "-o", str(tmp_path / "n.mcap"),

@@ -14,8 +14,8 @@ __all__ = ["replay_command"]
 
 @click.command("replay")
 @click.argument("run", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
-              help="The new run MCAP to write.")  # fmt: skip
+@click.option("-o", "--output", type=click.Path(path_type=Path),
+              help="The new run MCAP to write (without it: only compare).")  # fmt: skip
 @click.option("--config", "config_file",
               type=click.Path(exists=True, dir_okay=False, path_type=Path),
               help="A YAML config file applied over the run's own config.")  # fmt: skip
@@ -28,7 +28,7 @@ __all__ = ["replay_command"]
 @click.option("--force", is_flag=True, help="Replace existing outputs.")
 def replay_command(
     run: Path,
-    output: Path,
+    output: Path | None,
     config_file: Path | None,
     settings: tuple[str, ...],
     recording: Path | None,
@@ -42,11 +42,13 @@ def replay_command(
     perception grids stored in RUN (no sensor work, no recording needed); changes to
     the sensor models (video.*, audio.*, sync.*, map.*, inputs.*, grid.*) read the
     original recording again, after checking its SHA-256. Replaying with unchanged
-    parameters reproduces RUN's grids exactly.
+    parameters reproduces RUN's grids exactly. Without -o nothing is written but
+    the comparison (and --csv): the quick way to see what a parameter changes.
 
     \b
     Examples:
       evlog replay out/paper.run.mcap -o out/paper.g02.mcap --set filter.gamma=0.2
+      evlog replay out/paper.run.mcap --set filter.gamma=0.2
       evlog replay run.mcap -o run2.mcap --set audio.cone=30 --input rec.mcap
       evlog replay run.mcap -o run2.mcap --set filter.delta_t=3 --csv out/compare
     """
@@ -88,8 +90,12 @@ def replay_command(
     changed = sum(1 for c in result.frames if c.labels_changed)
     largest = max((c.max_mass_difference for c in result.frames), default=0.0)
     summary = result.summary
+    written = (
+        f"-> {output} ({human_bytes(summary.output_bytes)})"
+        if output is not None
+        else "(no -o: no run written)"
+    )
     click.echo(
         f"{len(result.frames)} frames compared, {changed} with label changes, largest mass "
-        f"difference {largest:.6f}; {summary.frames} frames in {summary.seconds:.2f} s -> "
-        f"{output} ({human_bytes(summary.output_bytes)})"
+        f"difference {largest:.6f}; {summary.frames} frames in {summary.seconds:.2f} s {written}"
     )
