@@ -1,8 +1,9 @@
 """``evlog process`` end to end on the ``corridor`` sample (600 frames, 400 x 400 cells).
 
-Figures: frames per second, times real time (the recording spans 60 s), and the
-share of each stage of the main thread (read, sensor grids, fusion, filter, write:
-handing over to the writer thread and waiting for it). Two references,
+Figures: frames per second, times real time (the recording spans 60 s), how busy
+the writer thread was, and the share of each stage of the main thread (read,
+sensor grids, fusion, filter, write: handing over to the writer thread and waiting
+for it); then replay with and without writing its run. Two references,
 measured in the same run: reading the same recording into frames and nothing else,
 and serializing and writing the run's output messages with rosbags and mcap alone.
 """
@@ -76,18 +77,26 @@ def main(path: Path = CORRIDOR) -> dict[str, float]:
     keep_large_buffers()  # as the evlog command does, for the references too
     count, read_seconds = read_only(path)
     with tempfile.TemporaryDirectory() as scratch:
-        summary = process_recording(path, Path(scratch) / "run.mcap", load_config())
-        write_seconds = write_only(Path(scratch) / "run.mcap", Path(scratch))
-        start = time.perf_counter()
-        replay(
-            Path(scratch) / "run.mcap", Path(scratch) / "g02.mcap", overrides=["filter.gamma=0.2"]
+        run = Path(scratch) / "run.mcap"
+        summary = process_recording(path, run, load_config())
+        write_seconds = write_only(run, Path(scratch))
+        # the reference for a replay: processing the recording again with its change
+        again = process_recording(
+            path, Path(scratch) / "p02.mcap", load_config(overrides=["filter.gamma=0.2"])
         )
+        start = time.perf_counter()
+        replay(run, Path(scratch) / "g02.mcap", overrides=["filter.gamma=0.2"])
         replay_seconds = time.perf_counter() - start
+        start = time.perf_counter()
+        replay(run, None, overrides=["filter.gamma=0.2"])
+        compare_seconds = time.perf_counter() - start
     fps = summary.frames / summary.seconds
     real = summary.recording_seconds / summary.seconds
     print(f"process {path.name}: {summary.frames} frames, every grid written")
     print(f"  evlog process                 {summary.seconds:8.2f} s  {fps:7.1f} frames/s")
     print(f"  times real time               {real:8.1f} x   (goal >= 10, then 20)")
+    busy = summary.writer_busy / summary.seconds
+    print(f"  writer thread busy            {100 * busy:8.0f} %   of the run's wall time")
     read_fps = count / read_seconds
     print(f"  reading frames only (ref.)    {read_seconds:8.2f} s  {read_fps:7.1f} frames/s")
     print(f"  process / reading only        {summary.seconds / read_seconds:8.1f} x")
@@ -95,19 +104,28 @@ def main(path: Path = CORRIDOR) -> dict[str, float]:
     print(f"  writing its output only (ref.) {write_seconds:7.2f} s  {write_fps:7.1f} frames/s")
     print(f"  process / writing only        {summary.seconds / write_seconds:8.2f} x")
     print(f"  output                        {summary.output_bytes / 2**20:8.1f} MiB")
+    print(f"  process, filter.gamma=0.2     {again.seconds:8.2f} s   (the reference for replay)")
     print(
-        f"  replay, filter only (gamma)   {replay_seconds:8.2f} s  "
-        f"{summary.seconds / replay_seconds:5.2f}x faster than process (incl. the comparison)"
+        f"  replay -o, filter.gamma=0.2   {replay_seconds:8.2f} s  "
+        f"{again.seconds / replay_seconds:5.2f}x faster (it writes the same grids)"
+    )
+    print(
+        f"  replay, no -o (compare only)  {compare_seconds:8.2f} s  "
+        f"{again.seconds / compare_seconds:5.2f}x faster"
     )
     total = sum(summary.stages.values())
+    print("  main thread:")
     for stage, seconds in summary.stages.items():
         share = 100 * seconds / total
         print(f"    {stage:<14} {1e3 * seconds / summary.frames:7.2f} ms/frame  {share:5.1f} %")
     return {
         "frames_per_second": fps,
         "real_time": real,
+        "writer_busy": busy,
         "write_only_s": write_seconds,
+        "process_gamma_s": again.seconds,
         "replay_s": replay_seconds,
+        "compare_s": compare_seconds,
         **summary.stages,
     }
 

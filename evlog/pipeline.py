@@ -101,6 +101,9 @@ class RunSummary:
     stages: dict[str, float] = field(default_factory=dict)
     """Stage -> wall seconds in the main thread (``write``: handing over to the
     writer thread, and waiting for it when it lags)."""
+    writer_busy: float = 0.0
+    """Seconds the writer thread worked (serializing, compressing, writing) beside
+    the main thread: near :attr:`seconds`, the output bounds the run's speed."""
     notes: list[str] = field(default_factory=list)
     """What evlog chose on its own (roles, grid source), for the log."""
     damage: str | None = None
@@ -405,6 +408,7 @@ def process_recording(
             run.writer.finish()
             stream.flush()  # a full disk shows here, before any output is put in place
             run.watch.lap("write")
+            summary.writer_busy = run.writer.busy_seconds
     summary.seconds = time.perf_counter() - started
     summary.output_bytes = target.stat().st_size
     return summary

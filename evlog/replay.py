@@ -239,6 +239,7 @@ def _filter_only(
             summary.recording_seconds = (frame.stamp_ns - first) * 1e-9
         if writer is not None:
             writer.finish()
+            summary.writer_busy = writer.busy_seconds
     summary.frames, summary.written = run.frames, run.written
     summary.seconds = time.perf_counter() - started
     summary.output_bytes = target.stat().st_size if target is not None else 0

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import queue
 import threading
+import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -123,6 +124,9 @@ class RunWriter:
         self._writer.add_metadata(METADATA_NAME, dict(metadata))
         self._cells = geometry.rows * geometry.cols
         self.messages = 0
+        self.busy_seconds = 0.0
+        """Time the writer thread spent serializing, compressing and writing: when it
+        nears the run's wall time, the output bounds the run's speed."""
         # a frame is up to five messages: grid, perception, occupancy, timeline, stats
         frame_bytes = self._cells * (GRID_CELL.itemsize + PERCEPTION_CELL.itemsize + 1)
         depth = 5 * max(1, min(4, _QUEUE_BYTES // frame_bytes))
@@ -138,6 +142,7 @@ class RunWriter:
             if self._failure is not None:
                 continue  # keep draining so that the producer never blocks
             channel, typename, message, stamp_ns = item
+            started = time.perf_counter()
             try:
                 # a memoryview: mcap's writer takes any buffer, and a copy costs time
                 data = (
@@ -150,6 +155,7 @@ class RunWriter:
                 )
             except BaseException as err:
                 self._failure = err
+            self.busy_seconds += time.perf_counter() - started
 
     def _check(self) -> None:
         if self._failure is not None:
@@ -265,7 +271,9 @@ class RunWriter:
         """Wait for the writer thread, then write the summary section and the footer."""
         self._stop()
         self._check()
+        started = time.perf_counter()
         self._writer.finish()  # type: ignore[no-untyped-call]
+        self.busy_seconds += time.perf_counter() - started
 
     def _stop(self) -> None:
         if self._thread.is_alive():
