@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Final
 
 import click
 
@@ -64,6 +65,12 @@ def _report_problems(summary: RunSummary) -> None:
         )
 
 
+_HINT_AFTER: Final = 2.0
+"""Seconds: shorter runs get no hint on what bounds their speed."""
+_WRITER_BOUND: Final = 0.85
+"""Share of the run's wall time beyond which the writer thread bounds the run."""
+
+
 def _report(summary: RunSummary, quiet: bool) -> None:
     speed = summary.frames / summary.seconds if summary.seconds else 0.0
     real = summary.recording_seconds / summary.seconds if summary.seconds else 0.0
@@ -73,6 +80,18 @@ def _report(summary: RunSummary, quiet: bool) -> None:
     invalid = sum(summary.invalid.values())
     found = f", {invalid} invalid readings" if invalid else ""
     found += ", damaged recording" if summary.damage else ""
+    if (
+        not quiet
+        and summary.seconds >= _HINT_AFTER
+        and summary.writer_busy >= (_WRITER_BOUND * summary.seconds)
+    ):
+        share = 100 * summary.writer_busy / summary.seconds
+        click.echo(
+            f"  writing the output kept its thread busy {share:.0f} % of the run: the output "
+            "bounds the speed (output.every, output.compression=lz4 or output.crc=false "
+            "write less or faster)",
+            err=True,
+        )
     click.echo(
         f"{summary.input}: {summary.frames} frames ({skipped} skipped{found}) in "
         f"{summary.seconds:.1f} s ({speed:.0f} frames/s, {real:.1f}x real time) -> "

@@ -9,10 +9,14 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 import yaml
 from click.testing import CliRunner
 
 from evlog.cli import cli
+from evlog.cli.process import _report
+from evlog.config import load_config
+from evlog.pipeline import RunSummary, process_recording
 
 
 def invoke(*args: str) -> tuple[int, str, str]:
@@ -94,3 +98,22 @@ def test_ctrl_c_leaves_nothing_and_says_so(tmp_path: Path) -> None:
     assert "interrupted by SIGINT: no partial output left behind" in err
     assert child.returncode == 130
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("seconds", "busy", "hinted"),
+    [(10.0, 9.5, True), (10.0, 5.0, False), (1.0, 1.0, False)],
+)
+def test_a_run_bound_by_its_output_says_so(
+    seconds: float, busy: float, hinted: bool, capsys: pytest.CaptureFixture[str]
+) -> None:
+    summary = RunSummary(Path("in.mcap"), Path("out.mcap"), frames=10, seconds=seconds,
+                         writer_busy=busy)  # fmt: skip
+    _report(summary, quiet=False)
+    err = capsys.readouterr().err
+    assert ("the output bounds the speed" in err) is hinted
+
+
+def test_the_writer_threads_work_is_counted(recordings: dict[str, Path], tmp_path: Path) -> None:
+    summary = process_recording(recordings["mcap"], tmp_path / "run.mcap", load_config())
+    assert 0.0 < summary.writer_busy <= summary.seconds
