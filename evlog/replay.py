@@ -13,8 +13,9 @@ largest mass difference.
 A filter-only replay reads the run's perception grids and nothing of its (larger)
 estimate grids when it can recompute the run's estimate itself: when the run was
 written by this evlog version and the run's first two grids are reproduced bit for
-bit by a filter with the run's own parameters (:class:`_RunEstimate`). Otherwise it reads
-the stored grids to compare with.
+bit by a filter with the run's own parameters (:class:`_RunEstimate`). Otherwise it
+reads the stored grids to compare with. Without a target it writes no run at all,
+only the comparison and the CSV tables.
 """
 
 from __future__ import annotations
@@ -231,10 +232,11 @@ def _filter_only(
             if change is not None:
                 changes.append(change)
             # the scene, copied as the run holds it: the map once, then pose and view
-            if writer is not None and static_map is not None and run.frames == 1:
-                writer.write_static_map(frame.stamp_ns, static_map)
-            if writer is not None and frame.sensor is not None and frame.field_of_view is not None:
-                writer.write_scene(frame.stamp_ns, frame.sensor, frame.field_of_view)
+            if writer is not None:
+                if static_map is not None and run.frames == 1:
+                    writer.write_static_map(frame.stamp_ns, static_map)
+                if frame.sensor is not None and frame.field_of_view is not None:
+                    writer.write_scene(frame.stamp_ns, frame.sensor, frame.field_of_view)
             first = frame.stamp_ns if first is None else first
             summary.recording_seconds = (frame.stamp_ns - first) * 1e-9
         if writer is not None:
