@@ -38,7 +38,7 @@ from evlog.config import Config, changed_keys, load_config
 from evlog.errors import ConfigError, RecordingError
 from evlog.evidence import CellReadings, EvidentialFilter
 from evlog.output._pack import estimate_difference
-from evlog.output.atomic import atomic_output
+from evlog.output.atomic import atomic_output, open_output
 from evlog.output.messages import FRAME_COUNTS
 from evlog.output.run_reader import (
     RunFrame,
@@ -201,7 +201,7 @@ def _filter_only(
         writer = None
         if target is not None:
             scratch = outputs.enter_context(atomic_output(target, force=force))
-            stream = outputs.enter_context(scratch.open("wb"))
+            stream = outputs.enter_context(open_output(scratch, target))
             metadata = run_metadata(config, info.inputs)
             metadata["replayed_from"] = json.dumps(
                 {"name": info.path.name, "sha256": file_digest(info.path)}
@@ -241,6 +241,7 @@ def _filter_only(
             summary.recording_seconds = (frame.stamp_ns - first) * 1e-9
         if writer is not None:
             writer.finish()
+            stream.flush()  # a full disk shows here, before the run is put in place
             summary.writer_busy = writer.busy_seconds
     summary.frames, summary.written = run.frames, run.written
     summary.seconds = time.perf_counter() - started

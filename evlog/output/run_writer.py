@@ -14,7 +14,6 @@ import queue
 import threading
 import time
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from types import TracebackType
 from typing import IO, Any, Final, cast
 
@@ -293,11 +292,3 @@ class RunWriter:
             self.finish()
         else:
             self._stop()
-
-
-def open_run_file(path: Path) -> IO[bytes]:
-    """Open ``path`` for writing a run, with a clear error when that fails."""
-    try:
-        return path.open("wb")
-    except OSError as err:
-        raise OutputError(f"{path}: cannot write the output ({err.strerror})") from err

@@ -120,6 +120,17 @@ def test_a_full_disk_names_the_output_and_leaves_nothing(tiny_disk: Path, csv: b
     assert everything(tiny_disk) == []
 
 
+def test_a_full_disk_under_a_replay_names_its_output_and_leaves_nothing(
+    tiny_disk: Path, paper_run: Path
+) -> None:
+    target = tiny_disk / "g02.mcap"
+    code, _, err = invoke("replay", str(paper_run), "-o", str(target), "--set", "filter.gamma=0.2")
+    assert code == 1
+    assert "No space left on device" in err
+    assert str(target) in err
+    assert everything(tiny_disk) == []
+
+
 def _failing_write(after: int, error: int = errno.ENOSPC, only: str | None = None) -> Any:
     """A replacement ``_OutputFile.write`` that fails once ``after`` bytes are written
     (to the output named ``only``, or to any)."""
