@@ -13,6 +13,7 @@ from __future__ import annotations
 import tempfile
 import time
 from pathlib import Path
+from typing import cast
 
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
@@ -71,8 +72,12 @@ def write_only(run: Path, scratch: Path) -> float:
             if topic not in channels:
                 channels[topic] = writer.register_channel(topic, "cdr", schemas[typename])
             data = typestore.serialize_cdr(decoded, typename)
-            writer.add_message(channels[topic], log_time=stamp, data=data, publish_time=stamp)
-        writer.finish()
+            # a memoryview, as evlog's run writer passes it: mcap's writer takes any
+            # buffer (its annotation says bytes), and a copy would cost time
+            writer.add_message(
+                channels[topic], log_time=stamp, data=cast(bytes, data), publish_time=stamp
+            )
+        writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer.finish is unannotated
     return time.perf_counter() - start
 
 
