@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from pathlib import PurePosixPath
-from typing import Any
 
 from evlog.errors import RecordingError
+from evlog.ros.messages import Time
 
 __all__ = ["InvalidMessageError", "describe_error", "ros2_typename", "stamp_ns"]
 
@@ -22,7 +22,7 @@ class InvalidMessageError(RecordingError):
         self.reason = reason
 
 
-def stamp_ns(time: Any) -> int:
+def stamp_ns(time: Time) -> int:
     """A ``builtin_interfaces/Time`` (or ROS 1 ``time``) in integer nanoseconds."""
     return int(time.sec) * 1_000_000_000 + int(time.nanosec)
 

@@ -26,12 +26,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from evlog.recording._common import InvalidMessageError, stamp_ns
+from evlog.ros.messages import RosMessage
 
 __all__ = [
     "NAN_REPORT_SHARE",
@@ -80,7 +80,7 @@ class PinholeCamera:
     cy: float
 
     @classmethod
-    def from_msg(cls, msg: Any) -> PinholeCamera:
+    def from_msg(cls, msg: RosMessage) -> PinholeCamera:
         """From a CameraInfo message (its ``k`` matrix; ROS 1's ``K``)."""
         k = np.asarray(getattr(msg, "k", None) if hasattr(msg, "k") else msg.K, dtype=np.float64)
         fx, fy, cx, cy = float(k[0]), float(k[4]), float(k[2]), float(k[5])
@@ -93,7 +93,7 @@ class PinholeCamera:
         return np.arctan2(-(np.asarray(u, dtype=np.float64) - self.cx), self.fx)
 
 
-def laser_scan_beams(msg: Any) -> BeamReading:
+def laser_scan_beams(msg: RosMessage) -> BeamReading:
     """The beams of a ``sensor_msgs/LaserScan``.
 
     Raises:
@@ -136,7 +136,7 @@ def laser_scan_beams(msg: Any) -> BeamReading:
     )
 
 
-def _pixels(msg: Any) -> FloatArray:
+def _pixels(msg: RosMessage) -> FloatArray:
     """The image as ``(height, width)`` float64 metres (16UC1 zeros become NaN)."""
     encoding = str(msg.encoding).upper()
     height, width, step = int(msg.height), int(msg.width), int(msg.step)
@@ -163,7 +163,7 @@ def _pixels(msg: Any) -> FloatArray:
 
 
 def depth_image_beams(
-    msg: Any, camera: PinholeCamera, rows: int, range_min: float, range_max: float
+    msg: RosMessage, camera: PinholeCamera, rows: int, range_min: float, range_max: float
 ) -> BeamReading:
     """One beam per column of a depth image (see the module docstring).
 

@@ -14,12 +14,12 @@ from __future__ import annotations
 import math
 from collections.abc import Collection
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from evlog.recording._common import stamp_ns
+from evlog.ros.messages import RosMessage
 
 __all__ = [
     "CameraDetections",
@@ -55,7 +55,7 @@ class CameraDetections:
     dropped: int = 0
 
 
-def _class_ids(detection: Any) -> set[str]:
+def _class_ids(detection: RosMessage) -> set[str]:
     ids: set[str] = set()
     for result in detection.results:
         hypothesis = getattr(result, "hypothesis", None)
@@ -63,11 +63,11 @@ def _class_ids(detection: Any) -> set[str]:
     return ids
 
 
-def _wanted(detection: Any, classes: Collection[str]) -> bool:
+def _wanted(detection: RosMessage, classes: Collection[str]) -> bool:
     return not classes or bool(_class_ids(detection) & set(classes))
 
 
-def detections_3d(msg: Any, classes: Collection[str] = ()) -> SpatialDetections:
+def detections_3d(msg: RosMessage, classes: Collection[str] = ()) -> SpatialDetections:
     """The people of a ``vision_msgs/Detection3DArray`` (``classes`` empty: all)."""
     points = [
         (d.bbox.center.position.x, d.bbox.center.position.y, d.bbox.center.position.z)
@@ -81,7 +81,7 @@ def detections_3d(msg: Any, classes: Collection[str] = ()) -> SpatialDetections:
     )
 
 
-def _centre(detection: Any) -> tuple[float, float]:
+def _centre(detection: RosMessage) -> tuple[float, float]:
     centre = detection.bbox.center
     position = getattr(centre, "position", None)
     if position is not None:  # vision_msgs 4 (ROS 2): vision_msgs/Pose2D
@@ -89,7 +89,7 @@ def _centre(detection: Any) -> tuple[float, float]:
     return float(centre.x), float(centre.y)  # noetic: geometry_msgs/Pose2D
 
 
-def detections_2d(msg: Any, classes: Collection[str] = ()) -> CameraDetections:
+def detections_2d(msg: RosMessage, classes: Collection[str] = ()) -> CameraDetections:
     """The people of a ``vision_msgs/Detection2DArray`` (``classes`` empty: all)."""
     pixels = [_centre(d) for d in msg.detections if _wanted(d, classes)]
     array = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)

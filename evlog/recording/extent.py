@@ -29,7 +29,7 @@ import itertools
 import math
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Final
+from typing import TYPE_CHECKING, Final
 
 from evlog.errors import RecordingError
 from evlog.recording._common import InvalidMessageError, stamp_ns
@@ -42,7 +42,7 @@ if TYPE_CHECKING:
     from collections.abc import Mapping
 
     from evlog.recording.options import RecordingOptions
-    from evlog.recording.reader import Recording
+    from evlog.recording.reader import RecordedMessage, Recording
 
 __all__ = ["STEP_NS", "Bounds", "SensorExtent", "sensor_extent"]
 
@@ -176,7 +176,9 @@ class _Trajectory:
         self.buffer.forget_before(self.pending[0][0] if self.pending else self.placed_up_to)
 
 
-def _add(trajectory: _Trajectory, roles: RoleAssignment, message: Any, base_frame: str) -> None:
+def _add(
+    trajectory: _Trajectory, roles: RoleAssignment, message: RecordedMessage, base_frame: str
+) -> None:
     topic, typename, log_time, msg = message
     buffer = trajectory.buffer
     if topic in roles.tf:

@@ -15,12 +15,11 @@ differ only by ROS 2's ``Person.position_measurement``, which evlog does not rea
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from evlog.recording._common import stamp_ns
 from evlog.recording.detections import SpatialDetections
+from evlog.ros.messages import RosMessage
 
 __all__ = ["PEOPLE", "POSITION_MEASUREMENTS", "people", "position_measurements"]
 
@@ -36,13 +35,13 @@ def _detections(
     return SpatialDetections(frame_id, stamp, array[finite], int((~finite).sum()))
 
 
-def people(msg: Any) -> SpatialDetections:
+def people(msg: RosMessage) -> SpatialDetections:
     """The people of a ``people_msgs/People`` (non-finite positions are dropped)."""
     points = [(p.position.x, p.position.y, p.position.z) for p in msg.people]
     return _detections(str(msg.header.frame_id), stamp_ns(msg.header.stamp), points)
 
 
-def position_measurements(msg: Any) -> SpatialDetections:
+def position_measurements(msg: RosMessage) -> SpatialDetections:
     """The people of a ``people_msgs/PositionMeasurementArray``."""
     frame_id = str(msg.header.frame_id)
     if not frame_id and msg.people:

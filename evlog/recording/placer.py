@@ -29,9 +29,10 @@ frame is skipped by reason) and on the frame (:class:`FrameIssues`).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any, NamedTuple, NoReturn
+from typing import TYPE_CHECKING, NamedTuple, NoReturn
 
 import numpy as np
+from numpy.typing import NDArray
 
 from evlog.errors import RecordingError
 from evlog.measurements import DepthScan, FrameIssues, HumanDetections, SoundSources
@@ -50,6 +51,7 @@ from evlog.recording.point_cloud import point_cloud_beams
 from evlog.recording.poses import add_pose, add_tf, frame_name
 from evlog.recording.roles import LASER_SCAN, POINT_CLOUD
 from evlog.recording.transforms import Lookup, Transform, TransformBuffer
+from evlog.ros.messages import RosMessage
 
 if TYPE_CHECKING:
     from evlog.recording.clocks import Clocks
@@ -128,13 +130,13 @@ class Placer:
 
     # -- what placement is built from -------------------------------------------------
 
-    def add_tf(self, topic: str, msg: Any) -> None:
+    def add_tf(self, topic: str, msg: RosMessage) -> None:
         """Add a TFMessage's links (``.../tf_static``: constant ones)."""
         bad = add_tf(self.buffer, msg, static=topic.rstrip("/").endswith("tf_static"))
         if bad:
             self.stats.bad(topic, "bad transform", bad)
 
-    def add_pose(self, msg: Any, typename: str) -> None:
+    def add_pose(self, msg: RosMessage, typename: str) -> None:
         """Add an odometry or stamped-pose message (the robot's pose by choice).
 
         Raises:
@@ -143,7 +145,7 @@ class Placer:
         """
         add_pose(self.buffer, msg, typename, self.options.base_frame)
 
-    def add_camera(self, msg: Any) -> None:
+    def add_camera(self, msg: RosMessage) -> None:
         """Add a CameraInfo message's intrinsics, by its frame.
 
         Raises:
@@ -408,7 +410,7 @@ class Placer:
 
     def _from_pixels(
         self, topic: str, found: det.CameraDetections, camera_pose: Transform, depth: DepthScan
-    ) -> np.ndarray[Any, np.dtype[np.float64]]:
+    ) -> NDArray[np.float64]:
         camera = self._camera(found.frame_id)
         if camera is None:
             self.stats.bad(topic, "2D detections without camera info", len(found.pixels))

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,6 +37,7 @@ from numpy.typing import NDArray
 from evlog.errors import ConfigError
 from evlog.recording._common import InvalidMessageError, stamp_ns
 from evlog.recording.depth import BeamReading
+from evlog.ros.messages import RosMessage
 from evlog.settings import check_record, setting
 
 __all__ = [
@@ -155,7 +155,9 @@ def is_optical_frame(frame_id: str) -> bool:
     return name.endswith(("optical_frame", "_optical"))
 
 
-def _field_view(msg: Any, name: str, rows: int, cols: int, data: NDArray[np.uint8]) -> FloatArray:
+def _field_view(
+    msg: RosMessage, name: str, rows: int, cols: int, data: NDArray[np.uint8]
+) -> FloatArray:
     """Field ``name`` of every point as ``(rows * cols,)`` float64, from a strided view."""
     found = [f for f in msg.fields if str(f.name) == name]
     if not found:
@@ -185,7 +187,7 @@ def _field_view(msg: Any, name: str, rows: int, cols: int, data: NDArray[np.uint
         return view.astype(np.float64).ravel()
 
 
-def cloud_points(msg: Any) -> CloudPoints:
+def cloud_points(msg: RosMessage) -> CloudPoints:
     """The points of a ``sensor_msgs/PointCloud2`` in the planar axes of its frame.
 
     Raises:
@@ -284,7 +286,7 @@ def project(
     return angles, np.sqrt(nearest[taken]), start, start + count * increment
 
 
-def point_cloud_beams(msg: Any, options: CloudOptions) -> BeamReading:
+def point_cloud_beams(msg: RosMessage, options: CloudOptions) -> BeamReading:
     """The virtual scan of a ``sensor_msgs/PointCloud2`` (see the module docstring).
 
     Raises:

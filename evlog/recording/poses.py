@@ -13,10 +13,9 @@ ids lose a leading ``/`` (ROS 1 tf's ``/map`` is ``map``).
 
 from __future__ import annotations
 
-from typing import Any
-
 from evlog.recording._common import InvalidMessageError, stamp_ns
 from evlog.recording.transforms import Transform, TransformBuffer
+from evlog.ros.messages import Quaternion, RosMessage, Vector3
 
 __all__ = ["POSE_AUTHORITY", "add_pose", "add_tf", "frame_name", "timed_links"]
 
@@ -29,14 +28,14 @@ def frame_name(frame_id: str) -> str:
     return frame_id.lstrip("/")
 
 
-def _transform(translation: Any, rotation: Any) -> Transform:
+def _transform(translation: Vector3, rotation: Quaternion) -> Transform:
     try:
         return Transform.from_msg(translation, rotation)
     except ValueError as err:
         raise InvalidMessageError("bad transform", str(err)) from err
 
 
-def add_tf(buffer: TransformBuffer, msg: Any, *, static: bool) -> int:
+def add_tf(buffer: TransformBuffer, msg: RosMessage, *, static: bool) -> int:
     """Add the transforms of a TFMessage; the number of unusable ones skipped."""
     bad = 0
     for stamped in msg.transforms:
@@ -55,7 +54,7 @@ def add_tf(buffer: TransformBuffer, msg: Any, *, static: bool) -> int:
     return bad
 
 
-def add_pose(buffer: TransformBuffer, msg: Any, typename: str, base_frame: str) -> None:
+def add_pose(buffer: TransformBuffer, msg: RosMessage, typename: str, base_frame: str) -> None:
     """Add an Odometry or PoseStamped message as a link of higher authority.
 
     Raises:
@@ -75,7 +74,7 @@ def add_pose(buffer: TransformBuffer, msg: Any, typename: str, base_frame: str) 
     )
 
 
-def timed_links(msg: Any, typename: str, base_frame: str) -> list[tuple[str, str, int]]:
+def timed_links(msg: RosMessage, typename: str, base_frame: str) -> list[tuple[str, str, int]]:
     """``(parent, child, stamp_ns)`` of each timed link a pose or TF message feeds.
 
     What the clocks are measured on (:mod:`evlog.recording.clocks`); a zero stamp

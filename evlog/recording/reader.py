@@ -31,7 +31,7 @@ import enum
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, Self
+from typing import TYPE_CHECKING, NamedTuple, Protocol, Self
 
 from rosbags.serde import SerdeError
 from rosbags.typesys import TypesysError
@@ -40,6 +40,7 @@ from evlog.errors import RecordingError
 from evlog.recording.bag1_salvage import Bag1Salvage, check_bag_version
 from evlog.recording.mcap_source import McapSource, mcap_profile
 from evlog.recording.rosbags_source import RosbagsRefusedError, RosbagsSource
+from evlog.ros.messages import RosMessage
 from evlog.ros.typestore import ros1_typestore, ros2_typestore, typestore_with
 
 if TYPE_CHECKING:
@@ -119,7 +120,7 @@ class RecordedMessage(NamedTuple):
     topic: str
     typename: str
     log_time_ns: int
-    message: Any
+    message: RosMessage
     """A rosbags message object (fields as in the .msg definition)."""
 
 
@@ -201,7 +202,7 @@ class Recording:
                     "does not define and evlog does not know: add its .msg under schemas/"
                 )
 
-    def _decode(self, topic: str, typename: str, raw: bytes | memoryview) -> Any:
+    def _decode(self, topic: str, typename: str, raw: bytes | memoryview) -> RosMessage:
         try:
             if self._ros1:
                 return self._typestore.deserialize_ros1(raw, typename)

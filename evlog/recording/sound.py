@@ -17,12 +17,12 @@ non-finite energies are left out and counted.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from evlog.recording._common import stamp_ns
+from evlog.ros.messages import RosMessage
 
 __all__ = ["SoundReading", "hark_sources", "odas_ssl_sources", "odas_sst_sources"]
 
@@ -45,7 +45,7 @@ class SoundReading:
     """Of those, the ones whose direction has zero length (finite otherwise)."""
 
 
-def _reading(msg: Any, directions: FloatArray, energies: FloatArray) -> SoundReading:
+def _reading(msg: RosMessage, directions: FloatArray, energies: FloatArray) -> SoundReading:
     """From ``(k, 2)`` planar directions and ``(k,)`` raw energies."""
     with np.errstate(over="ignore", invalid="ignore"):
         length = np.hypot(directions[:, 0], directions[:, 1])
@@ -63,7 +63,7 @@ def _reading(msg: Any, directions: FloatArray, energies: FloatArray) -> SoundRea
     )
 
 
-def odas_ssl_sources(msg: Any) -> SoundReading:
+def odas_ssl_sources(msg: RosMessage) -> SoundReading:
     """The potentials of an ODAS SSL array."""
     sources = msg.sources
     directions = np.array([(s.x, s.y) for s in sources], dtype=np.float64).reshape(-1, 2)
@@ -73,7 +73,7 @@ def odas_ssl_sources(msg: Any) -> SoundReading:
     return _reading(msg, directions, energies)
 
 
-def odas_sst_sources(msg: Any) -> SoundReading:
+def odas_sst_sources(msg: RosMessage) -> SoundReading:
     """The tracked sources of an ODAS SST array."""
     sources = msg.sources
     directions = np.array([(s.x, s.y) for s in sources], dtype=np.float64).reshape(-1, 2)
@@ -81,7 +81,7 @@ def odas_sst_sources(msg: Any) -> SoundReading:
     return _reading(msg, directions, energies)
 
 
-def hark_sources(msg: Any, power_full: float) -> SoundReading:
+def hark_sources(msg: RosMessage, power_full: float) -> SoundReading:
     """The sources of a HARK ``HarkSource`` message."""
     azimuths = np.radians(
         np.array(

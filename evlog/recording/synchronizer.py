@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import bisect
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Generic, TypeVar
 
 from evlog.measurements import Frame
 from evlog.recording import detections as det
@@ -41,6 +41,7 @@ from evlog.recording.clocks import Clocks, describe_apart, link_name
 from evlog.recording.poses import timed_links
 from evlog.recording.roles import HARK, ODAS_SSL
 from evlog.recording.transforms import Lookup
+from evlog.ros.messages import RosMessage
 
 if TYPE_CHECKING:
     from collections.abc import Iterator, Mapping
@@ -50,18 +51,23 @@ if TYPE_CHECKING:
     from evlog.recording.reading_stats import ReadingStats
     from evlog.recording.roles import RoleAssignment
 
-__all__ = ["Pairing", "Stamped", "Synchronizer"]
+__all__ = ["Detections", "Pairing", "Stamped", "Synchronizer"]
+
+Detections = det.SpatialDetections | det.CameraDetections
+"""What a detection message's adapter makes of it (3D points, or pixels of a camera)."""
+
+_Item = TypeVar("_Item")
 
 SEC = 1_000_000_000
 
 
 @dataclass(frozen=True, slots=True)
-class Stamped:
+class Stamped(Generic[_Item]):
     """A message (or what its adapter made of it) at its header stamp."""
 
     stamp_ns: int
     topic: str
-    item: Any
+    item: _Item
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,23 +77,23 @@ class Pairing:
     stamp_ns: int
     depth_topic: str
     depth_type: str
-    depth: Any
+    depth: RosMessage
     """The decoded depth message (LaserScan or depth Image)."""
-    humans: Stamped | None
+    humans: Stamped[Detections] | None
     """Detections (:mod:`evlog.recording.detections`) within the tolerance, or None."""
-    sound: Stamped | None
+    sound: Stamped[snd.SoundReading] | None
     """Sound sources (:class:`~evlog.recording.sound.SoundReading`) within it, or None."""
     final: bool = False
     """Emitted at the end of the recording (no later pose sample can come), not by the
     stream having passed it."""
 
 
-def _insert(items: list[Stamped], entry: Stamped) -> None:
+def _insert(items: list[Stamped[_Item]], entry: Stamped[_Item]) -> None:
     keys = [x.stamp_ns for x in items]
     items.insert(bisect.bisect_right(keys, entry.stamp_ns), entry)
 
 
-def _nearest(items: list[Stamped], stamp: int, tolerance: int) -> Stamped | None:
+def _nearest(items: list[Stamped[_Item]], stamp: int, tolerance: int) -> Stamped[_Item] | None:
     near = [x for x in items if abs(x.stamp_ns - stamp) <= tolerance]
     return min(near, key=lambda x: (abs(x.stamp_ns - stamp), x.stamp_ns), default=None)
 
@@ -112,9 +118,9 @@ class Synchronizer:
         self.tolerance = round(options.sync_tolerance_s * 1e9)
         self.window = round(options.reorder_window_s * 1e9)
         self.timeout = round(options.pose_timeout_s * 1e9)
-        self._pending: list[Stamped] = []
-        self._humans: list[Stamped] = []
-        self._sound: list[Stamped] = []
+        self._pending: list[Stamped[RosMessage]] = []
+        self._humans: list[Stamped[Detections]] = []
+        self._sound: list[Stamped[snd.SoundReading]] = []
         self.first_emitted: int | None = None
         self.last_emitted = -1
         self.index = 0
@@ -146,7 +152,7 @@ class Synchronizer:
             len(self._pending) + len(self._humans) + len(self._sound) + self.placer.held_samples()
         )
 
-    def feed(self, topic: str, typename: str, log_time: int, msg: Any) -> Iterator[Frame]:
+    def feed(self, topic: str, typename: str, log_time: int, msg: RosMessage) -> Iterator[Frame]:
         """Take one message; the frames it makes ready."""
         self.stats.messages[topic] += 1
         try:
@@ -172,7 +178,7 @@ class Synchronizer:
         """The frames still waiting at the end of the recording."""
         yield from self._flush(None, final=True)
 
-    def _add(self, topic: str, typename: str, log_time: int, msg: Any) -> None:
+    def _add(self, topic: str, typename: str, log_time: int, msg: RosMessage) -> None:
         roles = self.roles
         if topic in roles.tf:
             self.placer.add_tf(topic, msg)
@@ -190,7 +196,7 @@ class Synchronizer:
         elif topic == roles.sound:
             self._add_sound(topic, typename, log_time, msg)
 
-    def _observe_links(self, msg: Any, typename: str, log_time: int) -> None:
+    def _observe_links(self, msg: RosMessage, typename: str, log_time: int) -> None:
         """Measure the clock of each timed link of a pose or TF message.
 
         A link on another clock than the depth's keeps only its newest sample: it
@@ -226,9 +232,9 @@ class Synchronizer:
             self.stats.bad(topic, reason)
         return "duplicate stamp" not in reasons
 
-    def _add_humans(self, topic: str, typename: str, log_time: int, msg: Any) -> None:
+    def _add_humans(self, topic: str, typename: str, log_time: int, msg: RosMessage) -> None:
         if typename.endswith("Detection3DArray"):
-            found: Any = det.detections_3d(msg, self.options.detection_classes)
+            found: Detections = det.detections_3d(msg, self.options.detection_classes)
         elif typename == ppl.PEOPLE:
             found = ppl.people(msg)
         elif typename == ppl.POSITION_MEASUREMENTS:
@@ -246,7 +252,7 @@ class Synchronizer:
             self.stats.bad(topic, "non-finite detection position", found.dropped)
         _insert(self._humans, Stamped(found.stamp_ns, topic, found))
 
-    def _add_sound(self, topic: str, typename: str, log_time: int, msg: Any) -> None:
+    def _add_sound(self, topic: str, typename: str, log_time: int, msg: RosMessage) -> None:
         if typename == HARK:
             heard = snd.hark_sources(msg, self.options.hark_power_full)
         elif typename in ODAS_SSL:
@@ -267,7 +273,7 @@ class Synchronizer:
             self.stats.bad(topic, reason, heard.dropped - heard.zero_length)
         _insert(self._sound, Stamped(heard.stamp_ns, topic, heard))
 
-    def _add_depth(self, topic: str, log_time: int, msg: Any) -> None:
+    def _add_depth(self, topic: str, log_time: int, msg: RosMessage) -> None:
         stamp = stamp_ns(msg.header.stamp)
         if stamp == 0:
             self.stats.bad(topic, "zero header stamp, log time used")
@@ -289,7 +295,7 @@ class Synchronizer:
         else:
             _insert(self._pending, Stamped(stamp, topic, msg))
 
-    def _ready(self, entry: Stamped, watermark: int) -> bool:
+    def _ready(self, entry: Stamped[RosMessage], watermark: int) -> bool:
         if watermark < entry.stamp_ns + self.tolerance:
             return False
         if self.roles.fixed_sensor or watermark >= entry.stamp_ns + self.tolerance + self.timeout:
@@ -330,7 +336,7 @@ class Synchronizer:
             self.placer.forget_before(keep_from)
         self.placer.forget_older_than(self.span)
 
-    def _kept(self, items: list[Stamped], keep_from: int | None) -> list[Stamped]:
+    def _kept(self, items: list[Stamped[_Item]], keep_from: int | None) -> list[Stamped[_Item]]:
         """``items`` from ``keep_from`` on, and less than :attr:`span` older than the newest.
 
         Those of a topic found on another clock after they came (before the depth's
@@ -350,7 +356,7 @@ class Synchronizer:
                 kept.append(item)
         return kept
 
-    def _frame(self, entry: Stamped, *, final: bool) -> Frame | None:
+    def _frame(self, entry: Stamped[RosMessage], *, final: bool) -> Frame | None:
         pairing = Pairing(
             entry.stamp_ns,
             entry.topic,

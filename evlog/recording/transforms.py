@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.measurements import Pose2D, wrap_angle
+from evlog.ros.messages import Quaternion, Vector3
 
 __all__ = ["Lookup", "Transform", "TransformBuffer"]
 
@@ -37,10 +38,10 @@ class Transform:
     rotation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 
     @classmethod
-    def from_msg(cls, translation: object, rotation: object) -> Transform:
+    def from_msg(cls, translation: Vector3, rotation: Quaternion) -> Transform:
         """From ``geometry_msgs`` Vector3/Point and Quaternion fields (normalised)."""
-        t = (float(translation.x), float(translation.y), float(translation.z))  # type: ignore[attr-defined]
-        q = (float(rotation.x), float(rotation.y), float(rotation.z), float(rotation.w))  # type: ignore[attr-defined]
+        t = (float(translation.x), float(translation.y), float(translation.z))
+        q = (float(rotation.x), float(rotation.y), float(rotation.z), float(rotation.w))
         norm = math.sqrt(sum(c * c for c in q))
         if not math.isfinite(norm) or norm < 1e-9 or not all(map(math.isfinite, t)):
             raise ValueError(f"not a rigid transform: translation {t!r}, rotation {q!r}")

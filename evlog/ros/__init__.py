@@ -7,11 +7,14 @@ and reads back runs) both sit on this package, and it imports neither:
   definitions, and the schema texts written into MCAP files;
 - :mod:`~evlog.ros.occupancy_grid`: a ``nav_msgs/OccupancyGrid`` as a
   :class:`~evlog.measurements.StaticMap`;
+- :mod:`~evlog.ros.messages`: the types of messages (:data:`RosMessage`, rosbags'
+  classes built at run time) and protocols of the small parts evlog reads;
 - :mod:`~evlog.ros.digest`: the SHA-256 by which a run names its recordings (of a
   file, or of a ROS 2 bag folder).
 """
 
 from evlog.ros.digest import file_digest
+from evlog.ros.messages import Quaternion, RosMessage, Time, Vector3
 from evlog.ros.occupancy_grid import OCCUPIED_VALUE, occupancy_grid_map
 from evlog.ros.typestore import (
     evlog_typesdict,
@@ -27,6 +30,10 @@ from evlog.ros.typestore import (
 
 __all__ = [
     "OCCUPIED_VALUE",
+    "Quaternion",
+    "RosMessage",
+    "Time",
+    "Vector3",
     "evlog_typesdict",
     "file_digest",
     "occupancy_grid_map",

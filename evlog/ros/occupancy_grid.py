@@ -11,12 +11,13 @@ refused.
 from __future__ import annotations
 
 import math
-from typing import Any, Final
+from typing import Final
 
 import numpy as np
 
 from evlog.errors import RecordingError
 from evlog.measurements import GridGeometry, StaticMap
+from evlog.ros.messages import Quaternion, RosMessage
 
 __all__ = ["OCCUPIED_VALUE", "occupancy_grid_map"]
 
@@ -24,15 +25,14 @@ OCCUPIED_VALUE: Final = 65
 """OccupancyGrid values at or above this are obstacles."""
 
 
-def _yaw(q: Any) -> float:
+def _yaw(q: Quaternion) -> float:
     return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
 
 
-def occupancy_grid_map(msg: Any, where: str) -> StaticMap:
+def occupancy_grid_map(msg: RosMessage, where: str) -> StaticMap:
     """The static map of an OccupancyGrid message; ``where`` names it in errors.
 
-    ``msg``: a decoded ``nav_msgs/msg/OccupancyGrid`` (rosbags' untyped message
-    classes, hence ``Any``).
+    ``msg``: a decoded ``nav_msgs/msg/OccupancyGrid``.
 
     Raises:
         RecordingError: a rotated origin, a bad resolution or a data size mismatch.
