@@ -28,7 +28,7 @@ import threading
 import types
 import zlib
 from collections.abc import Iterator
-from typing import Any, Final
+from typing import Final
 
 import mcap
 import mcap.writer
@@ -71,7 +71,7 @@ class _Zstandard(types.ModuleType):
             level = getattr(_thread, "level", DEFAULT_ZSTD_LEVEL)
         return _compressor(level).compress(data)
 
-    def __getattr__(self, name: str) -> Any:
+    def __getattr__(self, name: str) -> object:
         return getattr(zstandard, name)
 
 
@@ -83,12 +83,12 @@ class _Zlib(types.ModuleType):
 
     crc32 = staticmethod(crc32)
 
-    def __getattr__(self, name: str) -> Any:
+    def __getattr__(self, name: str) -> object:
         return getattr(zlib, name)
 
 
 _lock = threading.Lock()
-_WRITER_GLOBALS: Final[dict[str, Any]] = vars(mcap.writer)
+_WRITER_GLOBALS: Final[dict[str, object]] = vars(mcap.writer)
 """``mcap.writer``'s module globals, where its Writer looks up ``zlib`` and ``zstandard``
 (they are not among its exports, hence a dict rather than attributes)."""
 

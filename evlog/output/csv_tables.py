@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import csv
 from collections.abc import Sequence
-from typing import IO, Any, Final
+from typing import IO, Final, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -79,7 +79,10 @@ TIMELINE_COLUMNS: Final = (
 _DECISION_NAMES: Final = {int(d): d.name.lower() for d in Decision}
 
 
-def _shortest(value: np.floating[Any]) -> str:
+_Float = TypeVar("_Float", np.float32, np.float64)
+
+
+def _shortest(value: _Float) -> str:
     """The shortest decimal that reads back as ``value`` in its own precision."""
     if value == 0 or 1e-4 <= abs(value) < 1e16:
         return np.format_float_positional(value, unique=True, trim="-")

@@ -14,11 +14,12 @@ gives, which the tests check for every layer and several geometries.
 from __future__ import annotations
 
 import struct
-from typing import Any, Final
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
 
+from evlog.ros.messages import RosMessage
 from evlog.ros.typestore import ros2_typestore
 
 __all__ = ["CdrLayout"]
@@ -39,7 +40,7 @@ class CdrLayout:
     and stamp 0; it fixes every other field.
     """
 
-    def __init__(self, template: Any, typename: str, size: int) -> None:
+    def __init__(self, template: RosMessage, typename: str, size: int) -> None:
         serialized = bytes(ros2_typestore().serialize_cdr(template, typename))
         prefix = serialized[: len(serialized) - size]
         if (

@@ -9,7 +9,7 @@ little-endian record of the fields below. ``/evlog/occupancy`` is
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, Final
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from evlog.evidence import FILTER_SETS, PERCEPTION_SETS, omega_name, theta_name
 from evlog.measurements import GridGeometry
 from evlog.output.frame_record import FRAME_COUNTS, FrameCounts, FrameRecord
+from evlog.ros.messages import RosMessage
 from evlog.ros.typestore import ros2_typestore
 
 __all__ = [
@@ -74,12 +75,12 @@ GRID_FIELDS: Final = tuple(_grid_fields())
 PERCEPTION_FIELDS: Final = tuple(_perception_fields())
 
 
-def _time(stamp_ns: int) -> Any:
+def _time(stamp_ns: int) -> RosMessage:
     types = ros2_typestore().types
     return types["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
 
 
-def _origin_pose(geometry: GridGeometry) -> Any:
+def _origin_pose(geometry: GridGeometry) -> RosMessage:
     types = ros2_typestore().types
     return types["geometry_msgs/msg/Pose"](
         position=types["geometry_msgs/msg/Point"](x=geometry.origin_x, y=geometry.origin_y, z=0.0),
@@ -93,7 +94,7 @@ def grid_message(
     geometry: GridGeometry,
     frame_id: str,
     stamp_ns: int,
-) -> Any:
+) -> RosMessage:
     """A ``foxglove_msgs/msg/Grid`` of ``cells``: ``(rows * cols,)`` packed records."""
     types = ros2_typestore().types
     field_type = types["foxglove_msgs/msg/PackedElementField"]
@@ -113,7 +114,7 @@ def grid_message(
 
 def occupancy_message(
     occupancy: NDArray[np.int8], geometry: GridGeometry, frame_id: str, stamp_ns: int
-) -> Any:
+) -> RosMessage:
     """A ``nav_msgs/msg/OccupancyGrid`` of ``occupancy``: ``(rows, cols)`` int8."""
     types = ros2_typestore().types
     return types[OCCUPANCY_TYPE](
@@ -138,7 +139,7 @@ def timeline_message(
     masses: NDArray[np.float32],
     labels: NDArray[np.uint8],
     counters: NDArray[np.float64],
-) -> Any:
+) -> RosMessage:
     """An ``evlog_msgs/msg/Timeline``: ``masses`` ``(k, 8)``, ``labels``/``counters`` ``(k,)``."""
     types = ros2_typestore().types
     cell_type = types["evlog_msgs/msg/TimelineCell"]
@@ -164,7 +165,7 @@ def timeline_message(
     )
 
 
-def frame_stats_message(record: FrameRecord, frame_id: str) -> Any:
+def frame_stats_message(record: FrameRecord, frame_id: str) -> RosMessage:
     """An ``evlog_msgs/msg/FrameStats``: conflicts of eqs (2), (13), (14) and counts."""
     types = ros2_typestore().types
     return types[FRAME_STATS_TYPE](
@@ -178,7 +179,7 @@ def frame_stats_message(record: FrameRecord, frame_id: str) -> Any:
     )
 
 
-def frame_counts(message: Any) -> FrameCounts:
+def frame_counts(message: RosMessage) -> FrameCounts:
     """The counts of a decoded ``FrameStats`` (the inverse of :func:`frame_stats_message`).
 
     A run written before a count existed does not hold it: it reads as 0.

@@ -14,14 +14,16 @@ import os
 from collections.abc import Collection, Generator, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cache
+from io import BufferedReader
 from pathlib import Path
-from typing import Any, Final
+from typing import Final
 
 import numpy as np
 import yaml
 from mcap.exceptions import McapError
-from mcap.reader import make_reader
+from mcap.reader import McapReader, make_reader
 from numpy.typing import NDArray
+from rosbags.interfaces.typing import Typesdict
 from rosbags.serde import SerdeError
 from rosbags.typesys import TypesysError
 from rosbags.typesys.store import Typestore
@@ -34,6 +36,7 @@ from evlog.output.messages import GRID_CELL, PERCEPTION_CELL
 from evlog.output.run_writer import METADATA_NAME, TOPICS
 from evlog.output.scene import polygon_points, sensor_pose, static_map_of
 from evlog.ros.digest import file_digest
+from evlog.ros.messages import RosMessage
 from evlog.ros.typestore import (
     ros2_msgdef,
     ros2_typestore,
@@ -59,7 +62,7 @@ class RunInfo:
 
     path: Path
     version: str
-    config: dict[str, Any]
+    config: dict[str, object]
     """The effective configuration of the run, as nested plain data."""
     inputs: list[dict[str, str]]
     """``[{"name", "sha256", "path", "absolute"}]`` of the recordings processed
@@ -88,9 +91,9 @@ class RunFrame:
     label: NDArray[np.uint8] | None
     decision: NDArray[np.uint8] | None
     occupancy: NDArray[np.int8] | None
-    timeline: Any | None
+    timeline: RosMessage | None
     """The decoded ``evlog_msgs/msg/Timeline`` of the frame, if any."""
-    stats: Any | None
+    stats: RosMessage | None
     """The decoded ``evlog_msgs/msg/FrameStats`` of the frame, if any."""
     sensor: Pose2D | None = None
     """The depth sensor's pose in the grid's frame (``/evlog/robot``), if written."""
@@ -100,7 +103,7 @@ class RunFrame:
     """The ``/evlog/perception`` message as stored (CDR), when :attr:`perception` is."""
 
 
-def _open(path: Path) -> Any:
+def _open(path: Path) -> BufferedReader:
     try:
         return path.open("rb")
     except OSError as err:
@@ -165,7 +168,7 @@ def _own_definition(typename: str) -> bytes | None:
         return None
 
 
-def _run_typestore(reader: Any, path: Path) -> Typestore:
+def _run_typestore(reader: McapReader, path: Path) -> Typestore:
     """The type store to decode a run with: the definitions it embeds, then evlog's.
 
     A run written by another evlog version decodes with its own layouts.
@@ -186,7 +189,7 @@ def _run_typestore(reader: Any, path: Path) -> Typestore:
 
 @cache
 def _typestore_of(schemas: tuple[tuple[str, bytes], ...]) -> Typestore:
-    definitions: dict[str, Any] = {}
+    definitions: Typesdict = {}
     for name, data in schemas:
         definitions.update(types_from_definition(data.decode(), name))
     return typestore_with(ros2_typestore(), definitions) if definitions else ros2_typestore()
@@ -194,7 +197,7 @@ def _typestore_of(schemas: tuple[tuple[str, bytes], ...]) -> Typestore:
 
 def _decoded(
     path: Path, topics: list[str], start_ns: int | None = None, end_ns: int | None = None
-) -> Iterator[tuple[str, int, Any, bytes]]:
+) -> Iterator[tuple[str, int, RosMessage, bytes]]:
     """``(topic, log time, decoded message, CDR bytes)`` of ``topics``, in log order.
 
     ``start_ns <= log time < end_ns`` only, when given: the file's chunk index finds
@@ -218,7 +221,7 @@ def _decoded(
             raise RecordingError(f"{path}: damaged run file ({err})") from err
 
 
-def _cells(grid: Any, dtype: np.dtype[np.void], shape: tuple[int, int]) -> NDArray[np.void]:
+def _cells(grid: RosMessage, dtype: np.dtype[np.void], shape: tuple[int, int]) -> NDArray[np.void]:
     data = np.asarray(grid.data, dtype=np.uint8)
     if grid.cell_stride != dtype.itemsize or data.size != dtype.itemsize * shape[0] * shape[1]:
         raise RecordingError(
@@ -242,7 +245,7 @@ def run_frames(
     through the file's index (:func:`_decoded`).
     """
     shape = info.geometry.shape
-    pending: dict[str, Any] = {}
+    pending: dict[str, RosMessage] = {}
     current: int | None = None
 
     cells = shape[0] * shape[1]

@@ -16,7 +16,7 @@ import threading
 import time
 from collections.abc import Mapping, Sequence
 from types import TracebackType
-from typing import IO, Any, Final, cast
+from typing import IO, Final, cast
 
 import numpy as np
 from mcap.writer import CompressionType, Writer
@@ -50,6 +50,7 @@ from evlog.output.scene import (
     map_message,
     pose_message,
 )
+from evlog.ros.messages import RosMessage
 from evlog.ros.typestore import ros2_msgdef, ros2_typestore
 
 __all__ = ["METADATA_NAME", "TOPICS", "RunWriter"]
@@ -174,7 +175,7 @@ class RunWriter:
         # a frame is up to five messages: grid, perception, occupancy, timeline, stats
         frame_bytes = self._cells * (GRID_CELL.itemsize + PERCEPTION_CELL.itemsize + 1)
         depth = 5 * max(1, min(4, _QUEUE_BYTES // frame_bytes))
-        self._queue: queue.Queue[tuple[int, str, Any, int] | None] = queue.Queue(depth)
+        self._queue: queue.Queue[tuple[int, str, RosMessage, int] | None] = queue.Queue(depth)
         self._failure: BaseException | None = None
         self._aborted = False
         self._finished = False
@@ -211,7 +212,7 @@ class RunWriter:
         if self._failure is not None:
             raise OutputError(f"writing the run failed: {self._failure}") from self._failure
 
-    def _write(self, layer: str, message: Any, stamp_ns: int) -> None:
+    def _write(self, layer: str, message: RosMessage, stamp_ns: int) -> None:
         self._check()
         channel, typename = self._channels[layer]
         self._queue.put((channel, typename, message, stamp_ns))

@@ -19,13 +19,14 @@ topic                      type                             content
 from __future__ import annotations
 
 import math
-from typing import Any, Final
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
 
 from evlog.measurements import DepthScan, Pose2D, StaticMap
 from evlog.output.messages import occupancy_message
+from evlog.ros.messages import RosMessage
 from evlog.ros.occupancy_grid import occupancy_grid_map
 from evlog.ros.typestore import ros2_typestore
 from evlog.sensors.inverse_sensor_model import field_of_view as view_of
@@ -47,7 +48,7 @@ POLYGON_TYPE: Final = "geometry_msgs/msg/PolygonStamped"
 _ARC_STEP: Final = math.radians(2.0)
 
 
-def _header(stamp_ns: int, frame_id: str) -> Any:
+def _header(stamp_ns: int, frame_id: str) -> RosMessage:
     types = ros2_typestore().types
     stamp = types["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
     return types["std_msgs/msg/Header"](stamp=stamp, frame_id=frame_id)
@@ -71,7 +72,7 @@ def field_of_view(scan: DepthScan, max_range: float) -> NDArray[np.float64]:
     return pose.to_parent(corners)
 
 
-def pose_message(pose: Pose2D, frame_id: str, stamp_ns: int) -> Any:
+def pose_message(pose: Pose2D, frame_id: str, stamp_ns: int) -> RosMessage:
     """A ``geometry_msgs/PoseStamped`` of a planar pose (z = 0, yaw about z)."""
     types = ros2_typestore().types
     return types[POSE_TYPE](
@@ -85,7 +86,7 @@ def pose_message(pose: Pose2D, frame_id: str, stamp_ns: int) -> Any:
     )
 
 
-def field_of_view_message(corners: NDArray[np.float64], frame_id: str, stamp_ns: int) -> Any:
+def field_of_view_message(corners: NDArray[np.float64], frame_id: str, stamp_ns: int) -> RosMessage:
     """A ``geometry_msgs/PolygonStamped`` of ``corners`` ``(k, 2)`` (z = 0)."""
     types = ros2_typestore().types
     point = types["geometry_msgs/msg/Point32"]
@@ -97,24 +98,24 @@ def field_of_view_message(corners: NDArray[np.float64], frame_id: str, stamp_ns:
     )
 
 
-def map_message(static_map: StaticMap, frame_id: str, stamp_ns: int) -> Any:
+def map_message(static_map: StaticMap, frame_id: str, stamp_ns: int) -> RosMessage:
     """A ``nav_msgs/OccupancyGrid`` of the static map: 100 on walls, 0 elsewhere."""
     values = np.where(static_map.occupied, 100, 0).astype(np.int8)
     return occupancy_message(values, static_map.geometry, frame_id, stamp_ns)
 
 
-def sensor_pose(message: Any) -> Pose2D:
+def sensor_pose(message: RosMessage) -> Pose2D:
     """The planar pose of a decoded ``PoseStamped``."""
     p, q = message.pose.position, message.pose.orientation
     yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
     return Pose2D(float(p.x), float(p.y), yaw)
 
 
-def polygon_points(message: Any) -> NDArray[np.float64]:
+def polygon_points(message: RosMessage) -> NDArray[np.float64]:
     """``(k, 2)`` float64 corners of a decoded ``PolygonStamped``."""
     return np.array([(p.x, p.y) for p in message.polygon.points], np.float64).reshape(-1, 2)
 
 
-def static_map_of(message: Any, where: str) -> StaticMap:
+def static_map_of(message: RosMessage, where: str) -> StaticMap:
     """The static map of a decoded ``/evlog/map`` message."""
     return occupancy_grid_map(message, where)
