@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from functools import cache
 from io import BufferedReader
 from pathlib import Path
-from typing import Final
+from typing import Any, Final
 
 import numpy as np
 import yaml
@@ -62,8 +62,9 @@ class RunInfo:
 
     path: Path
     version: str
-    config: dict[str, object]
-    """The effective configuration of the run, as nested plain data."""
+    config: dict[str, Any]  # pyyaml's safe_load gives untyped data; read by key
+    """The effective configuration of the run, as nested plain data (as its metadata
+    record holds it, not checked: ``evlog replay`` checks it as a base config)."""
     inputs: list[dict[str, str]]
     """``[{"name", "sha256", "path", "absolute"}]`` of the recordings processed
     (runs made before evlog stored the paths hold the name and digest only)."""
