@@ -16,7 +16,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Final
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,6 +27,7 @@ from evlog.measurements import GridGeometry
 from evlog.output.run_reader import RunInfo, find_run_input
 from evlog.recording import open_recording
 from evlog.ros.digest import file_digest
+from evlog.ros.messages import RosMessage
 
 __all__ = [
     "GROUND_TRUTH_TYPE",
@@ -132,7 +133,7 @@ def find_recording(info: RunInfo, given: Path | None, named: Path | None) -> tup
     return find_run_input(info, given, (named,), needed_for="metrics", option="--recording")
 
 
-def _agents(message: Any) -> tuple[AgentTruth, ...]:
+def _agents(message: RosMessage) -> tuple[AgentTruth, ...]:
     return tuple(
         AgentTruth(
             name=str(a.name),

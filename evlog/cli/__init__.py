@@ -10,8 +10,6 @@ existing ones kept, and the exit code is the shell's, 130 or 143
 
 from __future__ import annotations
 
-from typing import Any
-
 import click
 
 from evlog import __version__
@@ -31,7 +29,7 @@ __all__ = ["cli", "main"]
 class _EvlogGroup(click.Group):
     """A click group that turns evlog's own errors into one clear line."""
 
-    def invoke(self, ctx: click.Context) -> Any:
+    def invoke(self, ctx: click.Context) -> object:
         try:
             with terminate_as_interrupt():
                 return super().invoke(ctx)

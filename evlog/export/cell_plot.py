@@ -10,7 +10,7 @@ crossing another reads as the label changing.
 from __future__ import annotations
 
 import textwrap
-from typing import Any, Final
+from typing import Final, cast
 
 import numpy as np
 from matplotlib.artist import Artist
@@ -58,7 +58,7 @@ def cell_plot(
     curves = figure.add_subplot(grid[0])
     strip = figure.add_subplot(grid[1], sharex=curves)
     marker = "o" if len(times) <= 60 else ""
-    handles: list[Any] = []  # (patch, line) pairs: matplotlib's stubs want artists
+    handles: list[Artist | tuple[Artist, ...]] = []  # (patch, line) pairs, and the mark
     names: list[str] = []
     silent: list[str] = []
     for i, style in enumerate(SET_STYLES):
@@ -100,7 +100,8 @@ def cell_plot(
     strip.set_xlabel("time since the run's first frame (s)")
     strip.set_xlim(edges[0], edges[-1])
     legend = figure.legend(
-        handles,
+        # Figure.legend's stub says artists; Legend takes tuples too (HandlerTuple)
+        cast("list[Artist]", handles),
         names,
         handler_map={tuple: HandlerTuple(ndivide=1)},
         loc="upper left",

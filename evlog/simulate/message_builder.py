@@ -12,19 +12,23 @@ error: it would be a silent loss.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 from evlog.errors import OutputError
 
 if TYPE_CHECKING:
+    from rosbags.interfaces.typing import FieldDesc
     from rosbags.typesys.store import Typestore
 
-__all__ = ["MessageBuilder", "Values"]
+__all__ = ["FieldValue", "MessageBuilder", "Values"]
 
-Values = Mapping[str, Any]
-"""A message's fields by name: plain numbers, strings, numpy arrays, lists, mappings."""
+FieldValue = Any  # what a field holds is known at run time only, from rosbags' definitions
+"""A field's value: a plain number or string, a numpy array, a list, a mapping of fields."""
+
+Values = Mapping[str, FieldValue]
+"""A message's fields by name."""
 
 _BASE, _NAME, _ARRAY, _SEQUENCE = 1, 2, 3, 4
 """rosbags' ``Nodetype`` values of a field definition."""
@@ -57,7 +61,7 @@ class MessageBuilder:
 
     def header(self, stamp_ns: int, frame_id: str, *, counter: str | None = None) -> Values:
         """A ``std_msgs/Header``; with ROS 1's ``seq`` counting per ``counter`` (a topic)."""
-        header: dict[str, Any] = {"stamp": self.time(stamp_ns), "frame_id": frame_id}
+        header: dict[str, FieldValue] = {"stamp": self.time(stamp_ns), "frame_id": frame_id}
         if self.has_seq:
             key = counter if counter is not None else frame_id
             header["seq"] = self._seq.get(key, 0)
@@ -87,8 +91,11 @@ class MessageBuilder:
         }
         return self.typestore.types[typename](**kwargs)
 
-    def _field(self, typename: str, name: str, definition: Any, value: Any) -> Any:
-        nodetype, detail = definition
+    def _field(
+        self, typename: str, name: str, definition: FieldDesc, value: FieldValue
+    ) -> FieldValue:
+        # mypy cannot narrow FieldDesc's union of tuples by its tag (nodetype)
+        nodetype, detail = cast("tuple[int, FieldValue]", definition)
         if nodetype == _BASE:
             return self._base(detail[0], value)
         if nodetype == _NAME:
@@ -98,7 +105,7 @@ class MessageBuilder:
             value = [] if element[0] != _BASE or element[1][0] == "string" else None
             if value is None:
                 return np.zeros(length, dtype=NUMPY_TYPES[element[1][0]])
-        items: Sequence[Any] = [] if value is None else value
+        items: Sequence[FieldValue] = [] if value is None else value
         if nodetype == _ARRAY and len(items) != length:
             raise OutputError(f"{typename}.{name} needs {length} values, got {len(items)}")
         if element[0] == _BASE:
@@ -108,7 +115,7 @@ class MessageBuilder:
             return np.asarray(items, dtype=NUMPY_TYPES[kind])
         return [self._nested(element[1], item) for item in items]
 
-    def _nested(self, typename: str, value: Any) -> object:
+    def _nested(self, typename: str, value: FieldValue) -> object:
         if value is None:
             return self.build(typename, {})
         if isinstance(value, Mapping):
@@ -116,7 +123,7 @@ class MessageBuilder:
         return value
 
     @staticmethod
-    def _base(kind: str, value: Any) -> Any:
+    def _base(kind: str, value: FieldValue) -> str | bool | float | int:
         if kind == "string":
             return "" if value is None else str(value)
         if kind == "bool":
