@@ -10,8 +10,9 @@ that YAML's own types refuse (``!!float x``, the date ``2023-02-30``).
 
 from __future__ import annotations
 
+from collections.abc import Hashable
 from pathlib import Path
-from typing import Any, Final
+from typing import Final
 
 import yaml
 
@@ -30,8 +31,12 @@ class _UniqueKeyLoader(yaml.SafeLoader):
     """
 
     # PyYAML calls these overrides with deep positional: their signatures are its own
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:  # noqa: FBT001, FBT002
-        seen: set[Any] = set()
+    def construct_mapping(
+        self,
+        node: yaml.MappingNode,
+        deep: bool = False,  # noqa: FBT001, FBT002
+    ) -> dict[Hashable, object]:
+        seen: set[object] = set()
         for key_node, _ in node.value:
             if key_node.tag == _MERGE_TAG:
                 continue
@@ -47,7 +52,7 @@ class _UniqueKeyLoader(yaml.SafeLoader):
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
 
-    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:  # noqa: FBT001, FBT002
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> object:  # noqa: FBT001, FBT002
         try:
             return super().construct_object(node, deep=deep)
         except yaml.YAMLError:
@@ -79,7 +84,7 @@ def _problem(err: yaml.YAMLError, text: str) -> str:
     return " ".join(str(err).split())
 
 
-def parse_yaml(text: str, where: str) -> Any:
+def parse_yaml(text: str, where: str) -> object:
     """The YAML document ``text``; a ConfigError ``where: not valid YAML: ...`` if bad."""
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader
@@ -89,7 +94,7 @@ def parse_yaml(text: str, where: str) -> Any:
         raise ConfigError(f"{where}: not valid YAML: nested too deeply") from err
 
 
-def load_yaml_file(path: Path, what: str) -> Any:
+def load_yaml_file(path: Path, what: str) -> object:
     """The YAML document in the file at ``path``: None when it holds none.
 
     ``what`` names the file in errors: ``config file``, ``scenario``, ...

@@ -98,6 +98,7 @@ def test_what_yaml_allows_still_loads(tmp_path: Path) -> None:
         "when: 2023-02-28\n"
     )
     loaded = load_yaml_file(path, "thing")
+    assert isinstance(loaded, dict)
     assert loaded["time"] == {"rate": 3, "frames": 2}
     assert loaded["list"] == [{"rate": 1, "frames": 2}] * 2
     assert str(loaded["when"]) == "2023-02-28"
