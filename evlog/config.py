@@ -19,7 +19,7 @@ import difflib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Final, TypeVar
+from typing import Final, TypeAlias, TypeVar
 
 import yaml
 
@@ -57,6 +57,13 @@ __all__ = [
 
 Key = Setting
 """One configuration key: its dotted name, type, default, doc and range."""
+
+Tree: TypeAlias = dict[str, dict[str, object]]
+"""A configuration as nested plain data: sections of keys (and groups of keys, such as
+``inputs.cloud``, as nested mappings); values as YAML gives them."""
+
+JsonObject: TypeAlias = dict[str, object]
+"""A JSON object as :func:`json.dumps` takes it (the config's JSON schema)."""
 
 
 DEFAULT_RESOLUTION: Final = 0.05
@@ -158,9 +165,9 @@ _GROUPS: Final = {
 """Dotted names that hold keys one level further down (``inputs.cloud``)."""
 
 
-def _get(tree: Mapping[str, Any], dotted: str, default: Any = None) -> Any:
+def _get(tree: Mapping[str, object], dotted: str, default: object = None) -> object:
     """The value at ``dotted`` in a nested mapping, or ``default``."""
-    node: Any = tree
+    node: object = tree
     for part in dotted.split("."):
         if not isinstance(node, Mapping) or part not in node:
             return default
@@ -168,21 +175,23 @@ def _get(tree: Mapping[str, Any], dotted: str, default: Any = None) -> Any:
     return node
 
 
-def _set(tree: dict[str, Any], dotted: str, value: Any) -> None:
+def _set(tree: Tree, dotted: str, value: object) -> None:
     """Put ``value`` at ``dotted`` in a nested mapping, making the levels it needs."""
-    *heads, name = dotted.split(".")
-    node = tree
+    section, *heads, name = dotted.split(".")  # every key is section.name at least
+    node = tree.setdefault(section, {})
     for part in heads:
-        node = node.setdefault(part, {})
+        child = node.setdefault(part, {})
+        assert isinstance(child, dict), f"{dotted}: {part!r} is a group of keys"
+        node = child
     node[name] = value
 
 
-def defaults(keys: Sequence[Setting] = KEYS) -> dict[str, Any]:
+def defaults(keys: Sequence[Setting] = KEYS) -> Tree:
     """The default configuration as a nested mapping (a fresh copy).
 
     ``keys``: the settings to take (as :func:`evlog.settings.collect` gives them).
     """
-    tree: dict[str, Any] = {}
+    tree: Tree = {}
     for key in keys:
         _set(tree, key.name, copy.deepcopy(key.default))
     return tree
@@ -194,9 +203,9 @@ def _unknown(name: str, where: str) -> ConfigError:
     return ConfigError(f"{where}: unknown key {shown(name)}{hint}")
 
 
-def _flatten(tree: Mapping[str, Any], where: str) -> dict[str, Any]:
+def _flatten(tree: Mapping[str, object], where: str) -> dict[str, object]:
     """``{'filter': {'gamma': 1}}`` -> ``{'filter.gamma': 1}``, refusing unknown keys."""
-    flat: dict[str, Any] = {}
+    flat: dict[str, object] = {}
     for section, body in tree.items():
         if not isinstance(body, Mapping):
             raise ConfigError(
@@ -206,7 +215,9 @@ def _flatten(tree: Mapping[str, Any], where: str) -> dict[str, Any]:
     return flat
 
 
-def _flatten_into(flat: dict[str, Any], prefix: str, body: Mapping[str, Any], where: str) -> None:
+def _flatten_into(
+    flat: dict[str, object], prefix: str, body: Mapping[str, object], where: str
+) -> None:
     for name, value in body.items():
         dotted = f"{prefix}.{name}"
         if dotted in _GROUPS and isinstance(value, Mapping):
@@ -217,9 +228,7 @@ def _flatten_into(flat: dict[str, Any], prefix: str, body: Mapping[str, Any], wh
             flat[dotted] = value
 
 
-def _apply(
-    tree: dict[str, Any], flat: Mapping[str, Any], where: str, sources: dict[str, str]
-) -> None:
+def _apply(tree: Tree, flat: Mapping[str, object], where: str, sources: dict[str, str]) -> None:
     """Check each value and put it in ``tree``; ``sources`` remembers ``where``."""
     for dotted, value in flat.items():
         key = _BY_NAME.get(dotted)
@@ -235,7 +244,7 @@ def _apply(
         sources[dotted] = where
 
 
-def _read_file(path: Path) -> Mapping[str, Any]:
+def _read_file(path: Path) -> Mapping[str, object]:
     loaded = load_yaml_file(path, "config file")
     if loaded is None:
         return {}
@@ -246,7 +255,7 @@ def _read_file(path: Path) -> Mapping[str, Any]:
     return loaded
 
 
-def _parse_set(assignment: str) -> tuple[str, Any]:
+def _parse_set(assignment: str) -> tuple[str, object]:
     dotted, sep, text = assignment.partition("=")
     if not sep or not dotted.strip():
         raise ConfigError(f"--set {assignment}: expected KEY=VALUE, e.g. filter.gamma=0.2")
@@ -261,7 +270,7 @@ _R = TypeVar("_R")
 class Config:
     """The effective configuration, as the records each layer takes."""
 
-    tree: Mapping[str, Any]
+    tree: Tree
     """The effective configuration as nested plain data (what ``--print-config`` shows
     and the output's metadata records)."""
     recording: RecordingOptions
@@ -274,9 +283,7 @@ class Config:
     timeline: TimelineParams
 
 
-def _record(
-    record: type[_R], tree: Mapping[str, Any], sources: Mapping[str, str], **extra: Any
-) -> _R:
+def _record(record: type[_R], tree: Tree, sources: Mapping[str, str], **extra: object) -> _R:
     """``record`` built from the tree's values of the settings it declares.
 
     Each value was checked as it was applied; what the record may still refuse is a
@@ -292,7 +299,7 @@ def _record(
         raise ConfigError(f"{prefix}{err}") from err
 
 
-def _build(tree: Mapping[str, Any], sources: Mapping[str, str]) -> Config:
+def _build(tree: Tree, sources: Mapping[str, str]) -> Config:
     topics = _record(InputTopics, tree, sources).chosen()
     return Config(
         tree=tree,
@@ -316,10 +323,10 @@ def _build(tree: Mapping[str, Any], sources: Mapping[str, str]) -> Config:
 def load_config(
     path: Path | None = None,
     overrides: Iterable[str] = (),
-    base: Mapping[str, Any] | None = None,
+    base: Mapping[str, object] | None = None,
     base_name: str = "base config",
     *,
-    extra: Iterable[tuple[str, Any, str]] = (),
+    extra: Iterable[tuple[str, object, str]] = (),
 ) -> Config:
     """The defaults (or ``base``), then the YAML file at ``path``, then each override.
 
@@ -343,7 +350,7 @@ def load_config(
     return _build(tree, sources)
 
 
-def to_yaml(tree: Mapping[str, Any], keys: Sequence[Setting] = KEYS) -> str:
+def to_yaml(tree: Mapping[str, object], keys: Sequence[Setting] = KEYS) -> str:
     """The configuration as YAML, sections and keys in :data:`KEYS` order, documented."""
     lines: list[str] = []
     opened: list[str] = []
@@ -360,7 +367,7 @@ def to_yaml(tree: Mapping[str, Any], keys: Sequence[Setting] = KEYS) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _schema(value_type: ValueType, bounds: Bounds | None) -> dict[str, Any]:
+def _schema(value_type: ValueType, bounds: Bounds | None) -> JsonObject:
     """The JSON schema of a value of ``value_type`` within ``bounds``."""
     if value_type.nullable:
         inner = dataclasses.replace(value_type, nullable=False)
@@ -369,7 +376,7 @@ def _schema(value_type: ValueType, bounds: Bounds | None) -> dict[str, Any]:
         return {"enum": list(value_type.choices)}
     if value_type.kind in ("list", "tuple"):
         assert value_type.item is not None, "lists and tuples have an item type"
-        schema: dict[str, Any] = {"type": "array", "items": _schema(value_type.item, bounds)}
+        schema: JsonObject = {"type": "array", "items": _schema(value_type.item, bounds)}
         if value_type.kind == "tuple":
             schema.update(minItems=value_type.length, maxItems=value_type.length)
         return schema
@@ -381,13 +388,13 @@ def _schema(value_type: ValueType, bounds: Bounds | None) -> dict[str, Any]:
     return schema
 
 
-def json_schema(keys: Sequence[Setting] = KEYS) -> dict[str, Any]:
+def json_schema(keys: Sequence[Setting] = KEYS) -> JsonObject:
     """A JSON schema (draft 2020-12) of the configuration file, from :data:`KEYS`.
 
     Types, defaults and descriptions, and the bounds of numbers (JSON has no NaN or
     infinity, so finiteness is evlog's own check).
     """
-    sections: dict[str, Any] = {}
+    sections: JsonObject = {}
     for key in keys:
         *heads, name = key.name.split(".")
         properties = sections
@@ -395,7 +402,10 @@ def json_schema(keys: Sequence[Setting] = KEYS) -> dict[str, Any]:
             body = properties.setdefault(
                 head, {"type": "object", "additionalProperties": False, "properties": {}}
             )
-            properties = body["properties"]
+            assert isinstance(body, dict), f"{key.name}: {head!r} is a section or group"
+            nested = body["properties"]
+            assert isinstance(nested, dict), f"{key.name}: {head!r} has properties"
+            properties = nested
         properties[name] = {
             **_schema(key.value_type, key.bounds),
             "default": key.default,
@@ -410,7 +420,9 @@ def json_schema(keys: Sequence[Setting] = KEYS) -> dict[str, Any]:
     }
 
 
-def changed_keys(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[str, tuple[Any, Any]]:
+def changed_keys(
+    old: Mapping[str, object], new: Mapping[str, object]
+) -> dict[str, tuple[object, object]]:
     """Dotted key -> (old value, new value) for every key whose value differs."""
     changes = {}
     for key in KEYS:

@@ -35,7 +35,7 @@ import types
 import typing
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any, Final, Literal
+from typing import Final, Literal
 
 from evlog.errors import EvlogError
 
@@ -161,7 +161,7 @@ class ValueType:
     """How many items a ``tuple`` has."""
 
     @classmethod
-    def of(cls, annotation: Any) -> ValueType:
+    def of(cls, annotation: object) -> ValueType:
         """The value type of a (resolved) annotation; TypeError if evlog has none."""
         args = typing.get_args(annotation)
         origin = typing.get_origin(annotation)
@@ -175,7 +175,12 @@ class ValueType:
             return cls("list", item=cls.of(args[0]))
         if origin is tuple and args and all(arg == args[0] for arg in args):
             return cls("tuple", item=cls.of(args[0]), length=len(args))
-        simple: dict[Any, Kind] = {float: "number", int: "integer", bool: "boolean", str: "string"}
+        simple: dict[object, Kind] = {
+            float: "number",
+            int: "integer",
+            bool: "boolean",
+            str: "string",
+        }
         if annotation in simple:
             return cls(simple[annotation])
         raise TypeError(
@@ -230,19 +235,21 @@ class ValueType:
             return False
         return all(self._items().accepts(item) for item in value)
 
-    def typed(self, value: Any) -> Any:
-        """``value`` (of this type) as a record holds it: tuples for lists, floats."""
+    def typed(self, value: object) -> object:
+        """``value`` (one :meth:`accepts`) as a record holds it: tuples, floats."""
         if value is None:
             return None
         if self.kind == "number":
+            assert isinstance(value, int | float), f"a number, not {value!r}"
             return float(value)
         if self.kind in ("list", "tuple"):
+            assert isinstance(value, list | tuple), f"a list, not {value!r}"
             return tuple(self._items().typed(item) for item in value)
         return value
 
-    def plain(self, value: Any) -> Any:
-        """``value`` (of this type) as plain YAML data: lists for tuples."""
-        if self.kind in ("list", "tuple") and value is not None:
+    def plain(self, value: object) -> object:
+        """``value`` (one :meth:`accepts`) as plain YAML data: lists for tuples."""
+        if self.kind in ("list", "tuple") and isinstance(value, list | tuple):
             return [self._items().plain(item) for item in value]
         return value
 
@@ -256,17 +263,20 @@ def describe_choices(choices: Iterable[str]) -> str:
 
 
 def _range_problem(
-    key: str, value: Any, value_type: ValueType, bounds: Bounds | None
+    key: str, value: object, value_type: ValueType, bounds: Bounds | None
 ) -> str | None:
+    """What is wrong with the range of ``value``, of ``value_type`` (it accepts it)."""
     if value is None or value_type.kind in ("boolean", "string", "choice"):
         return None
     if value_type.kind in ("list", "tuple"):
+        assert isinstance(value, list | tuple), f"{key}: a list, not {value!r}"
         item = value_type._items()
         for index, element in enumerate(value):
             found = _range_problem(f"{key}[{index}]", element, item, bounds)
             if found is not None:
                 return found
         return None
+    assert isinstance(value, int | float), f"{key}: a number, not {value!r}"
     limits = bounds if bounds is not None else _ANY_NUMBER
     if value_type.kind == "number" and isinstance(value, int):
         try:
@@ -321,7 +331,7 @@ def setting(
     what: str = "",
     unit: str = "",
     note: str = "",
-) -> Mapping[str, Any]:
+) -> Mapping[str, object]:
     """The metadata of a field that holds the setting ``key``: ``field(metadata=...)``.
 
     ``doc``: one line, shown by ``--print-config`` and in the JSON schema. The other
@@ -341,7 +351,7 @@ class Setting:
     attribute: str
     """The record's field that holds it."""
     value_type: ValueType
-    default: Any
+    default: object
     """The default as plain YAML data (lists, not tuples)."""
     doc: str
     bounds: Bounds | None

@@ -18,6 +18,7 @@ from evlog.config import KEYS, RECORDS, defaults, json_schema, load_config, to_y
 from evlog.errors import ConfigError, EvlogError
 from evlog.evidence import EvidentialFilter, FilterParams
 from evlog.settings import ValueType, check_record, collect, setting, settings_of
+from tests.trees import at
 
 SCHEMA_FILE = Path(__file__).resolve().parents[1] / "schemas" / "config.schema.json"
 
@@ -201,29 +202,29 @@ def test_a_new_field_appears_in_keys_print_config_and_schema() -> None:
     )
     assert yaml.safe_load(printed) == tree
     schema = json_schema(keys)["properties"]
-    assert schema["filter"]["properties"]["beta"] == {
+    assert at(schema, "filter", "properties", "beta") == {
         "type": "number",
         "minimum": 0.0,
         "maximum": 1.0,
         "default": 0.25,
         "description": "a new rate",
     }
-    extra = schema["extra"]["properties"]
-    assert extra["speed"] == {
+    extra = at(schema, "extra", "properties")
+    assert at(extra, "speed") == {
         "type": "number",
         "exclusiveMinimum": 0.0,
         "default": 1.5,
         "description": "how fast",
     }
-    assert extra["mode"]["enum"] == ["slow", "fast"]
-    assert extra["corner"]["anyOf"] == [
+    assert at(extra, "mode", "enum") == ["slow", "fast"]
+    assert at(extra, "corner", "anyOf") == [
         {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
         {"type": "null"},
     ]
-    assert extra["tags"]["items"] == {"type": "string"}
-    assert extra["spots"]["items"]["items"] == {"type": "integer", "minimum": 0}
-    assert extra["rounds"]["minimum"] == 1
-    assert extra["verbose"]["type"] == "boolean"
+    assert at(extra, "tags", "items") == {"type": "string"}
+    assert at(extra, "spots", "items", "items") == {"type": "integer", "minimum": 0}
+    assert at(extra, "rounds", "minimum") == 1
+    assert at(extra, "verbose", "type") == "boolean"
 
 
 def test_a_new_fields_value_is_checked_by_the_record() -> None:

@@ -11,6 +11,7 @@ from evlog.cli import cli
 from evlog.config import changed_keys, defaults, json_schema, load_config, to_yaml
 from evlog.errors import ConfigError
 from evlog.recording.point_cloud import CloudOptions
+from tests.trees import at
 
 
 def test_the_defaults_are_the_documented_ones() -> None:
@@ -29,7 +30,7 @@ def test_a_file_nests_them_and_set_dots_them(tmp_path: Path) -> None:
     path.write_text("inputs:\n  cloud:\n    min_height: 0.3\n    angle_increment: 1.0\n")
     config = load_config(path, ["inputs.cloud.max_height=1.2"])
     assert config.recording.cloud == CloudOptions(0.3, 1.2, 1.0, 0.1, 30.0)
-    assert config.tree["inputs"]["cloud"]["max_height"] == 1.2
+    assert at(config.tree, "inputs", "cloud", "max_height") == 1.2
     assert changed_keys(defaults(), config.tree) == {
         "inputs.cloud.min_height": (0.1, 0.3),
         "inputs.cloud.max_height": (1.8, 1.2),
@@ -46,9 +47,9 @@ def test_print_config_nests_them_and_reads_back(tmp_path: Path) -> None:
     path = tmp_path / "printed.yaml"
     path.write_text(text)
     assert load_config(path).tree == config.tree
-    schema = json_schema()["properties"]["inputs"]["properties"]["cloud"]
-    assert schema["properties"]["angle_increment"]["default"] == 0.25
-    assert schema["additionalProperties"] is False
+    schema = at(json_schema(), "properties", "inputs", "properties", "cloud")
+    assert at(schema, "properties", "angle_increment", "default") == 0.25
+    assert at(schema, "additionalProperties") is False
 
 
 @pytest.mark.parametrize(

@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 from evlog.config import KEYS, Config, defaults, load_config, to_yaml
 from evlog.errors import EvlogError
 from tests.fuzzing import budget
+from tests.trees import at
 from tests.yaml_strategies import RAW_YAML, fuzz_loader, yaml_values
 
 pytestmark = pytest.mark.fuzz
@@ -73,11 +74,8 @@ def test_set_values_load_or_raise_evlogs_errors() -> None:
             assert "\n" not in message.replace(assignment, ""), message
             outcomes["refused"] += 1
         else:
-            *sections, name = key.split(".")  # inputs.cloud.min_height: a group in a section
-            node = config.tree
-            for section in sections:
-                node = node[section]
-            assert node[name] == yaml.safe_load(value)
+            # inputs.cloud.min_height: a group in a section
+            assert at(config.tree, *key.split(".")) == yaml.safe_load(value)
             outcomes["loaded"] += 1
 
     load()

@@ -129,7 +129,9 @@ class Fields:
         """``value`` as ``count`` finite floats, or a ConfigError naming ``key``."""
         numbers = ValueType("tuple", item=_NUMBER, length=count)
         _require(problem(key, value, numbers))
-        return tuple(numbers.typed(value))
+        typed = numbers.typed(value)
+        assert isinstance(typed, tuple), "numbers.typed makes a tuple of a list"
+        return typed
 
     def section(self, name: str, *, required: bool = False) -> Fields:
         """The nested mapping ``name`` (an empty one when absent and not required)."""
