@@ -33,7 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any, Final
+from typing import Final, Literal, TypeAlias, cast, overload
 
 from evlog.check.expectations import (
     CELL_SCOPES,
@@ -64,6 +64,9 @@ _METRIC_KEYS: Final = {
 }
 _METRIC_KEYS["recall"] = _METRIC_KEYS["precision"]
 _METRIC_KEYS["time_to_static"] = _METRIC_KEYS["detection_delay"]
+_Body: TypeAlias = Mapping[object, object]
+"""A mapping as YAML gives it (its keys need not be strings: each is checked)."""
+
 _NUMBER: Final = ValueType("number")
 _SECONDS: Final = Bounds(what="a finite number of seconds")
 
@@ -87,12 +90,13 @@ def _first(keys: Iterable[object]) -> object:
     return sorted(keys, key=repr)[0]
 
 
-def _pair(where: str, key: str, value: Any, *, integer: bool = False) -> tuple[float, float]:
+def _pair(where: str, key: str, value: object, *, integer: bool = False) -> tuple[float, float]:
     _checked(where, problem(key, value, _PAIRS[integer], _INDEX if integer else None))
+    assert isinstance(value, list | tuple), "problem() accepted a pair"
     return float(value[0]), float(value[1])
 
 
-def _names(where: str, key: str, value: Any, allowed: Iterable[str]) -> tuple[str, ...]:
+def _names(where: str, key: str, value: object, allowed: Iterable[str]) -> tuple[str, ...]:
     names = tuple(allowed)
     values = value if isinstance(value, list) else [value]
     choice = ValueType("choice", choices=names)
@@ -101,10 +105,10 @@ def _names(where: str, key: str, value: Any, allowed: Iterable[str]) -> tuple[st
             f"{where}: {key} must be {describe_choices(names)} (or a list of them), "
             f"got {shown(value)}"
         )
-    return tuple(values)
+    return cast("tuple[str, ...]", tuple(values))  # names: the choice accepted each
 
 
-def _when(where: str, body: Mapping[str, Any]) -> When:
+def _when(where: str, body: _Body) -> When:
     given = [k for k in _WHEN if k in body]
     if len(given) != 1:
         raise ConfigError(
@@ -116,10 +120,11 @@ def _when(where: str, body: Mapping[str, Any]) -> When:
         _checked(where, problem(key, value, ValueType("integer"), _INDEX))
     else:
         _checked(where, problem(key, value, _NUMBER, _SECONDS))
+    assert isinstance(value, int | float), "problem() accepted a number"
     return When(key, float(value))
 
 
-def _region(where: str, value: Any) -> Place:
+def _region(where: str, value: object) -> Place:
     if not isinstance(value, Mapping) or set(value) not in ({"rows", "cols"}, {"x", "y"}):
         raise ConfigError(
             f"{where}: region must be {{rows: [r0, r1], cols: [c0, c1]}} (cells, inclusive) "
@@ -139,7 +144,7 @@ def _region(where: str, value: Any) -> Place:
     return Place("metres", xs, ys)
 
 
-def _place(where: str, body: Mapping[str, Any]) -> Place:
+def _place(where: str, body: _Body) -> Place:
     given = [k for k in _WHERE if k in body]
     if len(given) != 1:
         raise ConfigError(
@@ -154,7 +159,7 @@ def _place(where: str, body: Mapping[str, Any]) -> Place:
     return _region(where, body["region"])
 
 
-def _condition(where: str, body: Mapping[str, Any]) -> Condition:
+def _condition(where: str, body: _Body) -> Condition:
     labels = _names(where, "label", body["label"], SET_NAMES) if "label" in body else ()
     decisions = (
         _names(where, "decision", body["decision"], tuple(DECISIONS)) if "decision" in body else ()
@@ -184,9 +189,7 @@ def _condition(where: str, body: Mapping[str, Any]) -> Condition:
     return Condition(labels, decisions, tuple(ranges))
 
 
-def _count(
-    where: str, body: Mapping[str, Any], place: Place
-) -> tuple[int | None, int | None] | None:
+def _count(where: str, body: _Body, place: Place) -> tuple[int | None, int | None] | None:
     if "count" not in body:
         return None
     if place.kind in {"cell", "point"}:
@@ -208,7 +211,7 @@ def _count(
     return bounds.get("min"), bounds.get("max")
 
 
-def _grid(where: str, body: Mapping[str, Any]) -> GridExpectation:
+def _grid(where: str, body: _Body) -> GridExpectation:
     when, place = _when(where, body), _place(where, body)
     condition = _condition(where, body)
     count = _count(where, body, place)
@@ -216,17 +219,26 @@ def _grid(where: str, body: Mapping[str, Any]) -> GridExpectation:
     return GridExpectation(str(name), where, when, place, condition, count)
 
 
-def _threshold(where: str, body: Mapping[str, Any], key: str, *, integer: bool = False) -> Any:
+@overload
+def _threshold(where: str, body: _Body, key: str, *, integer: Literal[True]) -> int | None: ...
+@overload
+def _threshold(
+    where: str, body: _Body, key: str, *, integer: Literal[False] = False
+) -> float | None: ...
+def _threshold(where: str, body: _Body, key: str, *, integer: bool = False) -> float | None:
     if key not in body:
         return None
     kind = ValueType("integer") if integer else _NUMBER
-    _checked(where, problem(key, body[key], kind, Bounds(low=0)))
-    return body[key]
+    value = body[key]
+    _checked(where, problem(key, value, kind, Bounds(low=0)))
+    assert isinstance(value, int | float), "problem() accepted a number"
+    return value
 
 
-def _metric(where: str, body: Mapping[str, Any]) -> MetricExpectation:
+def _metric(where: str, body: _Body) -> MetricExpectation:
     metric = body["metric"]
     _checked(where, problem("metric", metric, ValueType("choice", choices=METRICS)))
+    assert isinstance(metric, str), "problem() accepted a name"
     unknown = set(body) - _METRIC_KEYS[metric]
     if unknown:
         allowed = ", ".join(sorted(_METRIC_KEYS[metric]))
@@ -274,7 +286,7 @@ def _metric(where: str, body: Mapping[str, Any]) -> MetricExpectation:
     )  # fmt: skip
 
 
-def _read(path: Path) -> Mapping[str, Any]:
+def _read(path: Path) -> _Body:
     loaded = load_yaml_file(path, "expectation file")
     if not isinstance(loaded, Mapping):
         raise ConfigError(
