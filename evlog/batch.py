@@ -11,14 +11,13 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from evlog.allocator import keep_large_buffers
-from evlog.config import Config, load_config
+from evlog.config import Config, Tree, load_config
 from evlog.errors import ConfigError, EvlogError
 from evlog.interrupts import busy, exit_code, install_worker_handlers
 from evlog.pipeline import RunSummary, process_recording
@@ -52,7 +51,7 @@ class JobResult:
         return self.error is None
 
 
-def run_job(job: Job, config: Config | Mapping[str, Any]) -> JobResult:
+def run_job(job: Job, config: Config | Tree) -> JobResult:
     """Process one recording; evlog's own errors become a failed result.
 
     ``config``: a :class:`Config`, or its plain tree (what crosses to other processes).
@@ -70,12 +69,12 @@ def run_job(job: Job, config: Config | Mapping[str, Any]) -> JobResult:
     return JobResult(job, summary, None)
 
 
-def _plain(config: Config) -> dict[str, Any]:
+def _plain(config: Config) -> Tree:
     """The config as plain nested data, to send to another process."""
     return {section: dict(keys) for section, keys in config.tree.items()}
 
 
-def _worker_job(job: Job, config: Mapping[str, Any]) -> JobResult:
+def _worker_job(job: Job, config: Tree) -> JobResult:
     """:func:`run_job` in a worker process.
 
     An interrupt (SIGINT, SIGTERM) unwinds the job, which removes its unfinished
@@ -144,7 +143,7 @@ def run_jobs(
     workers: int = 1,
     dask_address: str | None = None,
     dask_timeout: float = 10.0,
-    on_result: Callable[[JobResult], Any] | None = None,
+    on_result: Callable[[JobResult], object] | None = None,
 ) -> list[JobResult]:
     """Run ``jobs`` and return their results in the jobs' order.
 

@@ -30,9 +30,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from evlog.config import DEFAULT_RESOLUTION, Config, GridParams, load_config
+from evlog.config import DEFAULT_RESOLUTION, Config, GridParams, Tree, load_config
 from evlog.errors import ConfigError, RecordingError
 from evlog.measurements import GridGeometry
 from evlog.recording.extent import Bounds, SensorExtent, sensor_extent
@@ -288,7 +288,7 @@ def choose_grid(
 
 def with_grid(config: Config, geometry: GridGeometry) -> Config:
     """``config`` with ``grid.resolution``, ``grid.size`` and ``grid.origin`` of ``geometry``."""
-    tree: dict[str, Any] = {section: dict(body) for section, body in config.tree.items()}
+    tree: Tree = {section: dict(body) for section, body in config.tree.items()}
     g = geometry
     tree["grid"] |= {
         "resolution": g.resolution,

@@ -23,14 +23,14 @@ from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TypedDict
 
 import numpy as np
 
 from evlog import __version__
 from evlog.config import Config, to_yaml
 from evlog.errors import ConfigError, RecordingError, SensorError
-from evlog.evidence import EvidentialFilter, PerceptionGrid, fuse_sensor_grids
+from evlog.evidence import Decay, EvidentialFilter, PerceptionGrid, fuse_sensor_grids
 from evlog.grid_choice import GridChoice, choose_grid, with_grid
 from evlog.interrupts import raise_if_interrupted
 from evlog.measurements import Frame, FrameIssues, GridGeometry, StaticMap
@@ -53,6 +53,7 @@ from evlog.sensors import AudioGrid, AudioModel, VideoDepthModel, VideoGrid
 
 __all__ = [
     "SENSOR_REFUSED",
+    "FilterArguments",
     "FilterRun",
     "Progress",
     "RunStart",
@@ -337,7 +338,16 @@ class FilterRun:
         return record
 
 
-def filter_arguments(config: Config) -> dict[str, Any]:
+class FilterArguments(TypedDict):
+    """The keyword arguments of :class:`EvidentialFilter` that a config sets."""
+
+    gamma: float
+    delta: float
+    delta_t: float
+    decay: Decay
+
+
+def filter_arguments(config: Config) -> FilterArguments:
     """The :class:`EvidentialFilter` keyword arguments of ``config``'s filter section."""
     f = config.filter
     return {"gamma": f.gamma, "delta": f.delta, "delta_t": f.delta_t, "decay": f.decay}

@@ -31,7 +31,7 @@ import time
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Final
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -98,7 +98,7 @@ class ReplayResult:
     summary: RunSummary
     mode: str
     """``"filter"`` (from the stored perception) or ``"recording"`` (read again)."""
-    changes: dict[str, tuple[Any, Any]]
+    changes: dict[str, tuple[object, object]]
     frames: list[FrameChange] = field(default_factory=list)
     compared_with: str = "the run's grids"
     """What the new estimate was compared with: the run's stored grids, or the run's

@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 from evlog.errors import ConfigError
 from evlog.settings import check_record, setting
@@ -20,11 +19,11 @@ from evlog.settings import check_record, setting
 __all__ = ["AudioParams", "MapParams", "VideoParams"]
 
 
-def _mass(key: str, doc: str) -> Mapping[str, Any]:
+def _mass(key: str, doc: str) -> Mapping[str, object]:
     return setting(key, doc, low=0.0, high=1.0, what="a mass")
 
 
-def _length(key: str, doc: str) -> Mapping[str, Any]:
+def _length(key: str, doc: str) -> Mapping[str, object]:
     return setting(key, doc, low=0.0, low_open=True, what="a finite length", unit="metres")
 
 
