@@ -24,11 +24,11 @@ import math
 import statistics
 import time
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
 from evlog.recording.point_cloud import CloudOptions, point_cloud_beams
+from evlog.ros.messages import RosMessage
 from evlog.ros.typestore import ros2_typestore
 
 RINGS = 16
@@ -46,7 +46,7 @@ def _median_ms(run: Callable[[], object], repeats: int) -> float:
     return 1e3 * statistics.median(times)
 
 
-def lidar_cloud(seed: int = 0) -> Any:
+def lidar_cloud(seed: int = 0) -> RosMessage:
     """The benchmark's ``sensor_msgs/msg/PointCloud2`` (a rosbags message object)."""
     rng = np.random.default_rng(seed)
     azimuth = np.linspace(-math.pi, math.pi, PER_RING, endpoint=False)

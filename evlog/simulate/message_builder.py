@@ -12,11 +12,12 @@ error: it would be a silent loss.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from evlog.errors import OutputError
+from evlog.ros.messages import RosField
 
 if TYPE_CHECKING:
     from rosbags.interfaces.typing import FieldDesc
@@ -24,8 +25,9 @@ if TYPE_CHECKING:
 
 __all__ = ["FieldValue", "MessageBuilder", "Values"]
 
-FieldValue = Any  # what a field holds is known at run time only, from rosbags' definitions
-"""A field's value: a plain number or string, a numpy array, a list, a mapping of fields."""
+FieldValue = RosField
+"""A field's value: a plain number or string, a numpy array, a list, a mapping of fields
+(its type is known at run time only, from the type store's definition)."""
 
 Values = Mapping[str, FieldValue]
 """A message's fields by name."""
