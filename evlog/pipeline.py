@@ -179,16 +179,7 @@ class RunSummary:
 
     def problems(self) -> list[str]:
         """Everything that was wrong, one line each; empty for a clean run."""
-        lines = [f"damaged recording: {self.damage}"] if self.damage else []
-        lines += [
-            f"{topic}: read {read} of the {listed} messages the index lists"
-            for topic, (read, listed) in sorted(self.lost.items())
-        ]
-        for reason, n in sorted(self.skipped.items()):
-            example = f" (first: {self.examples[reason]})" if reason in self.examples else ""
-            lines.append(f"skipped {n} frame(s): {reason}{example}")
-        lines += [f"{topic}: {n} x {reason}" for (topic, reason), n in sorted(self.invalid.items())]
-        return lines
+        return self.reading.problem_lines(self.skipped, self.examples)
 
 
 class StrictError(RecordingError):

@@ -10,6 +10,7 @@ damage. Nothing is dropped without a count here.
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -126,17 +127,29 @@ class ReadingStats:
         return skipped
 
     def lines(self) -> list[str]:
-        """A human-readable summary, one fact per line."""
-        out = [f"{self.frames} frames in world frame {self.world_frame!r}"]
-        if self.damage:
-            out.append(f"damaged recording: {self.damage}")
+        """A human-readable summary, one fact per line: the frames, then :meth:`problem_lines`."""
+        return [f"{self.frames} frames in world frame {self.world_frame!r}", *self.problem_lines()]
+
+    def problem_lines(
+        self, skipped: Mapping[str, int] | None = None, examples: Mapping[str, str] | None = None
+    ) -> list[str]:
+        """Everything that was wrong, one line each; empty for a clean recording.
+
+        The one place these lines are worded (the run's closing report, ``--strict``'s
+        error and :meth:`lines` all print them): damage, lost messages, skipped frames
+        (``skipped``: the counts to report, default :attr:`skipped`; a run adds the
+        frames its sensor models refused), with the first error behind a reason where
+        ``examples`` has one, and bad readings by topic.
+        """
+        examples = examples or {}
+        out = [f"damaged recording: {self.damage}"] if self.damage else []
         out += [
             f"{topic}: read {read} of the {listed} messages the index lists"
             for topic, (read, listed) in sorted(self.lost.items())
         ]
-        out += [
-            f"skipped {n} depth messages: {reason}" for reason, n in sorted(self.skipped.items())
-        ]
+        for reason, n in sorted((self.skipped if skipped is None else skipped).items()):
+            example = f" (first: {examples[reason]})" if reason in examples else ""
+            out.append(f"skipped {n} frame(s): {reason}{example}")
         out += [f"{topic}: {n} x {reason}" for (topic, reason), n in sorted(self.invalid.items())]
         return out
 
