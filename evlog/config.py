@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import difflib
+import logging
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -159,6 +160,7 @@ KEYS: Final = collect(RECORDS)
 """Every configuration key, derived from the records' fields."""
 
 _BY_NAME: Final = {key.name: key for key in KEYS}
+_log = logging.getLogger(__name__)
 _GROUPS: Final = {
     key.name.rsplit(".", depth)[0] for key in KEYS for depth in range(1, key.name.count("."))
 }
@@ -347,7 +349,31 @@ def load_config(
         _apply(tree, {dotted: value}, f"--set {assignment}", sources)
     for dotted, value, where in extra:
         _apply(tree, {dotted: value}, where, sources)
-    return _build(tree, sources)
+    config = _build(tree, sources)
+    _log_sources(tree, sources, base_name if base is not None else None)
+    return config
+
+
+def _log_sources(tree: Mapping[str, Any], sources: Mapping[str, str], base: str | None) -> None:
+    """Debug lines: where each value that is not its default came from (``-v``).
+
+    The keys a ``base`` config gives are counted in one line, not listed: a replay's
+    base is the whole run's config, a chosen grid's the whole config again.
+    """
+    if not _log.isEnabledFor(logging.DEBUG):
+        return
+    from_base = 0
+    for key in KEYS:
+        where = sources.get(key.name)
+        value = _get(tree, key.name)
+        if where is None or value == key.default:
+            continue
+        if where == base:
+            from_base += 1
+        else:
+            _log.debug("%s = %r from %s (default %r)", key.name, value, where, key.default)
+    if base is not None:
+        _log.debug("%d value(s) not their default from %s", from_base, base)
 
 
 def to_yaml(tree: Mapping[str, object], keys: Sequence[Setting] = KEYS) -> str:

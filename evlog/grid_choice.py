@@ -28,6 +28,7 @@ run's metadata, and a replay, hold it.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -50,6 +51,8 @@ __all__ = [
     "resolution_that_fits",
     "with_grid",
 ]
+
+_log = logging.getLogger(__name__)
 
 _EPS = 1e-9
 """Cells: a bound this close to a cell edge is on it (float noise of ``k * 0.05``)."""
@@ -280,9 +283,21 @@ def choose_grid(
         extent, positions = _trajectory_bounds(recording, config, roles)
         margin = _reach(extent, params, config.video.max_range)
         basis = "the fixed sensor's reach" if extent.fixed else "the trajectory"
+        _log.debug(
+            "no grid.size and grid.origin, no static map: the depth sensor's positions "
+            "x %s..%s m, y %s..%s m, grown by %g m (its reach %g m, grid.auto_margin %g m)",
+            _metres(positions.x_min), _metres(positions.x_max), _metres(positions.y_min),
+            _metres(positions.y_max), margin, config.video.max_range or extent.range_max,
+            params.auto_margin,
+        )  # fmt: skip
         geometry, source = _from_trajectory(params, positions, margin, where, basis)
         choice = GridChoice(geometry, source, chosen=True)
     _check_size(choice, params.max_cells, where)
+    _log.debug(
+        "%s; %d cells (grid.max_cells %d)%s",
+        choice.line, _cells(choice.geometry), params.max_cells,
+        ", written back to the run's config" if choice.chosen else "",
+    )  # fmt: skip
     return choice
 
 

@@ -14,6 +14,7 @@ import click
 
 from evlog import __version__
 from evlog.allocator import keep_large_buffers
+from evlog.cli._logging import verbose_option
 from evlog.cli.check import check
 from evlog.cli.export import export
 from evlog.cli.info import info
@@ -47,6 +48,7 @@ class _EvlogGroup(click.Group):
 
 @click.group(cls=_EvlogGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="evlog")
+@verbose_option
 def cli() -> None:
     """Evidential occupancy grids from recorded robot logs.
 
@@ -59,10 +61,12 @@ def cli() -> None:
     Examples:
       evlog info sample_data/paper.mcap
       evlog process sample_data/paper.mcap -o out/paper.run.mcap --csv out/
+      evlog -v process rec.mcap -o run.mcap 2> debug.log
     """
 
 
 # Each command is a module of its own; add new ones here, in the order of --help.
+# Every command takes -v as the group does (evlog.cli._logging).
 _COMMANDS: list[click.Command] = [
     process,
     replay_command,
@@ -72,7 +76,7 @@ _COMMANDS: list[click.Command] = [
     simulate_command,
 ]
 for _command in _COMMANDS:
-    cli.add_command(_command)
+    cli.add_command(verbose_option(_command))
 
 
 def main() -> None:

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Final
 
 import click
 
+from evlog.cli._logging import log_run, refuse_quiet
 from evlog.cli._options import cell_pairs, point_pairs
 from evlog.cli._progress import FrameProgress, human_bytes, start_lines
 from evlog.errors import ConfigError
@@ -110,6 +111,7 @@ def _report(summary: RunSummary, *, quiet: bool, told: RunStart | None = None) -
             "write less or faster)",
             err=True,
         )
+    log_run(summary)
     click.echo(
         f"{summary.input}: {summary.frames} frames ({skipped} skipped{found}) in "
         f"{summary.seconds:.1f} s ({speed:.0f} frames/s, {real:.1f}x real time) -> "
@@ -164,7 +166,8 @@ def _report(summary: RunSummary, *, quiet: bool, told: RunStart | None = None) -
 @click.option("--strict", is_flag=True,
               help="Fail (exit 1, no output written) on any damage, skipped frame or "
                    "invalid reading, instead of counting them.")  # fmt: skip
-@click.option("-q", "--quiet", is_flag=True, help="No progress bar, only the closing line.")
+@click.option("-q", "--quiet", is_flag=True,
+              help="No progress bar, only the closing line (not with -v).")  # fmt: skip
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True,
               help="Process the inputs in this many processes.")  # fmt: skip
 @click.option("--dask", "dask_address", metavar="ADDRESS",
@@ -212,6 +215,7 @@ def process(
     """
     from evlog.config import to_yaml
 
+    refuse_quiet(quiet=quiet)
     _refuse_runs(inputs)
     config = _config(config_file, settings, cells, points)
     if print_config:

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Final
 
 import click
 
+from evlog.cli._logging import log_run
 from evlog.cli._progress import human_bytes
 
 if TYPE_CHECKING:
@@ -138,6 +139,7 @@ def replay_command(
         click.echo(note)
     if csv_dir is not None:
         write_comparison(csv_dir, result, force=force, inputs=read)
+    log_run(result.summary)
     labelled = [c for c in result.frames if c.labels_changed]
     largest = max(result.frames, key=lambda c: c.max_mass_difference, default=None)
     summary = result.summary

@@ -47,6 +47,7 @@ from evlog.ros.typestore import (
 __all__ = [
     "RunFrame",
     "RunInfo",
+    "chunk_figures",
     "find_run_input",
     "read_run_info",
     "run_frames",
@@ -109,6 +110,35 @@ def _open(path: Path) -> BufferedReader:
         return path.open("rb")
     except OSError as err:
         raise RecordingError(f"{path}: cannot open the run ({err.strerror})") from err
+
+
+def chunk_figures(path: Path) -> str:
+    """``14 chunks (zstd), 265.6 KiB of messages in 52.4 KiB (19.7 %), 157 messages``.
+
+    From the summary section of the MCAP at ``path``, for ``-v``: how the run's
+    messages were chunked and how well they compressed.
+    """
+    with _open(path) as stream:
+        try:
+            summary = make_reader(stream).get_summary()
+        except McapError as err:
+            raise RecordingError(f"{path}: cannot read the run's summary ({err})") from err
+    if summary is None:
+        return "no summary section"
+    chunks = summary.chunk_indexes
+    packed = sum(c.compressed_size for c in chunks)
+    raw = sum(c.uncompressed_size for c in chunks)
+    kinds = ", ".join(sorted({c.compression or "none" for c in chunks})) or "none"
+    share = f" ({100 * packed / raw:.1f} %)" if raw else ""
+    messages = summary.statistics.message_count if summary.statistics else "?"
+    return (
+        f"{len(chunks)} chunks ({kinds}), {_kib(raw)} of messages in {_kib(packed)}{share}, "
+        f"{messages} messages"
+    )
+
+
+def _kib(size: int) -> str:
+    return f"{size / 1024:.1f} KiB" if size < 1 << 20 else f"{size / (1 << 20):.1f} MiB"
 
 
 def read_run_info(path: Path) -> RunInfo:

@@ -23,6 +23,7 @@ sync.pose_timeout``. :meth:`Clocks.apart` says by how much.
 
 from __future__ import annotations
 
+import logging
 import statistics
 from collections import deque
 from typing import TYPE_CHECKING
@@ -34,6 +35,11 @@ __all__ = ["RECENT", "Clocks", "describe_apart", "link_name"]
 
 RECENT = 32
 """Messages per stream whose offsets make its estimate."""
+
+SHIFT_LOGGED_NS = 10_000_000
+"""An offset that moves this far (10 ms) from the one last logged is logged again."""
+
+_log = logging.getLogger(__name__)
 
 
 def link_name(parent: str, child: str) -> str:
@@ -56,6 +62,8 @@ class Clocks:
         """Offsets further than this from the depth topic's are another clock."""
         self._recent: dict[str, deque[int]] = {}
         self._offset: dict[str, int] = {}
+        self._logged: dict[str, int] = {}
+        """Stream -> the offset its last debug line gave."""
 
     def observe(self, stream: str, stamp_ns: int, log_time_ns: int) -> None:
         """Note one message of ``stream``, stamped ``stamp_ns``, logged at ``log_time_ns``."""
@@ -63,7 +71,38 @@ class Clocks:
         if recent is None:
             recent = self._recent[stream] = deque(maxlen=RECENT)
         recent.append(stamp_ns - log_time_ns)
-        self._offset[stream] = int(statistics.median_low(recent))
+        offset = self._offset[stream] = int(statistics.median_low(recent))
+        if _log.isEnabledFor(logging.DEBUG):
+            self._log_offset(stream, offset, stamp_ns)
+
+    def _log_offset(self, stream: str, offset: int, stamp_ns: int) -> None:
+        """A debug line for a stream's first offset, and each time it moves 10 ms.
+
+        Against the depth topic's offset once that is known: the streams measured before
+        it are compared when it comes.
+        """
+        logged = self._logged.get(stream)
+        if logged is not None and abs(offset - logged) < SHIFT_LOGGED_NS:
+            return
+        self._logged[stream] = offset
+        _log.debug(
+            "clock of %s: header stamp - log time %s %+.3f s (median of the last %d, at %.3f s)%s",
+            stream, "is" if logged is None else "moved to", offset * 1e-9,
+            len(self._recent[stream]), stamp_ns * 1e-9, self._against(stream),
+        )  # fmt: skip
+        if stream == self.depth_topic and logged is None:
+            for earlier in self._logged:
+                if earlier != stream:
+                    _log.debug("clock of %s: %s", earlier, self._against(earlier).lstrip(", "))
+
+    def _against(self, stream: str) -> str:
+        """``, -0.010 s from /scan's: the same clock``, or nothing before the depth's."""
+        depth = self.depth_offset()
+        if depth is None or stream == self.depth_topic:
+            return ""
+        apart = self._offset[stream] - depth
+        clock = "another clock" if abs(apart) > self.bound_ns else "the same clock"
+        return f", {apart * 1e-9:+.3f} s from {self.depth_topic}'s: {clock}"
 
     def offset(self, stream: str) -> int | None:
         """The stream's offset in nanoseconds, or None before its first message."""

@@ -21,6 +21,7 @@ or around the damage, which the statistics report with the messages it cost.
 
 from __future__ import annotations
 
+import logging
 from collections import Counter
 from typing import TYPE_CHECKING
 
@@ -40,6 +41,8 @@ if TYPE_CHECKING:
     from evlog.recording.roles import RoleAssignment
 
 __all__ = ["ReadingStats", "frames"]
+
+_log = logging.getLogger(__name__)
 
 
 def _map_frame(recording: Recording, roles: RoleAssignment) -> str | None:
@@ -67,6 +70,7 @@ def frames(
     options = options or RecordingOptions()
     stats = stats if stats is not None else ReadingStats()
     roles = assign_roles(recording, options)
+    _log_roles(recording, roles)
     stats.roles = roles
     stats.nan_is = options.nan_is
     clocks = Clocks(options, roles.depth)
@@ -82,6 +86,15 @@ def frames(
     finally:
         stats.close()
         _damage_report(recording, topics, stats, undecodable)
+
+
+def _log_roles(recording: Recording, roles: RoleAssignment) -> None:
+    """Debug lines: each role's topic and why, each topic left out and why."""
+    for role, how in roles.chosen.items():
+        _log.debug("%s: %s", role, how)
+    for topic, why in roles.ignored.items():
+        info = recording.topics[topic]
+        _log.debug("%s (%s, %d messages) not read: %s", topic, info.typename, info.count, why)
 
 
 def _damage_report(

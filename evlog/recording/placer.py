@@ -28,6 +28,7 @@ frame is skipped by reason) and on the frame (:class:`FrameIssues`).
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, NamedTuple, NoReturn
 
@@ -61,6 +62,8 @@ if TYPE_CHECKING:
     from evlog.recording.synchronizer import Pairing
 
 __all__ = ["DEPTH_IMAGE_RANGE_M", "PlacedReadings", "Placer"]
+
+_log = logging.getLogger(__name__)
 
 DEPTH_IMAGE_RANGE_M = (0.1, 10.0)
 """``range_min`` / ``range_max`` given to depth-image beams (images carry none)."""
@@ -127,6 +130,8 @@ class Placer:
         self.cameras: dict[str, PinholeCamera] = {}
         self.world: str | None = None
         self.checks = MotionChecks(options)
+        self._borrowed: set[str] = set()
+        """Frames whose camera info is another frame's (logged once each)."""
 
     # -- what placement is built from -------------------------------------------------
 
@@ -201,6 +206,7 @@ class Placer:
             why = f"below {link}; {world!r} would have been the world frame: {why}"
             world = broken.below
         self.world = world
+        _log.debug("world frame %r: %s", world, why)
         self.stats.world_frame, self.stats.world_why = world, why
         self.stats.notes.append(f"world frame {world!r}: {why}")
         self.stats.notes += self.clocks.notes(round(self.options.reorder_window_s * 1e9))
@@ -269,10 +275,17 @@ class Placer:
         frame, stamp = frame_name(frame_id), pairing.stamp_ns
         world = self._world(frame)
         broken = self._other_clock(world, frame)
+        failing = self.buffer.failing_link(world, frame, stamp)
+        _log.debug(
+            "%s: depth message at %.9f s not placed: pose of %r in %r %s%s",
+            pairing.depth_topic, stamp * 1e-9, frame, world, placed.value,
+            "" if failing is None
+            else f" (link {failing[0]} -> {failing[1]} sampled at "
+            f"{failing[2] * 1e-9:.3f}..{failing[3] * 1e-9:.3f} s)",
+        )  # fmt: skip
         if broken is not None:
             if self.options.world_frame:
                 self._world_frame_error(broken)
-            failing = self.buffer.failing_link(world, frame, stamp)
             span = (stamp, stamp) if failing is None else (failing[2], failing[3])
             self.stats.refuse(
                 f"sensor pose: through {self._link_on_other_clock(broken)}",
@@ -282,7 +295,6 @@ class Placer:
                 f"inputs.world_frame: {broken.below} places them without it",
             )
             return
-        failing = self.buffer.failing_link(world, frame, stamp)
         if placed not in (Lookup.BEFORE, Lookup.AFTER) or failing is None:
             self.stats.skip(f"sensor pose: {self._why_not(placed, frame_id)}")
             return
@@ -346,6 +358,9 @@ class Placer:
         camera = self.cameras.get(frame_name(frame))
         if camera is None and len(self.cameras) == 1:
             camera = next(iter(self.cameras.values()))
+            if frame not in self._borrowed:
+                self._borrowed.add(frame)
+                _log.debug("no camera info of %r: %r's, the only one", frame, camera.frame_id)
         return camera
 
     def place(self, pairing: Pairing) -> PlacedReadings | None:
@@ -354,6 +369,7 @@ class Placer:
         try:
             beams = self._beams(pairing)
         except InvalidMessageError as err:
+            _log.debug("%s: depth message at %.9f s unusable: %s", topic, stamp * 1e-9, err.reason)
             stats.bad(topic, err.reason)
             stats.skip(f"unusable depth message ({err.reason})")
             return None
@@ -395,6 +411,12 @@ class Placer:
         dropped = found.dropped
         placed = self._place(found.frame_id, found.stamp_ns)
         if isinstance(placed, Lookup):
+            _log.debug(
+                "%s: no pose of %r at the detections' own stamp %.9f s (%s): placed with "
+                "the frame's, at %.9f s",
+                near.topic, found.frame_id, found.stamp_ns * 1e-9, placed.value,
+                pairing.stamp_ns * 1e-9,
+            )  # fmt: skip
             placed = self._place(found.frame_id, pairing.stamp_ns)
         if isinstance(placed, Lookup):
             why = self._why_not(placed, found.frame_id)

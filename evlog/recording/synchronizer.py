@@ -28,6 +28,7 @@ ranges and the setting that would change the outcome.
 from __future__ import annotations
 
 import bisect
+import logging
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Generic, TypeVar
 
@@ -59,6 +60,22 @@ Detections = det.SpatialDetections | det.CameraDetections
 _Item = TypeVar("_Item")
 
 SEC = 1_000_000_000
+
+_log = logging.getLogger(__name__)
+
+
+def _at(stamp_ns: int) -> str:
+    """``12.345678901 s``: a header stamp in a debug line, to the nanosecond."""
+    return f"{stamp_ns // SEC}.{stamp_ns % SEC:09d} s"
+
+
+def _joined(near: Stamped | None, stamp_ns: int, topic: str | None, tolerance: int) -> str:
+    """``humans /people at 1.2 s (-3.0 ms)`` or why none joined, for a debug line."""
+    if topic is None:
+        return "no topic"
+    if near is None:
+        return f"{topic}: none within {tolerance * 1e-6:g} ms"
+    return f"{topic} at {_at(near.stamp_ns)} ({(near.stamp_ns - stamp_ns) * 1e-6:+.1f} ms)"
 
 
 @dataclass(frozen=True, slots=True)
@@ -223,6 +240,7 @@ class Synchronizer:
                 f"stamps on another clock ({describe_apart(apart, depth)}, further than "
                 "sync.reorder_window + sync.pose_timeout): joins no frame"
             )
+            _log.debug("%s: %s; its messages are counted and dropped from now on", topic, known)
         return known
 
     def _checked(self, topic: str, stamp: int) -> bool:
@@ -282,8 +300,15 @@ class Synchronizer:
             self.clocks.observe(topic, stamp, log_time)
         self.newest_depth = stamp if self.newest_depth is None else max(self.newest_depth, stamp)
         if not self._checked(topic, stamp):
+            _log.debug("%s: depth message at %s dropped: duplicate stamp", topic, _at(stamp))
             self.stats.skip("duplicate depth stamp")
         elif stamp <= self.last_emitted:
+            _log.debug(
+                "%s: depth message at %s dropped: the frame at %s is already out "
+                "(logged at %s, after sync.reorder_window %g s)",
+                topic, _at(stamp), _at(self.last_emitted), _at(log_time),
+                self.options.reorder_window_s,
+            )  # fmt: skip
             self.stats.refuse(
                 "stamp older than an emitted frame (beyond the reorder window)",
                 stamp,
@@ -367,6 +392,16 @@ class Synchronizer:
             final,
         )
         placed = self.placer.place(pairing)
+        if _log.isEnabledFor(logging.DEBUG):
+            roles, at = self.roles, entry.stamp_ns
+            _log.debug(
+                "%s at %s: %s; humans %s; sound %s%s",
+                f"frame {self.index}" if placed is not None else "no frame",
+                _at(at), entry.topic,
+                _joined(pairing.humans, at, roles.humans, self.tolerance),
+                _joined(pairing.sound, at, roles.sound, self.tolerance),
+                " (at the end of the recording)" if final else "",
+            )  # fmt: skip
         if placed is None:
             return None
         issues = replace(placed.issues, skipped_before=self.stats.frame_made())

@@ -9,6 +9,7 @@ dropped without being counted.
 from __future__ import annotations
 
 import copy
+import logging
 import math
 from pathlib import Path
 from typing import Any
@@ -139,11 +140,18 @@ def test_stamps_that_go_backwards_are_counted_and_still_used(tmp_path: Path) -> 
     assert stats.skipped == {}
 
 
-def test_a_stamp_beyond_the_reorder_window_is_skipped(tmp_path: Path) -> None:
+def test_a_stamp_beyond_the_reorder_window_is_skipped(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
     specs = drive(frames=12)
     a = nth(specs, "/scan", 2)
     specs[a] = specs[a]._replace(log_time_ns=specs[a].log_time_ns + 800 * MS)  # 0.8 s late
+    caplog.set_level(logging.DEBUG, logger="evlog")
     found, stats = read(tmp_path, specs)
+    assert (
+        "/scan: depth message at 0.305000000 s dropped: the frame at 0.505000000 s is already "
+        "out (logged at 1.106000000 s, after sync.reorder_window 0.5 s)"
+    ) in caplog.messages
     assert len(found) == 11
     assert stats.invalid == {("/scan", "stamp went backwards"): 1}
     assert stats.skipped == {
@@ -154,12 +162,17 @@ def test_a_stamp_beyond_the_reorder_window_is_skipped(tmp_path: Path) -> None:
     assert sum(f.issues.skipped_before for f in found) == 1
 
 
-def test_duplicated_messages_are_counted_and_used_once(tmp_path: Path) -> None:
+def test_duplicated_messages_are_counted_and_used_once(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
     specs = drive(frames=5)
     for topic in ("/scan", "/people", "/ssl", "/tf"):
         again = specs[nth(specs, topic, 2)]
         specs.append(again._replace(log_time_ns=again.log_time_ns + 1))
+    caplog.set_level(logging.DEBUG, logger="evlog")
     found, stats = read(tmp_path, specs)
+    dropped = [m for m in caplog.messages if "dropped" in m]
+    assert dropped == ["/scan: depth message at 0.305000000 s dropped: duplicate stamp"]
     assert len(found) == 5
     assert stats.invalid == {
         ("/scan", "duplicate stamp"): 1,

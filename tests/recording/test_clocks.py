@@ -10,6 +10,7 @@ one an error naming the link and the offset.
 from __future__ import annotations
 
 import copy
+import logging
 import math
 from pathlib import Path
 from typing import Any
@@ -166,9 +167,15 @@ def test_a_real_bag_with_stamps_80_s_ahead_keeps_few_frames_waiting() -> None:
     assert held < 150
 
 
-def test_a_map_odom_link_on_another_clock_falls_back_to_odom(tmp_path: Path) -> None:
+def test_a_map_odom_link_on_another_clock_falls_back_to_odom(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
     behind = restamped(odom_robot(), -HOUR, link=("map", "odom"))
+    caplog.set_level(logging.DEBUG, logger="evlog")
     found, stats = read(write(tmp_path, "mcap", behind))
+    # -v says the fallback, and the link's clock against the depth's
+    assert f"world frame 'odom': {stats.world_why}" in caplog.messages
+    assert "clock of map -> odom: -3599.998 s from /scan's: another clock" in caplog.messages
     assert len(found) == 40
     assert stats.skipped == {}
     assert stats.world_frame == "odom"
@@ -213,13 +220,16 @@ def test_links_on_one_clock_keep_the_map(tmp_path: Path) -> None:
     )
 
 
-def test_detections_on_another_clock_are_counted_and_join_no_frame(tmp_path: Path) -> None:
+def test_detections_on_another_clock_are_counted_and_join_no_frame(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
     specs = restamped(drive(frames=10), 0)
     for i, spec in enumerate(specs):
         if spec.topic == "/people":
             stamp = spec.fields["header"]["stamp"]
             ns = int(stamp["sec"]) * SEC + int(stamp["nanosec"]) - HOUR
             specs[i] = spec._replace(fields=detections_3d(ns, "laser", [(1.0, 0.2)]))
+    caplog.set_level(logging.DEBUG, logger="evlog")
     found, stats = read(write(tmp_path, "mcap", specs))
     assert len(found) == 10
     assert all(f.humans.positions.shape == (0, 2) for f in found)
@@ -227,9 +237,15 @@ def test_detections_on_another_clock_are_counted_and_join_no_frame(tmp_path: Pat
     assert (topic, count) == ("/people", 10)
     assert reason.startswith("stamps on another clock (3600.0 s behind /scan's header stamps")
     assert reason.endswith("joins no frame")
+    said = [m for m in caplog.messages if m.startswith("/people: stamps on another clock")]
+    assert said == [f"/people: {reason}; its messages are counted and dropped from now on"]
+    assert all("humans /people: none within" in m for m in caplog.messages if " at " in m
+               and m.startswith("frame "))  # fmt: skip
 
 
-def test_a_pose_that_starts_later_names_both_ranges_and_no_setting(tmp_path: Path) -> None:
+def test_a_pose_that_starts_later_names_both_ranges_and_no_setting(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
     # odometry from 1 s on, its samples logged 0.95 s before their stamps (within the
     # depth's clock): the first scans come before the pose's first sample
     specs = [
@@ -237,8 +253,13 @@ def test_a_pose_that_starts_later_names_both_ranges_and_no_setting(tmp_path: Pat
         for s in odom_robot()
         if not (s.topic == "/tf" and s.log_time_ns < 1 * SEC)
     ]
+    caplog.set_level(logging.DEBUG, logger="evlog")
     found, stats = read(write(tmp_path, "mcap", specs))
     assert len(found) == 31
+    refused = [m for m in caplog.messages if "not placed" in m]
+    assert len(refused) == 9
+    assert refused[0].startswith("/scan: depth message at 0.105000000 s not placed: pose of ")
+    assert "before the pose's time range (link odom -> base_link sampled at 1.000.." in refused[0]
     ((reason, count),) = stats.skipped.items()
     assert count == 9
     assert reason.startswith(

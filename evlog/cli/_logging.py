@@ -1,0 +1,99 @@
+"""``-v``: evlog's debug lines on stderr, for a user debugging a recording.
+
+``evlog -v COMMAND`` and ``evlog COMMAND -v`` turn on Python :mod:`logging` at
+DEBUG for the ``evlog`` loggers (each module logs through
+``logging.getLogger(__name__)``, never ``print``), one compact line per fact on
+stderr: ``evlog.recording.roles: depth: /scan (...)``. Without ``-v`` the loggers
+stay at their default level (WARNING, and evlog logs nothing above DEBUG), so
+stderr is as before. stdout never carries a debug line.
+
+``-v`` and ``-q`` exclude each other: ``-q`` asks for the closing line only, ``-v``
+for more than the report; asking for both is a usage error.
+
+The handler lives as long as the command: it is removed when the command's context
+closes, so that a second invocation in the same process (tests, a notebook) starts
+quiet again.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Final, TypeVar
+
+import click
+
+if TYPE_CHECKING:
+    from evlog.pipeline import RunSummary
+
+__all__ = ["FORMAT", "log_run", "refuse_quiet", "verbose_option"]
+
+_log = logging.getLogger(__name__)
+
+FORMAT: Final = "%(name)s: %(message)s"
+"""One debug line: the module that says it, then what it says."""
+
+_ON: Final = "evlog.verbose"
+"""The root context's ``meta`` key that says ``-v`` was given."""
+
+_F = TypeVar("_F", bound=Callable[..., object] | click.Command)
+
+
+def _turn_on(ctx: click.Context, _param: click.Parameter, value: bool) -> None:
+    root = ctx.find_root()
+    if not value or root.meta.get(_ON):
+        return
+    root.meta[_ON] = True
+    logger = logging.getLogger("evlog")
+    handler = logging.StreamHandler(sys.stderr)  # the stderr of this invocation
+    handler.setFormatter(logging.Formatter(FORMAT))
+    level = logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.DEBUG)
+
+    def turn_off() -> None:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+
+    root.call_on_close(turn_off)
+
+
+def verbose_option(command: _F) -> _F:
+    """Add ``-v/--verbose`` to a click command or group (or its function)."""
+    option = click.option(
+        "-v",
+        "--verbose",
+        is_flag=True,
+        expose_value=False,
+        callback=_turn_on,
+        help="Debug lines on stderr: topics and why, clocks, frame pairing and drops, "
+        "TF fallbacks, the grid, config sources, the output's chunks.",
+    )
+    return option(command)
+
+
+def refuse_quiet(*, quiet: bool) -> None:
+    """A usage error for ``-q`` with ``-v`` (given to the group or to the command)."""
+    ctx = click.get_current_context()
+    if quiet and ctx.find_root().meta.get(_ON):
+        raise click.UsageError(
+            "-v and -q exclude each other: -v adds debug lines on stderr, -q keeps only "
+            "the closing line"
+        )
+
+
+def log_run(summary: RunSummary) -> None:
+    """Debug lines at the end of a run: where its time went, how its output packed."""
+    if not _log.isEnabledFor(logging.DEBUG):
+        return
+    from evlog.output.run_reader import chunk_figures
+
+    stages = ", ".join(f"{stage} {seconds:.2f} s" for stage, seconds in summary.stages.items())
+    _log.debug(
+        "%s: %swriter thread busy %.2f s of %.2f s",
+        summary.input, f"main thread {stages}; " if stages else "", summary.writer_busy,
+        summary.seconds,
+    )  # fmt: skip
+    if summary.output_bytes:
+        _log.debug("%s: %s", summary.output, chunk_figures(summary.output))
