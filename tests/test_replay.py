@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import shutil
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+import yaml
 from click.testing import CliRunner
+from mcap.reader import make_reader
+from mcap.writer import Writer as McapWriter
 
 from evlog.cli import cli
 from evlog.config import load_config
@@ -28,6 +33,57 @@ def run_dir(recordings: dict[str, Path], tmp_path_factory: pytest.TempPathFactor
 
 def estimates(path: Path) -> list[np.ndarray]:
     return [f.masses for f in run_frames(read_run_info(path)) if f.masses is not None]
+
+
+def rewritten(
+    run: Path,
+    target: Path,
+    *,
+    schema_tail: bytes = b"",
+    config: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
+) -> Path:
+    """A copy of ``run`` as another writer would make it, with mcap's public API.
+
+    ``schema_tail`` is appended to every message definition (a comment: the types
+    decode alike, but the texts are not this evlog's); ``config`` rewrites the
+    effective config of the ``evlog`` metadata record (the grids stay the run's).
+    """
+    with run.open("rb") as stream, target.open("wb") as out:
+        reader = make_reader(stream)
+        writer = McapWriter(out)
+        writer.start(profile=reader.get_header().profile, library="another evlog")
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        for schema, channel, message in reader.iter_messages():
+            assert schema is not None
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(
+                    schema.name, schema.encoding, schema.data + schema_tail
+                )
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schemas[schema.id], channel.metadata
+                )
+            writer.add_message(
+                channels[channel.id], message.log_time, message.data, message.publish_time,
+                message.sequence,
+            )  # fmt: skip
+        for record in reader.iter_metadata():
+            data = dict(record.metadata)
+            if config is not None and record.name == "evlog":
+                data["config"] = yaml.safe_dump(config(yaml.safe_load(data["config"])))
+            writer.add_metadata(record.name, data)
+        writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer.finish is unannotated
+    return target
+
+
+def messages(path: Path) -> list[tuple[str, int, bytes]]:
+    """Every message of an MCAP: topic, log time and bytes."""
+    with path.open("rb") as stream:
+        return [
+            (channel.topic, message.log_time, bytes(message.data))
+            for _, channel, message in make_reader(stream).iter_messages()
+        ]
 
 
 def test_unchanged_parameters_reproduce_the_run(run_dir: Path, tmp_path: Path) -> None:
@@ -161,15 +217,21 @@ def test_the_recomputed_estimate_compares_as_the_stored_grids_do(
 
 
 def test_the_perception_is_copied_as_stored_or_packed_again_to_the_same_bytes(
-    run_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    run_dir: Path, tmp_path: Path
 ) -> None:
-    """A run of this evlog's layouts has its perception messages copied unchanged."""
+    """A run of this evlog's layouts has its perception messages copied unchanged.
+
+    A run whose definitions are not this evlog's texts (another writer's) has them
+    decoded and packed again: the new runs' messages are the same bytes.
+    """
     assert read_run_info(run_dir / "run.mcap").same_layouts
     replay(run_dir / "run.mcap", tmp_path / "copied.mcap", overrides=["filter.gamma=0.2"])
-    monkeypatch.setattr("evlog.output.run_reader._own_definition", lambda name: None)
-    assert not read_run_info(run_dir / "run.mcap").same_layouts
-    replay(run_dir / "run.mcap", tmp_path / "packed.mcap", overrides=["filter.gamma=0.2"])
-    assert (tmp_path / "copied.mcap").read_bytes() == (tmp_path / "packed.mcap").read_bytes()
+    other = rewritten(run_dir / "run.mcap", tmp_path / "other.mcap", schema_tail=b"\n# copied\n")
+    assert not read_run_info(other).same_layouts
+    replay(other, tmp_path / "packed.mcap", overrides=["filter.gamma=0.2"])
+    copied = messages(tmp_path / "copied.mcap")
+    assert copied == messages(tmp_path / "packed.mcap")
+    assert "/evlog/perception" in {topic for topic, _, _ in copied}
 
 
 def test_unchanged_filter_parameters_compare_without_recomputing(
@@ -198,14 +260,26 @@ def test_a_run_written_every_other_frame_is_compared_where_it_has_grids(
 def test_a_run_this_evlog_does_not_reproduce_is_not_recomputed(
     run_dir: Path, tmp_path: Path
 ) -> None:
-    """The check on the run's first grids: a run made with other filter parameters."""
-    process_recording(run_dir / "paper.mcap", tmp_path / "other.mcap", load_config())
-    info = read_run_info(tmp_path / "other.mcap")
-    tampered = dict(info.config, filter=dict(info.config["filter"], gamma=0.3))
-    from evlog.replay import _reproduces_run  # noqa: PLC0415
+    """The check on the run's first grids: a run made with other filter parameters.
 
-    assert _reproduces_run(info, load_config(base=info.config))
-    assert not _reproduces_run(info, load_config(base=tampered))
+    Its metadata says gamma 0.3, its grids were made with 0.4: this evlog does not
+    reproduce them, so the replay compares with the grids stored, not recomputed.
+    """
+    made = tmp_path / "made.mcap"
+    process_recording(run_dir / "paper.mcap", made, load_config())
+    same = rewritten(made, tmp_path / "same.mcap")
+    tampered = rewritten(
+        made,
+        tmp_path / "tampered.mcap",
+        config=lambda tree: dict(tree, filter=dict(tree["filter"], gamma=0.3)),
+    )
+    assert read_run_info(tampered).config["filter"]["gamma"] == 0.3
+    recomputed = replay(same, None, overrides=["filter.gamma=0.2"])
+    assert recomputed.compared_with == "the run's estimate, recomputed from its perception grids"
+    stored = replay(tampered, None, overrides=["filter.gamma=0.2"])
+    assert stored.compared_with == "the run's stored grids"
+    assert stored.changes == {"filter.gamma": (0.3, 0.2)}
+    assert stored.frames == recomputed.frames
 
 
 def test_a_per_frame_run_replays_per_frame(run_dir: Path, tmp_path: Path) -> None:

@@ -9,13 +9,13 @@ from __future__ import annotations
 import sys
 from collections.abc import Collection, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Final
+from typing import TYPE_CHECKING
 
 import click
 
 from evlog.cli._logging import log_run, refuse_quiet
 from evlog.cli._options import cell_pairs, point_pairs
-from evlog.cli._progress import FrameProgress, human_bytes, start_lines
+from evlog.cli.progress import FrameProgress, human_bytes, output_bound_hint, start_lines
 from evlog.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -76,12 +76,6 @@ def _report_problems(summary: RunSummary, told: Collection[str] = ()) -> None:
         )
 
 
-_HINT_AFTER: Final = 2.0
-"""Seconds: shorter runs get no hint on what bounds their speed."""
-_WRITER_BOUND: Final = 0.85
-"""Share of the run's wall time beyond which the writer thread bounds the run."""
-
-
 def _report(summary: RunSummary, *, quiet: bool, told: RunStart | None = None) -> None:
     """The closing line on stdout; before it, unless ``quiet``, the report on stderr.
 
@@ -99,18 +93,9 @@ def _report(summary: RunSummary, *, quiet: bool, told: RunStart | None = None) -
     invalid = sum(summary.invalid.values())
     found = f", {invalid} invalid readings" if invalid else ""
     found += ", damaged recording" if summary.damage else ""
-    if (
-        not quiet
-        and summary.seconds >= _HINT_AFTER
-        and summary.writer_busy >= (_WRITER_BOUND * summary.seconds)
-    ):
-        share = 100 * summary.writer_busy / summary.seconds
-        click.echo(
-            f"  writing the output kept its thread busy {share:.0f} % of the run: the output "
-            "bounds the speed (output.every, output.compression=lz4 or output.crc=false "
-            "write less or faster)",
-            err=True,
-        )
+    hint = output_bound_hint(summary)
+    if not quiet and hint is not None:
+        click.echo(f"  {hint}", err=True)
     log_run(summary)
     click.echo(
         f"{summary.input}: {summary.frames} frames ({skipped} skipped{found}) in "

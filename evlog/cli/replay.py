@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Final
 import click
 
 from evlog.cli._logging import log_run
-from evlog.cli._progress import human_bytes
+from evlog.cli.progress import human_bytes
 
 if TYPE_CHECKING:
     from evlog.replay import FrameChange

@@ -5,6 +5,12 @@ cell is eight float32 masses, not 32. Each kernel reads a cell once, computes in
 registers and writes it back once: the step costs about one copy of the state
 (see ``make bench``). numba compiles them on first use and caches the machine code
 beside this file. The kernels release the GIL, so output can be written meanwhile.
+
+Private to :mod:`evlog.evidence`, and tested directly where that is the point: the
+spec's reading vectors go through :func:`read_cells` itself
+(``tests/evidence/test_vectors.py``: no filter step reaches those states), and the
+step and the fusion are checked through the public filter against the dense float64
+reference (``tests/evidence/test_against_reference.py``).
 """
 
 from __future__ import annotations

@@ -35,6 +35,7 @@ from typing import IO, Final, Literal, overload
 from evlog.errors import ConfigError, OutputError
 
 __all__ = [
+    "OutputFile",
     "OutputSet",
     "ReplacesInputError",
     "atomic_output",
@@ -358,8 +359,12 @@ def _missing_folders(folder: Path) -> list[Path]:
     return missing
 
 
-class _OutputFile(io.FileIO):
-    """A file opened for writing whose write failures name the output."""
+class OutputFile(io.FileIO):
+    """A file opened for writing whose write failures name the output.
+
+    Every output is written through it (:func:`open_output`): an ``OSError`` of the
+    file beneath (``super()``) becomes an :class:`~evlog.errors.OutputError` naming it.
+    """
 
     def __init__(self, path: Path, name: Path) -> None:
         try:
@@ -369,12 +374,14 @@ class _OutputFile(io.FileIO):
         self.output_name = name
 
     def write(self, data: object, /) -> int:
+        """Write ``data``; a failure is an :class:`~evlog.errors.OutputError` naming the output."""
         try:
             return super().write(data)  # type: ignore[arg-type]
         except OSError as err:
             raise _cannot_write(self.output_name, err) from err
 
     def close(self) -> None:
+        """Close the file; a failure is an :class:`~evlog.errors.OutputError` naming the output."""
         try:
             super().close()
         except OSError as err:
@@ -392,7 +399,7 @@ def open_output(path: Path, name: Path, *, text: bool = False) -> IO[bytes] | IO
     ``OSError`` while opening, writing or closing becomes an :class:`OutputError`
     naming ``name``, whichever thread writes.
     """
-    buffered = io.BufferedWriter(_OutputFile(path, name))
+    buffered = io.BufferedWriter(OutputFile(path, name))
     if text:
         return io.TextIOWrapper(buffered, encoding="utf-8", newline="")
     return buffered

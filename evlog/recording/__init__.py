@@ -11,8 +11,13 @@ Typical use::
         for frame in frames(recording, RecordingOptions(), stats):
             ...
         print(stats.lines())
+
+A message adapter (``depth``, ``detections``, ``people``, ``sound``, ``point_cloud``)
+refuses a message it cannot use with :class:`InvalidMessageError`, whose ``reason``
+the reading statistics count it under.
 """
 
+from evlog.recording._common import InvalidMessageError
 from evlog.recording.frames import frames
 from evlog.recording.info import RecordingSummary, format_summary, summarize
 from evlog.recording.options import RecordingOptions
@@ -28,6 +33,7 @@ from evlog.recording.roles import Role, RoleAssignment, assign_roles, detect_rol
 from evlog.recording.static_map import load_map_yaml, recording_map
 
 __all__ = [
+    "InvalidMessageError",
     "ReadingStats",
     "RecordedMessage",
     "Recording",

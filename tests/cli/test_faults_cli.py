@@ -5,6 +5,7 @@ that no partial output is ever left behind."""
 from __future__ import annotations
 
 import errno
+import io
 import os
 import signal
 import subprocess
@@ -12,7 +13,7 @@ import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import pytest
 from click.testing import CliRunner
@@ -131,27 +132,36 @@ def test_a_full_disk_under_a_replay_names_its_output_and_leaves_nothing(
     assert everything(tiny_disk) == []
 
 
-def _failing_write(after: int, error: int = errno.ENOSPC, only: str | None = None) -> Any:
-    """A replacement ``_OutputFile.write`` that fails once ``after`` bytes are written
-    (to the output named ``only``, or to any)."""
+def _failing_disk(
+    after: int, error: int = errno.ENOSPC, only: str | None = None
+) -> type[atomic.OutputFile]:
+    """:class:`~evlog.output.atomic.OutputFile` on a disk that fails with ``error`` once
+    ``after`` bytes are written (to the output named ``only``, or to any).
+
+    The failing disk sits beneath the output file (its ``super()``), so that the
+    failure goes through the output file's own handling, as a real one does.
+    """
     written: dict[str, int] = {}
-    original = atomic._OutputFile.write
 
-    def write(self: atomic._OutputFile, data: Any, /) -> int:
-        key = str(self.output_name)
-        written[key] = written.get(key, 0) + len(data)
-        if written[key] > after and only in {None, self.output_name.name}:
-            raise atomic._cannot_write(self.output_name, OSError(error, os.strerror(error)))
-        return original(self, data)
+    class Disk(io.FileIO):
+        def write(self, data: Any, /) -> int:
+            name = cast("atomic.OutputFile", self).output_name
+            written[str(name)] = written.get(str(name), 0) + len(data)
+            if written[str(name)] > after and only in {None, name.name}:
+                raise OSError(error, os.strerror(error))
+            return super().write(data)
 
-    return write
+    class OnFailingDisk(atomic.OutputFile, Disk):
+        pass
+
+    return OnFailingDisk
 
 
 @pytest.mark.parametrize("after", [0, 10_000])
 def test_a_write_failure_of_the_run_mcap(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path, after: int
 ) -> None:
-    monkeypatch.setattr(atomic._OutputFile, "write", _failing_write(after))
+    monkeypatch.setattr(atomic, "OutputFile", _failing_disk(after))
     target = tmp_path / "run.mcap"
     code, _, err = invoke("process", str(SAMPLES / "paper.mcap"), "-o", str(target), "-q")
     assert code == 1
@@ -160,9 +170,7 @@ def test_a_write_failure_of_the_run_mcap(
 
 
 def test_a_write_failure_of_a_csv_table(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
-    monkeypatch.setattr(
-        atomic._OutputFile, "write", _failing_write(0, errno.EDQUOT, only="timeline.csv")
-    )
+    monkeypatch.setattr(atomic, "OutputFile", _failing_disk(0, errno.EDQUOT, only="timeline.csv"))
     code, _, err = invoke(
         "process", str(SAMPLES / "paper.mcap"), "-o", str(tmp_path / "run.mcap"),
         "--csv", str(tmp_path / "csv"), "--cell", "36,28", "-q",

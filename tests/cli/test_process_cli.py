@@ -14,7 +14,7 @@ import yaml
 from click.testing import CliRunner
 
 from evlog.cli import cli
-from evlog.cli.process import _report
+from evlog.cli.progress import output_bound_hint
 from evlog.config import load_config
 from evlog.pipeline import RunSummary, process_recording
 
@@ -112,14 +112,11 @@ def test_ctrl_c_leaves_nothing_and_says_so(tmp_path: Path) -> None:
     ("seconds", "busy", "hinted"),
     [(10.0, 9.5, True), (10.0, 5.0, False), (1.0, 1.0, False)],
 )
-def test_a_run_bound_by_its_output_says_so(
-    seconds: float, busy: float, hinted: bool, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_a_run_bound_by_its_output_says_so(seconds: float, busy: float, hinted: bool) -> None:
     summary = RunSummary(Path("in.mcap"), Path("out.mcap"), frames=10, seconds=seconds,
                          writer_busy=busy)  # fmt: skip
-    _report(summary, quiet=False)
-    err = capsys.readouterr().err
-    assert ("the output bounds the speed" in err) is hinted
+    hint = output_bound_hint(summary)
+    assert (hint is not None and "the output bounds the speed" in hint) is hinted
 
 
 def test_the_writer_threads_work_is_counted(recordings: dict[str, Path], tmp_path: Path) -> None:

@@ -10,14 +10,14 @@ import pytest
 from click.testing import CliRunner
 
 from evlog.cli import cli
-from evlog.cli._progress import FrameProgress, start_lines
+from evlog.cli.progress import FrameProgress, start_lines
 from evlog.config import load_config
 from evlog.pipeline import RunStart, process_recording
 
 
 def test_the_line_gives_the_total_and_an_eta() -> None:
     bar = FrameProgress("paper.mcap", enabled=True, total=600)
-    started = bar._start
+    started = bar.started
     assert bar.line(120, 12.0, started + 2.0) == "paper.mcap: frame 120/600, 60 fps, ETA 8 s"
     assert bar.line(600, 60.0, started + 10.0) == "paper.mcap: frame 600/600, 60 fps, ETA 0 s"
 
@@ -25,13 +25,12 @@ def test_the_line_gives_the_total_and_an_eta() -> None:
 def test_without_a_total_the_line_gives_the_recording_time() -> None:
     bar = FrameProgress("rec.bag", enabled=True)
     bar.update(1, 100.0)
-    line = bar.line(20, 102.0, bar._start + 1.0)
+    line = bar.line(20, 102.0, bar.started + 1.0)
     assert line == "rec.bag: frame 20, 20 fps, 2.0 s of recording (2.0x real time)"
 
 
 def test_an_enabled_bar_draws_on_stderr(capsys: pytest.CaptureFixture[str]) -> None:
-    with FrameProgress("paper.mcap", enabled=True, total=26) as bar:
-        bar._last_draw = -1.0  # draw at once
+    with FrameProgress("paper.mcap", enabled=True, total=26, interval=0.0) as bar:
         bar.update(3, 1.0)
         drawn = capsys.readouterr().err
     assert drawn.startswith("\rpaper.mcap: frame 3/26, ")

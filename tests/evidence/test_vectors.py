@@ -11,6 +11,7 @@ from evlog.evidence import (
     FILTER_SETS,
     Decision,
     EvidentialFilter,
+    _kernels,
     belief,
     decision,
     fuse_perception,
@@ -22,6 +23,7 @@ from evlog.evidence import (
     theta_name,
     theta_set,
 )
+from evlog.evidence.readings import DECISION_MARGIN, LABEL_TIE_TOLERANCE
 from tests.evidence import dense_reference as dense
 from tests.spec_vectors import load_vector, vector_params
 
@@ -60,23 +62,26 @@ def test_readings(cell: dict[str, Any]) -> None:
     assert int(occupancy(masses)) == cell["occupancy"]
 
 
-def test_the_filter_reads_the_vector_cells_alike() -> None:
+def test_the_compiled_readings_give_the_vectors_decisions_too() -> None:
     """The compiled readings of the filter's state give the vectors' decisions too.
 
-    The cells are loaded as the filter's state (their focal sets are all among
-    FILTER_SETS) and read by ``EvidentialFilter.readings``, in float32.
+    The cells are laid out as the filter's state (their focal sets are all among
+    FILTER_SETS), in float32, and read by the kernel ``EvidentialFilter.readings``
+    runs, :func:`evlog.evidence._kernels.read_cells`, with the filter's tolerances.
+    A kernel tested directly, as its module says: no filter step reaches these states.
     """
     cells = _reading_cells()
     masses = np.array([c["masses"] for c in cells])
     assert np.abs(np.delete(masses, list(FILTER_SETS), axis=1)).max() == 0.0
-    f = EvidentialFilter((1, len(cells)), decay="per_frame")
-    # one step on a vacuous perception keeps a vacuous state; then set it
-    f._state[:] = masses[:, list(FILTER_SETS)].T.astype(np.float32)
-    readings = f.readings()
-    got = [Decision(int(d)).name.lower() for d in readings.decision[0]]
+    state = np.ascontiguousarray(masses[:, list(FILTER_SETS)].T, dtype=np.float32)
+    label = np.empty(len(cells), np.uint8)
+    decided = np.empty(len(cells), np.uint8)
+    occupied = np.empty(len(cells), np.int8)
+    _kernels.read_cells(state, LABEL_TIE_TOLERANCE, DECISION_MARGIN, label, decided, occupied)
+    got = [Decision(int(d)).name.lower() for d in decided]
     assert got == [c["decision"] for c in cells]
-    assert readings.occupancy[0].tolist() == [c["occupancy"] for c in cells]
-    assert [theta_name(int(x)) for x in readings.label[0]] == [c["max_label"] for c in cells]
+    assert occupied.tolist() == [c["occupancy"] for c in cells]
+    assert [theta_name(int(x)) for x in label] == [c["max_label"] for c in cells]
 
 
 def _filter_cases() -> list[tuple[str, dict[str, Any], list[dict[str, Any]]]]:

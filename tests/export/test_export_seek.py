@@ -21,7 +21,7 @@ from evlog.export.label_map import DPI, LabelMapFigure
 from evlog.export.request import chosen_frames
 from evlog.export.selection import FrameRange, parse_frames
 from evlog.measurements import GridGeometry
-from evlog.output import _pack, run_reader
+from evlog.output import run_reader
 from evlog.output.run_reader import read_run_info, run_frames
 from evlog.output.run_writer import TOPICS
 
@@ -64,7 +64,7 @@ def test_seeking_gives_the_frames_reading_through_gives(paper_run: Path, selecti
 def test_one_frame_decodes_one_grid(paper_run: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Frame 20 of 26: the grids before it are neither decoded nor unpacked."""
     unpacked = []
-    real = _pack.unpack_grid  # what run_reader imported
+    real = vars(run_reader)["unpack_grid"]  # the name run_reader unpacks each grid with
 
     def counting(*args: Any) -> None:
         unpacked.append(1)

@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 from evlog.errors import RecordingError
-from evlog.recording import load_map_yaml
-from evlog.recording._common import InvalidMessageError
+from evlog.recording import InvalidMessageError, load_map_yaml
 from evlog.recording.depth import PinholeCamera, depth_image_beams, laser_scan_beams
 from evlog.recording.detections import detections_2d, detections_3d, range_along
 from evlog.recording.sound import hark_sources, odas_ssl_sources, odas_sst_sources

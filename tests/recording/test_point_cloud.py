@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from evlog.errors import ConfigError
-from evlog.recording._common import InvalidMessageError
+from evlog.recording import InvalidMessageError
 from evlog.recording.point_cloud import (
     FULL_TURN_GAP_DEG,
     CloudOptions,

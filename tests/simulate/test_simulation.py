@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import mcap.writer
 import numpy as np
 import pytest
 import yaml
@@ -11,7 +12,6 @@ import yaml
 from evlog.errors import OutputError
 from evlog.ros.typestore import ros1_typestore, ros2_typestore
 from evlog.simulate import RecordingFormat, Scenario, load_scenario, parse_scenario, simulate
-from evlog.simulate import writers as writers_module
 from evlog.simulate.message_builder import MessageBuilder
 from evlog.simulate.samples import sample_dir
 from tests.simulate.recordings import mcap_messages
@@ -88,7 +88,8 @@ def test_a_failure_leaves_nothing_behind(
     def explode(*args: object, **kwargs: object) -> None:
         raise BrokenError
 
-    monkeypatch.setattr(writers_module._McapRos2Writer, "write", explode)
+    # the recording's file is open when its first message fails to be written
+    monkeypatch.setattr(mcap.writer.Writer, "add_message", explode)
     with pytest.raises(BrokenError):
         simulate(paper, tmp_path / "out" / "paper.mcap")
     assert list(tmp_path.iterdir()) == []  # the folder made for it went too

@@ -1,4 +1,8 @@
-"""Packing mass planes into Grid cells and back."""
+"""Packing mass planes into Grid cells and back (:mod:`evlog.output._pack`).
+
+The compiled kernels are tested directly, as their module says: random cells round-trip
+bit for bit through the layouts the messages declare.
+"""
 
 from __future__ import annotations
 

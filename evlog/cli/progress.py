@@ -3,7 +3,8 @@
 ``frame 120/600, 61 fps, ETA 8 s`` when the recording's index gives the depth
 topic's message count (the frames to expect), else the frames done, their rate and
 the recording time they cover. :func:`start_lines` are what a run says when its
-first frame is made: the world frame, the frames to expect and evlog's choices.
+first frame is made: the world frame, the frames to expect and evlog's choices;
+:func:`output_bound_hint` what it says at the end when writing bounded its speed.
 """
 
 from __future__ import annotations
@@ -11,14 +12,19 @@ from __future__ import annotations
 import time
 from pathlib import Path
 from types import TracebackType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Final
 
 import click
 
 if TYPE_CHECKING:
-    from evlog.pipeline import RunStart
+    from evlog.pipeline import RunStart, RunSummary
 
-__all__ = ["FrameProgress", "human_bytes", "start_lines"]
+__all__ = ["FrameProgress", "human_bytes", "output_bound_hint", "start_lines"]
+
+HINT_AFTER: Final = 2.0
+"""Seconds: shorter runs get no hint on what bounds their speed."""
+WRITER_BOUND: Final = 0.85
+"""Share of the run's wall time beyond which the writer thread bounds the run."""
 
 
 def start_lines(source: Path, start: RunStart) -> list[str]:
@@ -27,6 +33,22 @@ def start_lines(source: Path, start: RunStart) -> list[str]:
     return [f"{source}: world frame {start.world_frame!r}{count}"] + [
         f"  {note}" for note in start.notes
     ]
+
+
+def output_bound_hint(summary: RunSummary) -> str | None:
+    """The hint for a run whose writer thread bounded its speed; None for the others.
+
+    A run of :data:`HINT_AFTER` seconds or more whose writer thread was busy
+    :data:`WRITER_BOUND` of it or more.
+    """
+    if summary.seconds < HINT_AFTER or summary.writer_busy < WRITER_BOUND * summary.seconds:
+        return None
+    share = 100 * summary.writer_busy / summary.seconds
+    return (
+        f"writing the output kept its thread busy {share:.0f} % of the run: the output "
+        "bounds the speed (output.every, output.compression=lz4 or output.crc=false "
+        "write less or faster)"
+    )
 
 
 def human_bytes(size: int) -> str:
@@ -42,13 +64,18 @@ def human_bytes(size: int) -> str:
 class FrameProgress:
     """Rewrites one stderr line at most ten times a second while frames go by."""
 
-    def __init__(self, label: str, *, enabled: bool, total: int | None = None) -> None:
+    def __init__(
+        self, label: str, *, enabled: bool, total: int | None = None, interval: float = 0.1
+    ) -> None:
         self.label = label
         self.enabled = enabled
         self.total = total
         """The frames to expect (the depth messages), when known: the ETA's base."""
-        self._start = time.perf_counter()
-        self._last_draw = 0.0
+        self.interval = interval
+        """Seconds between two draws, at least."""
+        self.started = time.perf_counter()
+        """When the bar was made (:func:`time.perf_counter`): the rate's start."""
+        self._last_draw: float | None = None
         self._first_stamp: float | None = None
 
     def update(self, frames: int, stamp: float) -> None:
@@ -56,14 +83,16 @@ class FrameProgress:
         if self._first_stamp is None:
             self._first_stamp = stamp
         now = time.perf_counter()
-        if not self.enabled or now - self._last_draw < 0.1:
+        if not self.enabled or (
+            self._last_draw is not None and now - self._last_draw < self.interval
+        ):
             return
         self._last_draw = now
         click.echo(f"\r{self.line(frames, stamp, now)}\x1b[K", err=True, nl=False)
 
     def line(self, frames: int, stamp: float, now: float) -> str:
         """The progress line after ``frames`` frames, the last at ``stamp``, at ``now``."""
-        elapsed = now - self._start
+        elapsed = now - self.started
         rate = frames / elapsed if elapsed > 0 else 0.0
         if self.total:
             left = max(self.total - frames, 0)
@@ -85,5 +114,5 @@ class FrameProgress:
         error: BaseException | None,
         trace: TracebackType | None,
     ) -> None:
-        if self.enabled and self._last_draw:
+        if self.enabled and self._last_draw is not None:
             click.echo("\r\x1b[K", err=True, nl=False)
