@@ -1,7 +1,9 @@
-"""A run with no tracked cell declares no ``/evlog/timeline`` channel (issue 14 item 18).
+"""The run writer: the channels it declares, by the output settings and tracked cells.
 
-Runs made before, with the channel declared and empty, are still read, replayed and
-exported.
+A run with no tracked cell declares no ``/evlog/timeline`` channel (issue 14 item 18);
+runs made before, with the channel declared and empty, are still read, replayed and
+exported. The layers ``output.perception`` and ``output.occupancy`` turn off are not
+declared either. (Its messages against rosbags' serializer: ``test_grid_cdr.py``.)
 """
 
 from __future__ import annotations
@@ -16,10 +18,13 @@ from mcap.writer import Writer
 
 from evlog.cli import cli
 from evlog.output.messages import TIMELINE_TYPE
+from evlog.output.params import OutputParams
+from evlog.output.run_outputs import run_outputs
 from evlog.output.run_reader import read_run_info, run_frames
 from evlog.output.run_writer import TOPICS
 from evlog.replay import replay
 from evlog.ros.typestore import ros2_msgdef
+from tests.output.records import CELLS, GEOMETRY, records
 
 TIMELINE = TOPICS["timeline"]
 
@@ -103,3 +108,27 @@ def test_an_old_run_with_an_empty_channel_still_works(runs: Path, tmp_path: Path
     )
     assert code.exit_code == 0, code.output
     assert (tmp_path / "csv" / "timeline.csv").read_text().count("\n") == 27
+
+
+@pytest.mark.parametrize(
+    ("params", "missing"),
+    [
+        (OutputParams(perception=False), {"perception"}),
+        (OutputParams(occupancy=False), {"occupancy"}),
+        (OutputParams(perception=False, occupancy=False), {"perception", "occupancy"}),
+    ],
+)
+def test_layers_turned_off_are_not_declared(
+    tmp_path: Path, params: OutputParams, missing: set[str]
+) -> None:
+    target = tmp_path / "run.mcap"
+    metadata = {"version": "test", "config": "{}", "inputs": "[]"}
+    with run_outputs(target, None, force=False, geometry=GEOMETRY, cells=CELLS) as outputs:
+        outputs.start_run("map", params, metadata)
+        for record in records(3):
+            for sink in outputs.sinks:
+                sink.write(record)
+    declared = _topics(target)
+    assert declared.isdisjoint(TOPICS[layer] for layer in missing)
+    kept = {"grid", "perception", "occupancy", "timeline", "frame_stats", "robot"} - missing
+    assert {TOPICS[layer] for layer in kept} <= declared
