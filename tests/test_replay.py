@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 import shutil
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
-import yaml
 from click.testing import CliRunner
 from mcap.reader import make_reader
-from mcap.writer import Writer as McapWriter
 
 from evlog.cli import cli
 from evlog.config import load_config
@@ -20,6 +16,7 @@ from evlog.errors import ConfigError, RecordingError
 from evlog.output.run_reader import read_run_info, run_frames, run_static_map
 from evlog.pipeline import process_recording
 from evlog.replay import replay
+from tests.output.runs import copy_run
 
 
 @pytest.fixture(scope="module")
@@ -33,48 +30,6 @@ def run_dir(recordings: dict[str, Path], tmp_path_factory: pytest.TempPathFactor
 
 def estimates(path: Path) -> list[np.ndarray]:
     return [f.masses for f in run_frames(read_run_info(path)) if f.masses is not None]
-
-
-def rewritten(
-    run: Path,
-    target: Path,
-    *,
-    schema_tail: bytes = b"",
-    config: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
-) -> Path:
-    """A copy of ``run`` as another writer would make it, with mcap's public API.
-
-    ``schema_tail`` is appended to every message definition (a comment: the types
-    decode alike, but the texts are not this evlog's); ``config`` rewrites the
-    effective config of the ``evlog`` metadata record (the grids stay the run's).
-    """
-    with run.open("rb") as stream, target.open("wb") as out:
-        reader = make_reader(stream)
-        writer = McapWriter(out)
-        writer.start(profile=reader.get_header().profile, library="another evlog")
-        schemas: dict[int, int] = {}
-        channels: dict[int, int] = {}
-        for schema, channel, message in reader.iter_messages():
-            assert schema is not None
-            if schema.id not in schemas:
-                schemas[schema.id] = writer.register_schema(
-                    schema.name, schema.encoding, schema.data + schema_tail
-                )
-            if channel.id not in channels:
-                channels[channel.id] = writer.register_channel(
-                    channel.topic, channel.message_encoding, schemas[schema.id], channel.metadata
-                )
-            writer.add_message(
-                channels[channel.id], message.log_time, message.data, message.publish_time,
-                message.sequence,
-            )  # fmt: skip
-        for record in reader.iter_metadata():
-            data = dict(record.metadata)
-            if config is not None and record.name == "evlog":
-                data["config"] = yaml.safe_dump(config(yaml.safe_load(data["config"])))
-            writer.add_metadata(record.name, data)
-        writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer.finish is unannotated
-    return target
 
 
 def messages(path: Path) -> list[tuple[str, int, bytes]]:
@@ -226,7 +181,7 @@ def test_the_perception_is_copied_as_stored_or_packed_again_to_the_same_bytes(
     """
     assert read_run_info(run_dir / "run.mcap").same_layouts
     replay(run_dir / "run.mcap", tmp_path / "copied.mcap", overrides=["filter.gamma=0.2"])
-    other = rewritten(run_dir / "run.mcap", tmp_path / "other.mcap", schema_tail=b"\n# copied\n")
+    other = copy_run(run_dir / "run.mcap", tmp_path / "other.mcap", schema_tail=b"\n# copied\n")
     assert not read_run_info(other).same_layouts
     replay(other, tmp_path / "packed.mcap", overrides=["filter.gamma=0.2"])
     copied = messages(tmp_path / "copied.mcap")
@@ -267,8 +222,8 @@ def test_a_run_this_evlog_does_not_reproduce_is_not_recomputed(
     """
     made = tmp_path / "made.mcap"
     process_recording(run_dir / "paper.mcap", made, load_config())
-    same = rewritten(made, tmp_path / "same.mcap")
-    tampered = rewritten(
+    same = copy_run(made, tmp_path / "same.mcap")
+    tampered = copy_run(
         made,
         tmp_path / "tampered.mcap",
         config=lambda tree: dict(tree, filter=dict(tree["filter"], gamma=0.3)),

@@ -1,14 +1,39 @@
-"""Command-line values several commands share: cells and points as ``A,B`` pairs."""
+"""Command-line options and values several commands share.
+
+``--config FILE`` and ``--set KEY=VALUE`` (process, replay, info), cells and points
+as ``A,B`` pairs.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
 from typing import TypeVar
 
 import click
 
-__all__ = ["cell_pairs", "point_pairs"]
+__all__ = ["cell_pairs", "config_options", "point_pairs"]
 
 _N = TypeVar("_N", int, float)
+_F = TypeVar("_F", bound=Callable[..., object])
+
+
+def config_options(
+    config_help: str = "A YAML config file.", set_help: str = "Override a config key (repeatable)."
+) -> Callable[[_F], _F]:
+    """``--config FILE`` (as ``config_file``) and ``--set KEY=VALUE`` (as ``settings``)."""
+    config = click.option(
+        "--config",
+        "config_file",
+        type=click.Path(exists=True, dir_okay=False, path_type=Path),
+        help=config_help,
+    )
+    settings = click.option("--set", "settings", multiple=True, metavar="KEY=VALUE", help=set_help)
+
+    def decorate(command: _F) -> _F:
+        return config(settings(command))
+
+    return decorate
 
 
 def _pairs(values: tuple[str, ...], option: str, kind: type[_N], name: str) -> list[tuple[_N, _N]]:

@@ -10,23 +10,16 @@ from pathlib import Path
 
 import click
 
+from evlog.cli._options import config_options
+
 __all__ = ["info"]
 
 
 @click.command("info")
 @click.argument("file", type=click.Path(exists=True, path_type=Path))
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(exists=True, dir_okay=False, path_type=Path),
-    help="A YAML config file, as process takes (its inputs section picks the topics).",
-)
-@click.option(
-    "--set",
-    "settings",
-    multiple=True,
-    metavar="KEY=VALUE",
-    help="Override a config key, as process does (repeatable); e.g. inputs.depth=/front/scan.",
+@config_options(
+    config_help="A YAML config file, as process takes (its inputs section picks the topics).",
+    set_help="Override a config key, as process does (repeatable); e.g. inputs.depth=/front/scan.",
 )
 def info(file: Path, config_file: Path | None, settings: tuple[str, ...]) -> None:
     """Show a recording's topics and the role evlog gives each.

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import click
 
 from evlog.cli._logging import log_run, refuse_quiet
-from evlog.cli._options import cell_pairs, point_pairs
+from evlog.cli._options import cell_pairs, config_options, point_pairs
 from evlog.cli.progress import FrameProgress, human_bytes, output_bound_hint, start_lines
 from evlog.errors import ConfigError
 
@@ -113,19 +113,7 @@ def _report(summary: RunSummary, *, quiet: bool, told: RunStart | None = None) -
     type=click.Path(path_type=Path),
     help="The run MCAP to write (one input), or a folder (several inputs).",
 )
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(exists=True, dir_okay=False, path_type=Path),
-    help="A YAML config file.",
-)
-@click.option(
-    "--set",
-    "settings",
-    multiple=True,
-    metavar="KEY=VALUE",
-    help="Override a config key (repeatable).",
-)
+@config_options()
 @click.option(
     "--csv",
     "csv_dir",

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Final
 import click
 
 from evlog.cli._logging import log_run
+from evlog.cli._options import config_options
 from evlog.cli.progress import human_bytes
 
 if TYPE_CHECKING:
@@ -54,11 +55,7 @@ def shown_rows(
 @click.argument("run", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path),
               help="The new run MCAP to write (without it: only compare).")  # fmt: skip
-@click.option("--config", "config_file",
-              type=click.Path(exists=True, dir_okay=False, path_type=Path),
-              help="A YAML config file applied over the run's own config.")  # fmt: skip
-@click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
-              help="Override a config key (repeatable).")  # fmt: skip
+@config_options(config_help="A YAML config file applied over the run's own config.")
 @click.option("--input", "recording", type=click.Path(exists=True, path_type=Path),
               help="The original recording (default: where RUN was made from, "
                    "its absolute path, or its name beside RUN).")  # fmt: skip

@@ -4,6 +4,7 @@ that no partial output is ever left behind."""
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import io
 import os
@@ -96,17 +97,24 @@ def tiny_disk(tmp_path: Path) -> Iterator[Path]:
     """A 16 KiB tmpfs: a real full disk (needs root and mount; else skipped)."""
     mount = tmp_path / "tiny"
     mount.mkdir()
+    with _tmpfs(mount, "size=16k", "cannot mount a tmpfs here"):
+        yield mount
+
+
+@contextlib.contextmanager
+def _tmpfs(folder: Path, options: str, why_skipped: str) -> Iterator[None]:
+    """A tmpfs mounted on ``folder`` with ``options`` for the block; else the test skips."""
     done = subprocess.run(
-        ["mount", "-t", "tmpfs", "-o", "size=16k", "tmpfs", str(mount)],
+        ["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(folder)],
         capture_output=True,
         check=False,
     )
     if done.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here: {done.stderr.decode().strip()}")
+        pytest.skip(f"{why_skipped}: {done.stderr.decode().strip()}")
     try:
-        yield mount
+        yield
     finally:
-        subprocess.run(["umount", str(mount)], check=True)
+        subprocess.run(["umount", str(folder)], check=True)
 
 
 @pytest.mark.parametrize("csv", [False, True])
@@ -203,17 +211,8 @@ def read_only(tmp_path: Path) -> Iterator[Path]:
         yield folder
         folder.chmod(0o755)
         return
-    done = subprocess.run(
-        ["mount", "-t", "tmpfs", "-o", "ro,size=16k", "tmpfs", str(folder)],
-        capture_output=True,
-        check=False,
-    )
-    if done.returncode != 0:
-        pytest.skip(f"root, and cannot mount a read-only tmpfs: {done.stderr.decode()}")
-    try:
+    with _tmpfs(folder, "ro,size=16k", "root, and cannot mount a read-only tmpfs"):
         yield folder
-    finally:
-        subprocess.run(["umount", str(folder)], check=True)
 
 
 @pytest.mark.parametrize("where", ["run", "csv"])

@@ -1,17 +1,26 @@
-"""Frame records for the output tests: a real filter stepped on a small grid."""
+"""Frame records for the output tests: a real filter stepped on a small grid; messages
+through CDR and back with rosbags."""
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
+from typing import Any
 
 import numpy as np
 
 from evlog.evidence import EvidentialFilter, PerceptionGrid
 from evlog.measurements import GridGeometry, Pose2D
 from evlog.output.frame_record import FrameCounts, FrameRecord, SensorView, TrackedCells
+from evlog.ros.typestore import ros2_typestore
 
 GEOMETRY = GridGeometry(rows=6, cols=5, resolution=0.5, origin_x=-1.0, origin_y=-1.5)
 CELLS = ((1, 2), (4, 0))
+
+
+def round_trip(message: Any, typename: str) -> Any:
+    """``message`` serialized to CDR and read back by rosbags (its own classes: ``Any``)."""
+    store = ros2_typestore()
+    return store.deserialize_cdr(store.serialize_cdr(message, typename), typename)
 
 
 def perception(rng: np.random.Generator) -> PerceptionGrid:

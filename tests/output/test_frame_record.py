@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import dataclasses
 import io
-from typing import Any
 
 import numpy as np
 import pytest
@@ -14,7 +13,7 @@ from evlog.output.csv_tables import FramesTable, TimelineTable
 from evlog.output.frame_record import FRAME_COUNTS, FrameCounts, FrameRecord
 from evlog.output.messages import FRAME_STATS_TYPE, frame_counts, frame_stats_message
 from evlog.ros import ros2_typestore
-from tests.output.records import CELLS, GEOMETRY, records
+from tests.output.records import CELLS, GEOMETRY, records, round_trip
 
 
 def test_the_counts_are_the_frame_stats_fields_in_order() -> None:
@@ -38,11 +37,8 @@ def test_counts_add_up_field_by_field() -> None:
 
 
 def test_frame_stats_round_trip_through_cdr() -> None:
-    typestore = ros2_typestore()
     for record in records(3):
-        message = frame_stats_message(record, "map")
-        data = typestore.serialize_cdr(message, FRAME_STATS_TYPE)
-        back: Any = typestore.deserialize_cdr(data, FRAME_STATS_TYPE)  # rosbags' own classes
+        back = round_trip(frame_stats_message(record, "map"), FRAME_STATS_TYPE)
         assert frame_counts(back) == record.counts
         assert back.frame == record.index
         assert (back.conflict_eq2, back.conflict_eq13, back.conflict_eq14) == (

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import pytest
 
@@ -21,17 +19,12 @@ from evlog.output.messages import (
     occupancy_message,
     timeline_message,
 )
-from evlog.ros.typestore import ros2_typestore
+from tests.output.records import round_trip
 
 GEOMETRY = GridGeometry(rows=3, cols=4, resolution=0.25, origin_x=-1.0, origin_y=2.5)
 STAMP = 1_700_000_001_000_000_007
 NUMPY_OF = {7: np.dtype("<f4"), 1: np.dtype("u1"), 2: np.dtype("i1")}
 """foxglove_msgs/PackedElementField types -> the numpy type of a cell's field."""
-
-
-def round_trip(message: Any, typename: str) -> Any:
-    store = ros2_typestore()
-    return store.deserialize_cdr(store.serialize_cdr(message, typename), typename)
 
 
 @pytest.mark.parametrize(

@@ -14,7 +14,6 @@ from typing import Any
 import pytest
 from click.testing import CliRunner
 from mcap.reader import make_reader
-from mcap.writer import Writer
 
 from evlog.cli import cli
 from evlog.output.messages import TIMELINE_TYPE
@@ -25,6 +24,7 @@ from evlog.output.run_writer import TOPICS
 from evlog.replay import replay
 from evlog.ros.typestore import ros2_msgdef
 from tests.output.records import CELLS, GEOMETRY, records
+from tests.output.runs import copy_run
 
 TIMELINE = TOPICS["timeline"]
 
@@ -38,32 +38,14 @@ def _topics(path: Path) -> set[str]:
 
 def _with_an_empty_timeline_channel(run: Path, target: Path) -> None:
     """``run`` copied record for record, plus the empty channel older evlogs declared."""
-    with run.open("rb") as source, target.open("wb") as sink:
-        reader = make_reader(source)
-        summary = reader.get_summary()
-        assert summary is not None
-        header = reader.get_header()
-        writer: Any = Writer(sink)  # mcap's finish() is untyped
-        writer.start(profile=header.profile, library=header.library)
-        schemas = {
-            sid: writer.register_schema(s.name, s.encoding, s.data)
-            for sid, s in summary.schemas.items()
-        }
-        channels = {
-            cid: writer.register_channel(c.topic, c.message_encoding, schemas[c.schema_id])
-            for cid, c in summary.channels.items()
-        }
-        timeline = writer.register_schema(
-            TIMELINE_TYPE, "ros2msg", ros2_msgdef(TIMELINE_TYPE).encode()
+
+    def declare_timeline(writer: Any) -> None:
+        definition = ros2_msgdef(TIMELINE_TYPE).encode()
+        writer.register_channel(
+            TIMELINE, "cdr", writer.register_schema(TIMELINE_TYPE, "ros2msg", definition)
         )
-        writer.register_channel(TIMELINE, "cdr", timeline)
-        for record in reader.iter_metadata():
-            writer.add_metadata(record.name, dict(record.metadata))
-        for _, channel, message in reader.iter_messages(log_time_order=False):
-            writer.add_message(
-                channels[channel.id], message.log_time, message.data, message.publish_time
-            )
-        writer.finish()
+
+    copy_run(run, target, also=declare_timeline)
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 import pytest
@@ -21,12 +20,7 @@ from evlog.output.scene import (
     sensor_pose,
     static_map_of,
 )
-from evlog.ros.typestore import ros2_typestore
-
-
-def round_trip(message: Any, typename: str) -> Any:
-    store = ros2_typestore()
-    return store.deserialize_cdr(store.serialize_cdr(message, typename), typename)
+from tests.output.records import round_trip
 
 
 def scan(pose: Pose2D, first: float, last: float, beams: int) -> DepthScan:

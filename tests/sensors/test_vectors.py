@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, Pose2D, SoundSources
 from evlog.sensors import AudioModel, AudioParams, VideoDepthModel, VideoParams
@@ -39,6 +40,15 @@ def _case_params(name: str) -> list[Any]:
     return vector_params([name], lambda: _cases(name))
 
 
+def assert_cells_match(got: NDArray[np.float64], expected: NDArray[np.float64]) -> None:
+    """Every cell's masses within :data:`FLOAT32_ATOL` of the vector's; else the first few."""
+    wrong = np.argwhere(np.abs(got - expected).max(axis=-1) > FLOAT32_ATOL)
+    assert wrong.size == 0, (
+        f"{len(wrong)} cells differ, first (row, col) {wrong[:5].tolist()}: "
+        f"got {got[tuple(wrong[0])].tolist()}, expected {expected[tuple(wrong[0])].tolist()}"
+    )
+
+
 @pytest.mark.parametrize("case", _case_params("video_grid"), ids=lambda c: str(c["what"])[:40])
 def test_video_grid(case: dict[str, Any]) -> None:
     n = len(case["ranges"])
@@ -57,13 +67,7 @@ def test_video_grid(case: dict[str, Any]) -> None:
     params = VideoParams(masses["video.human"], masses["video.occupied"], masses["video.free"])
     humans = HumanDetections(np.array(case["detections"], dtype=np.float64).reshape(-1, 2))
     out = VideoDepthModel(_geometry(case), params).grid(scan, humans)
-    expected = np.array(case["expected"])
-    got = out.grid.to_masses()
-    wrong = np.argwhere(np.abs(got - expected).max(axis=-1) > FLOAT32_ATOL)
-    assert wrong.size == 0, (
-        f"{len(wrong)} cells differ, first (row, col) {wrong[:5].tolist()}: "
-        f"got {got[tuple(wrong[0])].tolist()}, expected {expected[tuple(wrong[0])].tolist()}"
-    )
+    assert_cells_match(out.grid.to_masses(), np.array(case["expected"]))
 
 
 @pytest.mark.parametrize("case", _case_params("audio_grid"), ids=lambda c: str(c["what"])[:40])
@@ -74,13 +78,7 @@ def test_audio_grid(case: dict[str, Any]) -> None:
     )
     params = AudioParams(human=case["mass"], cone=case["cone_deg"], max_range=case["max_range"])
     out = AudioModel(_geometry(case), params).grid(sound)
-    expected = np.array(case["expected"])
-    got = out.grid.to_masses()
-    wrong = np.argwhere(np.abs(got - expected).max(axis=-1) > FLOAT32_ATOL)
-    assert wrong.size == 0, (
-        f"{len(wrong)} cells differ, first (row, col) {wrong[:5].tolist()}: "
-        f"got {got[tuple(wrong[0])].tolist()}, expected {expected[tuple(wrong[0])].tolist()}"
-    )
+    assert_cells_match(out.grid.to_masses(), np.array(case["expected"]))
 
 
 def test_the_video_vectors_cover_the_edges_of_the_view() -> None:
