@@ -354,7 +354,7 @@ def load_config(
     return config
 
 
-def _log_sources(tree: Mapping[str, Any], sources: Mapping[str, str], base: str | None) -> None:
+def _log_sources(tree: Mapping[str, object], sources: Mapping[str, str], base: str | None) -> None:
     """Debug lines: where each value that is not its default came from (``-v``).
 
     The keys a ``base`` config gives are counted in one line, not listed: a replay's

@@ -69,13 +69,13 @@ def _at(stamp_ns: int) -> str:
     return f"{stamp_ns // SEC}.{stamp_ns % SEC:09d} s"
 
 
-def _joined(near: Stamped | None, stamp_ns: int, topic: str | None, tolerance: int) -> str:
-    """``humans /people at 1.2 s (-3.0 ms)`` or why none joined, for a debug line."""
+def _joined(near_ns: int | None, stamp_ns: int, topic: str | None, tolerance: int) -> str:
+    """``/people at 1.2 s (-3.0 ms)`` (the stamp that joined), or why none did: a debug line."""
     if topic is None:
         return "no topic"
-    if near is None:
+    if near_ns is None:
         return f"{topic}: none within {tolerance * 1e-6:g} ms"
-    return f"{topic} at {_at(near.stamp_ns)} ({(near.stamp_ns - stamp_ns) * 1e-6:+.1f} ms)"
+    return f"{topic} at {_at(near_ns)} ({(near_ns - stamp_ns) * 1e-6:+.1f} ms)"
 
 
 @dataclass(frozen=True, slots=True)
@@ -394,12 +394,14 @@ class Synchronizer:
         placed = self.placer.place(pairing)
         if _log.isEnabledFor(logging.DEBUG):
             roles, at = self.roles, entry.stamp_ns
+            humans = None if pairing.humans is None else pairing.humans.stamp_ns
+            sound = None if pairing.sound is None else pairing.sound.stamp_ns
             _log.debug(
                 "%s at %s: %s; humans %s; sound %s%s",
                 f"frame {self.index}" if placed is not None else "no frame",
                 _at(at), entry.topic,
-                _joined(pairing.humans, at, roles.humans, self.tolerance),
-                _joined(pairing.sound, at, roles.sound, self.tolerance),
+                _joined(humans, at, roles.humans, self.tolerance),
+                _joined(sound, at, roles.sound, self.tolerance),
                 " (at the end of the recording)" if final else "",
             )  # fmt: skip
         if placed is None:
