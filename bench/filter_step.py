@@ -14,6 +14,7 @@ state keeps changing. Figures:
 
 from __future__ import annotations
 
+import itertools
 import math
 import statistics
 import time
@@ -26,6 +27,8 @@ from tests.evidence.dense_reference import DenseFilter
 
 ROWS = COLS = 400
 RESOLUTION = 0.05
+FRAME_SECONDS = 0.1
+"""A 10 Hz sensor: the default decay is per second, so every step has its stamp."""
 
 
 def _median_seconds(run: Callable[[], object], repeats: int) -> float:
@@ -64,19 +67,22 @@ def perception_sequence(frames: int, shape: tuple[int, int] = (ROWS, COLS)) -> l
     return grids
 
 
-def main(repeats: int = 30) -> dict[str, float]:
+def main(repeats: int = 30, shape: tuple[int, int] = (ROWS, COLS)) -> dict[str, float]:
     """Measure and print; return the figures (seconds per frame, bytes per cell)."""
-    grids = perception_sequence(repeats + 10)
+    rows, cols = shape
+    grids = perception_sequence(repeats + 10, shape)
     interchange = [g.to_masses() for g in grids[:10]]
-    f = EvidentialFilter((ROWS, COLS))
+    f = EvidentialFilter(shape)
+    clock = itertools.count(0.0, FRAME_SECONDS)  # decay per second needs the stamps
     for grid in grids[:10]:  # compile and warm up: the state is no longer vacuous
-        f.step(grid)
+        f.step(grid, next(clock))
     frames = iter(grids[10:])
-    step = _median_seconds(lambda: f.step(next(frames)), repeats)
+    step = _median_seconds(lambda: f.step(next(frames), next(clock)), repeats)
     inputs = iter(interchange * 2)
-    step_api = _median_seconds(lambda: f.step(next(inputs)), 10)
+    step_api = _median_seconds(lambda: f.step(next(inputs), next(clock)), 10)
 
-    state, counter = f._state, f._counter  # the floor is a copy of these
+    # the floor is a copy of the state: its planes and its staticity counters
+    state, counter = f.planes(copy=False), f.counter()
     state_copy, counter_copy = np.empty_like(state), np.empty_like(counter)
 
     def copy_state() -> None:
@@ -85,11 +91,12 @@ def main(repeats: int = 30) -> dict[str, float]:
 
     copy = _median_seconds(copy_state, repeats * 3)
 
-    dense = DenseFilter((ROWS, COLS))
+    dense = DenseFilter(shape, decay="per_second")
+    dense_clock = itertools.count(0.0, FRAME_SECONDS)
     for m_p in interchange[:3]:
-        dense.step(m_p)
+        dense.step(m_p, next(dense_clock))
     dense_inputs = iter(interchange[3:])
-    reference = _median_seconds(lambda: dense.step(next(dense_inputs)), 5)
+    reference = _median_seconds(lambda: dense.step(next(dense_inputs), next(dense_clock)), 5)
 
     figures = {
         "step_s": step,
@@ -98,7 +105,7 @@ def main(repeats: int = 30) -> dict[str, float]:
         "state_copy_s": copy,
         "bytes_per_cell": float(f.state_bytes_per_cell),
     }
-    print(f"filter step, {ROWS} x {COLS} cells ({ROWS * COLS:,}), median per frame")
+    print(f"filter step, {rows} x {cols} cells ({rows * cols:,}), median per frame")
     print(f"  evlog step (PerceptionGrid)      {step * 1e3:9.3f} ms")
     print(f"  evlog step (interchange, checked){step_api * 1e3:9.3f} ms")
     print(f"  dense reference (float64, 32x32) {reference * 1e3:9.3f} ms")

@@ -113,13 +113,13 @@ def big_grid(repeats: int = 10) -> dict[str, float]:
     grid = random_perception(rng, (200, 200))
     m_p = np.tile(grid, (10, 10, 1))  # a varied perception, built cheaply
     perception = PerceptionGrid.from_masses(m_p)
-    f.step(perception)
+    f.step(perception, 0.0)  # decay per second: frames 0.1 s apart
     steps = []
-    for _ in range(repeats):
+    for frame in range(1, repeats + 1):
         start = time.perf_counter()
-        f.step(perception)
+        f.step(perception, frame * 0.1)
         steps.append(time.perf_counter() - start)
-    state, counter = f._state, f._counter
+    state, counter = f.planes(copy=False), f.counter()
     copies = []
     state_copy, counter_copy = np.empty_like(state), np.empty_like(counter)
     for _ in range(repeats):
