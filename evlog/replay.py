@@ -136,10 +136,11 @@ class _RunEstimate:
     what the new version changes shows as changes, not as nothing.
     """
 
-    __slots__ = ("baseline", "every", "shadow")
+    __slots__ = ("baseline", "every", "shadow", "tolerance")
 
     def __init__(self, info: RunInfo, old: Config, new: Config) -> None:
         self.every = old.output.every
+        self.tolerance = info.grid.tolerance
         if not _reproduces_run(info, old):
             self.baseline = _Baseline.STORED
         elif filter_arguments(old) == filter_arguments(new):
@@ -160,6 +161,8 @@ class _RunEstimate:
     @property
     def description(self) -> str:
         """What the comparison is made against, for the user."""
+        if self.baseline is _Baseline.STORED and self.tolerance:
+            return f"{self.baseline.value} ({_within(self.tolerance)})"
         return self.baseline.value
 
     def change(
@@ -187,7 +190,23 @@ class _RunEstimate:
             label.reshape(-1),
             readings.label.reshape(-1),
         )
-        return FrameChange(index, frame.stamp_ns, changed, largest)
+        # stored uint16 masses: a difference the rounding explains is none
+        tolerance = self.tolerance if self.shadow is None else 0.0
+        return FrameChange(index, frame.stamp_ns, changed, _beyond(largest, tolerance))
+
+
+def _within(tolerance: float) -> str:
+    """How a comparison with compact (uint16) masses counts differences, for the user."""
+    return (
+        f"uint16 masses: differences up to {tolerance:.3g} count as none, the rounding's "
+        "bound (one step of 1/65535, plus the float32 sum's distance from 1); labels "
+        "are compared exactly"
+    )
+
+
+def _beyond(largest: float, tolerance: float) -> float:
+    """``largest``, or 0 when it is within ``tolerance`` (what the rounding explains)."""
+    return largest if largest > tolerance else 0.0
 
 
 def _reproduces_run(info: RunInfo, old: Config, grids: int = 2) -> bool:
@@ -207,8 +226,8 @@ def _reproduces_run(info: RunInfo, old: Config, grids: int = 2) -> bool:
             probe.step(frame.perception, stamp=frame.stamp_ns * 1e-9)
             if frame.masses is None or frame.label is None:
                 continue
-            if not (
-                np.array_equal(probe.planes(copy=False), frame.masses)
+            if not (  # compact (uint16) masses: rounded as the run's were, then equal
+                np.array_equal(info.grid.stored(probe.planes(copy=False)), frame.masses)
                 and np.array_equal(probe.readings().label, frame.label)
             ):
                 return False
@@ -339,7 +358,8 @@ def replay(
         new = read_run_info(target)
         frames = list(compare_runs(info, new))
         first = _first_stamp(new)
-    return ReplayResult(summary, "recording", changes, frames, first_stamp_ns=first)
+        compared = _compared_runs(info, new)
+    return ReplayResult(summary, "recording", changes, frames, compared, first)
 
 
 def _first_stamp(info: RunInfo) -> int | None:
@@ -355,8 +375,11 @@ def compare_runs(old: RunInfo, new: RunInfo) -> Iterator[FrameChange]:
     """How the new run differs, frame by frame, from the old one.
 
     Frames are matched by stamp and streamed; those with grids in both runs give the
-    cells whose label changed and the largest mass difference.
+    cells whose label changed and the largest mass difference. When either run stores
+    uint16 masses, a difference up to their rounding's bound
+    (:data:`~evlog.output.grid_layout.QUANTIZATION_TOLERANCE`) counts as none.
     """
+    tolerance = max(old.grid.tolerance, new.grid.tolerance)
     if old.geometry.shape != new.geometry.shape:
         raise ConfigError(
             f"the runs' grids differ ({old.geometry.shape} and {new.geometry.shape}): "
@@ -382,7 +405,13 @@ def compare_runs(old: RunInfo, new: RunInfo) -> Iterator[FrameChange]:
             old_frame.label.reshape(-1),
             frame.label.reshape(-1),
         )
-        yield FrameChange(index, frame.stamp_ns, changed, largest)
+        yield FrameChange(index, frame.stamp_ns, changed, _beyond(largest, tolerance))
+
+
+def _compared_runs(old: RunInfo, new: RunInfo) -> str:
+    """What :func:`compare_runs` compares, for the user: the grids, and how exactly."""
+    tolerance = max(old.grid.tolerance, new.grid.tolerance)
+    return f"the run's grids ({_within(tolerance)})" if tolerance else "the run's grids"
 
 
 COMPARISON_COLUMNS: Final = ("frame", "stamp_ns", "t", "labels_changed", "max_mass_difference")

@@ -21,6 +21,8 @@ from evlog.ros.messages import RosMessage
 from evlog.ros.typestore import ros2_typestore
 
 __all__ = [
+    "COMPACT_GRID_CELL",
+    "COMPACT_GRID_FIELDS",
     "FRAME_STATS_TYPE",
     "GRID_CELL",
     "GRID_TYPE",
@@ -54,15 +56,28 @@ GRID_CELL: Final = np.dtype(
 the filter can reach, ``label`` (bitmask of the max-mass set), ``decision``
 (0 unknown, 1 human, 2 object, 3 free) and ``occupancy`` (-1..100); 36 bytes."""
 
+COMPACT_GRID_CELL: Final = np.dtype(
+    [
+        ("masses", "<u2", (len(FILTER_SETS),)),
+        ("label", "u1"),
+        ("decision", "u1"),
+        ("occupancy", "i1"),
+        ("pad", "u1"),
+    ]
+)
+"""One cell of ``/evlog/grid`` with ``output.grid_masses: uint16`` (lossy, opt-in): the
+same fields, each mass a uint16 ``q`` with ``m = q / 65535``, the eight summing to
+exactly 65535 (:mod:`evlog.output._quantize`); 20 bytes."""
+
 PERCEPTION_CELL: Final = np.dtype([("masses", "<f4", (len(PERCEPTION_SETS),))])
 """One cell of ``/evlog/perception``: ``m:H``, ``m:H+O``, ``m:F``, ``m:Omega``."""
 
-_FLOAT32, _UINT8, _INT8 = 7, 1, 2  # foxglove_msgs/PackedElementField types
+_FLOAT32, _UINT16, _UINT8, _INT8 = 7, 3, 1, 2  # foxglove_msgs/PackedElementField types
 
 
-def _grid_fields() -> list[tuple[str, int, int]]:
-    fields = [(f"m:{name}", 4 * i, _FLOAT32) for i, name in enumerate(FILTER_SET_NAMES)]
-    base = 4 * len(FILTER_SET_NAMES)
+def _grid_fields(size: int = 4, kind: int = _FLOAT32) -> list[tuple[str, int, int]]:
+    fields = [(f"m:{name}", size * i, kind) for i, name in enumerate(FILTER_SET_NAMES)]
+    base = size * len(FILTER_SET_NAMES)
     return [*fields, ("label", base, _UINT8), ("decision", base + 1, _UINT8),
             ("occupancy", base + 2, _INT8)]  # fmt: skip
 
@@ -72,6 +87,8 @@ def _perception_fields() -> list[tuple[str, int, int]]:
 
 
 GRID_FIELDS: Final = tuple(_grid_fields())
+COMPACT_GRID_FIELDS: Final = tuple(_grid_fields(2, _UINT16))
+"""``m:<set>`` declared UINT16 (scaled: 65535 is mass 1), then the same layers."""
 PERCEPTION_FIELDS: Final = tuple(_perception_fields())
 
 

@@ -12,9 +12,10 @@ from typing import Literal
 from evlog.errors import ConfigError
 from evlog.settings import check_record, setting
 
-__all__ = ["Compression", "OutputParams", "TimelineParams"]
+__all__ = ["Compression", "GridMasses", "OutputParams", "TimelineParams"]
 
 Compression = Literal["zstd", "lz4", "none"]
+GridMasses = Literal["float32", "uint16"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,6 +73,18 @@ class OutputParams:
         metadata=setting("output.occupancy", "write /evlog/occupancy for RViz and Nav2"),
     )
     """Write ``/evlog/occupancy`` as ``nav_msgs/OccupancyGrid``."""
+    grid_masses: GridMasses = field(
+        default="float32",
+        metadata=setting(
+            "output.grid_masses",
+            "/evlog/grid's masses: float32 (exact) or uint16 (lossy, mass = q / 65535)",
+        ),
+    )
+    """The masses' type on ``/evlog/grid`` (:mod:`evlog.output.grid_layout`):
+    ``float32``, exact; ``uint16``, opt-in and lossy, 20-byte cells instead of 36, each
+    mass rounded to a multiple of 1/65535 (the eight of a cell still summing to 1),
+    while ``/evlog/perception`` and the layers stay exact, so that replay re-runs the
+    filter exactly."""
 
     def __post_init__(self) -> None:
         check_record(self, ConfigError)

@@ -31,8 +31,9 @@ from rosbags.typesys.store import Typestore
 from evlog.errors import RecordingError
 from evlog.evidence import FILTER_SETS, PERCEPTION_SETS, PerceptionGrid
 from evlog.measurements import GridGeometry, Pose2D, StaticMap
-from evlog.output._pack import unpack_grid, unpack_planes
-from evlog.output.messages import GRID_CELL, PERCEPTION_CELL
+from evlog.output._pack import unpack_planes
+from evlog.output.grid_layout import GridLayout, grid_layout, layout_of
+from evlog.output.messages import PERCEPTION_CELL
 from evlog.output.run_writer import METADATA_NAME, TOPICS
 from evlog.output.scene import polygon_points, sensor_pose, static_map_of
 from evlog.ros.digest import file_digest
@@ -80,6 +81,18 @@ class RunInfo:
     same_layouts: bool = False
     """Whether every message definition in the run is this evlog's own, so that its
     messages can be copied into a new run as they are (:attr:`RunFrame.perception_cdr`)."""
+
+    @property
+    def grid(self) -> GridLayout:
+        """How the run's ``/evlog/grid`` holds its masses: its ``output.grid_masses``.
+
+        float32 for runs made before the setting existed. :func:`run_frames` decodes
+        each grid by its own fields; this says, for comparisons, how exact the masses
+        it gives are.
+        """
+        output = self.config.get("output")
+        masses = output.get("grid_masses") if isinstance(output, dict) else None
+        return grid_layout("uint16" if masses == "uint16" else "float32")
 
 
 @dataclass(frozen=True, slots=True)
@@ -293,14 +306,15 @@ def run_frames(
             perception = PerceptionGrid(planes)
             perception_cdr = raw.get("perception")
         if "grid" in pending:
-            packed = _cells(pending["grid"], GRID_CELL, shape)
+            # float32 or uint16 masses (output.grid_masses), as the Grid's fields say
+            layout = layout_of(pending["grid"].fields)
+            packed = _cells(pending["grid"], layout.cell, shape)
             masses = np.empty((len(FILTER_SETS), *shape), np.float32)
             label = np.empty(shape, np.uint8)
             decision = np.empty(shape, np.uint8)
             occupancy = np.empty(shape, np.int8)
-            unpack_grid(
-                packed.view(np.float32).reshape(cells, -1),
-                packed.view(np.uint8).reshape(cells, -1),
+            layout.unpack(
+                packed.view(np.uint8).reshape(-1),
                 masses.reshape(len(FILTER_SETS), -1),
                 label.reshape(-1),
                 decision.reshape(-1),

@@ -25,13 +25,12 @@ from evlog import __version__
 from evlog.errors import OutputError
 from evlog.measurements import GridGeometry, StaticMap
 from evlog.output import chunk_codec
-from evlog.output._pack import pack_grid, pack_planes
+from evlog.output._pack import pack_planes
 from evlog.output.frame_record import FrameRecord, TrackedCells
 from evlog.output.grid_cdr import CdrLayout
+from evlog.output.grid_layout import grid_layout
 from evlog.output.messages import (
     FRAME_STATS_TYPE,
-    GRID_CELL,
-    GRID_FIELDS,
     GRID_TYPE,
     OCCUPANCY_TYPE,
     PERCEPTION_CELL,
@@ -144,14 +143,18 @@ class RunWriter:
                 )
             channel = self._writer.register_channel(TOPICS[layer], "cdr", schemas[typename])
             self._channels[layer] = (channel, typename)
-        self._writer.add_metadata(METADATA_NAME, dict(metadata))
+        # output.grid_masses: float32 cells, or uint16 ones (lossy, said in the metadata)
+        self._grid = grid_layout(params.grid_masses)
+        self._writer.add_metadata(METADATA_NAME, dict(metadata) | self._grid.metadata)
         self._cells = geometry.rows * geometry.cols
         # the grids' CDR is made in place: the prefix once, the cells packed after it
         self._layouts = {
             "grid": CdrLayout(
-                grid_message(np.zeros(self._cells, GRID_CELL), GRID_FIELDS, geometry, frame_id, 0),
+                grid_message(
+                    np.zeros(self._cells, self._grid.cell), self._grid.fields, geometry, frame_id, 0
+                ),
                 GRID_TYPE,
-                self._cells * GRID_CELL.itemsize,
+                self._cells * self._grid.cell.itemsize,
             ),
             "perception": CdrLayout(
                 grid_message(
@@ -173,7 +176,7 @@ class RunWriter:
         """Time the writer thread spent serializing, compressing and writing: when it
         nears the run's wall time, the output bounds the run's speed."""
         # a frame is up to five messages: grid, perception, occupancy, timeline, stats
-        frame_bytes = self._cells * (GRID_CELL.itemsize + PERCEPTION_CELL.itemsize + 1)
+        frame_bytes = self._cells * (self._grid.cell.itemsize + PERCEPTION_CELL.itemsize + 1)
         depth = 5 * max(1, min(4, _QUEUE_BYTES // frame_bytes))
         self._queue: queue.Queue[tuple[int, str, RosMessage, int] | None] = queue.Queue(depth)
         self._failure: BaseException | None = None
@@ -257,13 +260,12 @@ class RunWriter:
         """``/evlog/grid`` (and ``/evlog/occupancy``) for a frame."""
         planes, readings, stamp_ns = record.planes, record.readings, record.stamp_ns
         message, cells = self._layouts["grid"].buffer(stamp_ns)
-        pack_grid(
+        self._grid.pack(
             planes.reshape(planes.shape[0], -1),
             readings.label.reshape(-1),
             readings.decision.reshape(-1),
             readings.occupancy.reshape(-1),
-            cells.view(np.float32).reshape(self._cells, -1),
-            cells.reshape(self._cells, -1),
+            cells,
         )
         self._write("grid", message, stamp_ns)
         if "occupancy" in self._channels:

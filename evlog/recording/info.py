@@ -262,6 +262,9 @@ def format_run_summary(origin: RunOrigin, info: RunInfo) -> str:
     timeline = info.config.get("timeline", {})
     tracked = [f"({r}, {c})" for r, c in timeline.get("cells", [])]
     tracked += [f"point ({x:g}, {y:g})" for x, y in timeline.get("points", [])]
+    compact = (  # output.grid_masses: uint16
+        ", masses uint16 (lossy: mass = q / 65535)" if info.grid.masses == "uint16" else ""
+    )
     lines = [
         f"file:     {origin.path}",
         f"format:   evlog run (MCAP), {origin.made()}",
@@ -273,7 +276,7 @@ def format_run_summary(origin: RunOrigin, info: RunInfo) -> str:
             f"grid:     {geometry.rows} x {geometry.cols} cells of {geometry.resolution:g} m, "
             f"origin ({geometry.origin_x:g}, {geometry.origin_y:g}) m, frame {info.frame_id!r}"
         ),
-        (f"frames:   {frames}, grids written: {info.grids} (output.every {every})"),
+        (f"frames:   {frames}, grids written: {info.grids} (output.every {every}){compact}"),
         f"tracked:  {', '.join(tracked) or 'no cell'}",
         "",
     ]

@@ -21,7 +21,7 @@ from evlog.export.label_map import DPI, LabelMapFigure
 from evlog.export.request import chosen_frames
 from evlog.export.selection import FrameRange, parse_frames
 from evlog.measurements import GridGeometry
-from evlog.output import run_reader
+from evlog.output import grid_layout
 from evlog.output.run_reader import read_run_info, run_frames
 from evlog.output.run_writer import TOPICS
 
@@ -64,13 +64,14 @@ def test_seeking_gives_the_frames_reading_through_gives(paper_run: Path, selecti
 def test_one_frame_decodes_one_grid(paper_run: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Frame 20 of 26: the grids before it are neither decoded nor unpacked."""
     unpacked = []
-    real = vars(run_reader)["unpack_grid"]  # the name run_reader unpacks each grid with
+    # the name run_reader's decoding (grid_layout) unpacks each float32 grid with
+    real = vars(grid_layout)["unpack_grid"]
 
     def counting(*args: Any) -> None:
         unpacked.append(1)
         real(*args)
 
-    monkeypatch.setattr(run_reader, "unpack_grid", counting)
+    monkeypatch.setattr(grid_layout, "unpack_grid", counting)
     frames = list(chosen_frames(read_run_info(paper_run), parse_frames("20")))
     assert [f.index for f in frames] == [20]
     assert len(unpacked) == 1
