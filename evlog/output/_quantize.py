@@ -56,35 +56,51 @@ def pack_grid_uint16(
     label, decision and occupancy at 16-18, byte 19 zero.
     """
     scale = np.float64(MASS_SCALE)
-    share = np.empty(_SETS, np.float64)
+    remainder = np.empty(_SETS, np.float64)
     for i in range(planes.shape[1]):
         total = 0.0
         for k in range(_SETS):
             m = float(planes[k, i])
             m = m if m > 0.0 else 0.0  # negative or NaN: no mass
-            share[k] = m
+            remainder[k] = m
             total += m
         if not (0.0 < total < np.inf):  # no mass at all: vacuous
             for k in range(_SETS):
                 words[i, k] = 0
             words[i, _THETA] = MASS_SCALE
         else:
+            # largest remainder, computed as rounding to nearest (half up: every
+            # remainder >= 0.5 gets its unit) and then the few units too many or too
+            # few taken or given where the order of remainders says; the same integers
+            # as floor-then-largest-remainders, at half the cost
+            factor = scale / total
             given = 0
             for k in range(_SETS):
                 # s_k = 65535 m_k / sum(m): sums to 65535 up to float64 rounding
-                exact = share[k] * scale / total
+                exact = remainder[k] * factor
                 whole = np.floor(exact)
-                words[i, k] = np.uint16(whole)
-                share[k] = exact - whole  # the remainder
-                given += int(whole)
-            # the units left (0..7) to the largest remainders, first set on a tie
+                left = exact - whole
+                rounded = int(whole) + (1 if left >= 0.5 else 0)
+                words[i, k] = np.uint16(rounded)
+                remainder[k] = left
+                given += rounded
+            # units short: to the largest remainders rounded down, first set on a tie
+            # (there are enough: sum(floor(s_k)) >= 65535 - 7)
             for _ in range(MASS_SCALE - given):
-                best = 0
-                for k in range(1, _SETS):
-                    if share[k] > share[best]:
-                        best = k
+                best, largest = 0, -1.0
+                for k in range(_SETS):
+                    if largest < remainder[k] < 0.5:
+                        best, largest = k, remainder[k]
                 words[i, best] += np.uint16(1)
-                share[best] = -1.0
+                remainder[best] = 2.0  # not again
+            # units too many: from the smallest remainders rounded up, last set on a tie
+            for _ in range(given - MASS_SCALE):
+                best, smallest = 0, 2.0
+                for k in range(_SETS):
+                    if 0.5 <= remainder[k] <= smallest:
+                        best, smallest = k, remainder[k]
+                words[i, best] -= np.uint16(1)
+                remainder[best] = -1.0  # not again
         raw[i, 16] = label[i]
         raw[i, 17] = decision[i]
         raw[i, 18] = np.uint8(occupancy[i])

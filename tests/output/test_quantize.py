@@ -197,3 +197,20 @@ def test_stored_is_the_round_trip_and_float32_is_exact() -> None:
     # numpy's decoding gives the same float32 values: a foreign reader agrees
     _, words = packed(planes.reshape(8, -1))
     np.testing.assert_array_equal(rounded.reshape(8, -1), (words.T / MASS_SCALE).astype(np.float32))
+
+
+@pytest.mark.parametrize(
+    ("masses", "expected"),
+    [
+        ([0.25] * 4 + [0.0] * 4, [16384, 16384, 16384, 16383, 0, 0, 0, 0]),
+        ([0.125] * 8, [8192] * 7 + [8191]),
+        ([0.5, 0.5] + [0.0] * 6, [32768, 32767, 0, 0, 0, 0, 0, 0]),
+        ([0.0] * 6 + [0.5, 0.5], [0, 0, 0, 0, 0, 0, 32768, 32767]),
+        ([0.375, 0.125, 0.375, 0.125, 0, 0, 0, 0], [24576, 8192, 24575, 8192, 0, 0, 0, 0]),
+    ],
+)
+def test_ties_go_to_the_first_set(masses: list[float], expected: list[int]) -> None:
+    """Equal remainders (exact in float32 and float64): the first sets get the units."""
+    assert reference_words(masses) == expected
+    _, words = packed(np.asarray(masses, np.float32)[:, None])
+    assert words[0].tolist() == expected
