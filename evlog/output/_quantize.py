@@ -41,7 +41,7 @@ _THETA: Final = 7
 
 
 @compiled
-def pack_grid_uint16(
+def pack_grid_uint16(  # noqa: C901 - one flat loop over the cells, as a compiled kernel is
     planes: NDArray[np.float32],
     label: NDArray[np.uint8],
     decision: NDArray[np.uint8],
