@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Final
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +28,7 @@ from evlog.output._pack import pack_grid, unpack_grid
 from evlog.output._quantize import MASS_SCALE, pack_grid_uint16, unpack_grid_uint16
 from evlog.output.messages import COMPACT_GRID_CELL, COMPACT_GRID_FIELDS, GRID_CELL, GRID_FIELDS
 from evlog.output.params import GridMasses
+from evlog.ros.messages import RosMessage
 
 __all__ = [
     "MASS_SCALE",
@@ -137,7 +138,7 @@ def grid_layout(masses: GridMasses) -> GridLayout:
     return _LAYOUTS[masses]
 
 
-def layout_of(fields: Sequence[Any]) -> GridLayout:
+def layout_of(fields: Sequence[RosMessage]) -> GridLayout:
     """The layout a decoded Grid's ``fields`` (PackedElementField messages) declare.
 
     The compact layout only when its fields are exactly the compact ones; any other
