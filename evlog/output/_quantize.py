@@ -18,6 +18,11 @@ never makes one) is stored vacuous: all on Theta.
 
 The layers beside the masses (label, decision, occupancy) are copied as the filter
 computed them from its exact float32 state, not recomputed from the rounded masses.
+
+Private to :mod:`evlog.output` (:mod:`~evlog.output.grid_layout` packs and unpacks
+with it), and tested directly, as compiled kernels are: ``tests/output/test_quantize.py``
+checks the invariants above with hypothesis, the integers against an exact rational
+reference, and the ties.
 """
 
 from __future__ import annotations

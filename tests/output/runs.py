@@ -25,6 +25,7 @@ def copy_run(
     schema_tail: bytes = b"",
     config: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
     also: Callable[[Any], None] | None = None,
+    version: str | None = None,
 ) -> Path:
     """``run`` copied to ``target``: every schema, channel, metadata record and message.
 
@@ -32,7 +33,8 @@ def copy_run(
     decode alike, but the texts are not this evlog's); ``config`` rewrites the
     effective config of the ``evlog`` metadata record (the grids stay the run's);
     ``also`` is called with mcap's writer once the run's channels are declared (to
-    declare more). Returns ``target``.
+    declare more); ``version`` replaces the evlog version the metadata names (a run of
+    another evlog). Returns ``target``.
     """
     with run.open("rb") as source, target.open("wb") as sink:
         reader = make_reader(source)
@@ -57,6 +59,8 @@ def copy_run(
             data = dict(record.metadata)
             if config is not None and record.name == "evlog":
                 data["config"] = yaml.safe_dump(config(yaml.safe_load(data["config"])))
+            if version is not None and record.name == "evlog":
+                data["version"] = version
             writer.add_metadata(record.name, data)
         for _, channel, message in reader.iter_messages(log_time_order=False):
             writer.add_message(

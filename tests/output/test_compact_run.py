@@ -17,7 +17,6 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
-from evlog import replay as replay_module
 from evlog.cli import cli
 from evlog.config import load_config
 from evlog.errors import ConfigError
@@ -26,6 +25,7 @@ from evlog.output.grid_layout import METADATA_KEY, QUANTIZATION_TOLERANCE
 from evlog.output.run_reader import RunFrame, read_run_info, run_frames
 from evlog.pipeline import process_recording
 from evlog.replay import compare_runs, replay
+from tests.output.runs import copy_run
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "sample_data" / "paper.mcap"
@@ -173,11 +173,11 @@ def test_a_compact_run_is_recognised_as_reproduced(runs: dict[str, Path]) -> Non
 
 
 def test_compare_only_against_stored_compact_grids_uses_the_tolerance(
-    runs: dict[str, Path], monkeypatch: pytest.MonkeyPatch
+    runs: dict[str, Path], tmp_path: Path
 ) -> None:
     """A run of another evlog version is compared with its stored (rounded) masses."""
-    monkeypatch.setattr(replay_module, "__version__", "0.0.0-other")
-    result = replay(runs["uint16"], None)
+    other = copy_run(runs["uint16"], tmp_path / "other.mcap", version="0.0.0-other")
+    result = replay(other, None)
     assert "stored grids (uint16 masses: differences up to 1.63e-05" in result.compared_with
     assert all(c.labels_changed == 0 and c.max_mass_difference == 0 for c in result.frames)
     # the raw differences are there, within the tolerance
@@ -194,9 +194,10 @@ def test_compare_only_against_stored_compact_grids_uses_the_tolerance(
     )
     assert 0 < raw <= QUANTIZATION_TOLERANCE
     # a real change still shows
-    changed = replay(runs["uint16"], None, overrides=["filter.gamma=0.2"])
+    changed = replay(other, None, overrides=["filter.gamma=0.2"])
+    assert "stored grids (uint16" in changed.compared_with
     assert max(c.max_mass_difference for c in changed.frames) > 0.1
-    report = CliRunner().invoke(cli, ["replay", str(runs["uint16"])])
+    report = CliRunner().invoke(cli, ["replay", str(other)])
     assert report.exit_code == 0, report.output
     assert "count as none, the rounding's bound" in report.output
 

@@ -8,6 +8,8 @@ import pytest
 from evlog.evidence import FILTER_SETS, PERCEPTION_SETS, omega_name, theta_name
 from evlog.measurements import GridGeometry
 from evlog.output.messages import (
+    COMPACT_GRID_CELL,
+    COMPACT_GRID_FIELDS,
     GRID_CELL,
     GRID_FIELDS,
     GRID_TYPE,
@@ -23,7 +25,7 @@ from tests.output.records import round_trip
 
 GEOMETRY = GridGeometry(rows=3, cols=4, resolution=0.25, origin_x=-1.0, origin_y=2.5)
 STAMP = 1_700_000_001_000_000_007
-NUMPY_OF = {7: np.dtype("<f4"), 1: np.dtype("u1"), 2: np.dtype("i1")}
+NUMPY_OF = {7: np.dtype("<f4"), 3: np.dtype("<u2"), 1: np.dtype("u1"), 2: np.dtype("i1")}
 """foxglove_msgs/PackedElementField types -> the numpy type of a cell's field."""
 
 
@@ -31,6 +33,7 @@ NUMPY_OF = {7: np.dtype("<f4"), 1: np.dtype("u1"), 2: np.dtype("i1")}
     ("fields", "cell", "names"),
     [
         (GRID_FIELDS, GRID_CELL, [f"m:{theta_name(s)}" for s in FILTER_SETS]),
+        (COMPACT_GRID_FIELDS, COMPACT_GRID_CELL, [f"m:{theta_name(s)}" for s in FILTER_SETS]),
         (PERCEPTION_FIELDS, PERCEPTION_CELL, [f"m:{omega_name(s)}" for s in PERCEPTION_SETS]),
     ],
 )
@@ -40,7 +43,11 @@ def test_each_field_is_where_the_cell_layout_puts_it(
     """Readers that go by the message's field table read what the writer packed."""
     layout = cell.fields
     assert layout is not None
-    expected = [(name, layout["masses"][1] + 4 * i, 7) for i, name in enumerate(names)]
+    mass = cell["masses"].base  # float32, or uint16 in the compact grid
+    kind = next(k for k, v in NUMPY_OF.items() if v == mass)
+    expected = [
+        (name, layout["masses"][1] + mass.itemsize * i, kind) for i, name in enumerate(names)
+    ]
     expected += [
         (name, layout[name][1], next(k for k, v in NUMPY_OF.items() if v == cell[name]))
         for name in ("label", "decision", "occupancy")
