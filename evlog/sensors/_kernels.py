@@ -17,17 +17,68 @@ kernel only measures it from the first beam (:func:`~evlog.sensors.geometry.angl
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TypeVar, cast
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from evlog._compile import compiled
+from evlog.sensors.geometry import ANGLE_TOLERANCE
 
-__all__ = ["depth_window"]
+__all__ = ["beam_of", "depth_window", "index_constants", "inline"]
+
+_F = TypeVar("_F", bound=Callable[..., object])
+
+
+def inline(function: _F) -> _F:
+    """``function`` compiled for the kernels to call (numba, nopython, cached)."""
+    return cast(_F, numba.njit(cache=True, nogil=True, error_model="numpy")(function))
+
+
+@inline
+def index_constants(step: float) -> tuple[float, float]:
+    """``(1 / inc, 1/2 + ANGLE_TOLERANCE / inc)``: ``k = floor(phi * first + second)``.
+
+    ``(0, 0)`` for a single beam (``step == 0``).
+    """
+    if step > 0.0:
+        return 1.0 / step, 0.5 + ANGLE_TOLERANCE / step
+    return 0.0, 0.0
+
+
+@inline
+def beam_of(
+    phi: float,
+    inverse: float,
+    offset: float,
+    n: int,
+    full_circle: bool,
+    reach_limit: float,
+    single: bool,
+) -> tuple[bool, int]:
+    """``(in the field of view, nearest beam k)`` of a bearing, spec 1.1 section 2.
+
+    ``phi``: measured from the first beam, wrapped into ``[-lead, 2 pi - lead)``;
+    ``inverse``, ``offset``: :func:`index_constants`; ``reach_limit``: as for
+    :func:`depth_window`. The one statement of the rule, for both kernels.
+    """
+    if single:
+        # a single beam: its declared view, both ends in (a ray: its bearing alone)
+        return phi <= reach_limit, 0
+    # k = round(phi / inc), ties counter-clockwise (nearest_beam)
+    k = math.floor(phi * inverse + offset)
+    if full_circle:
+        # n * inc >= 2 pi: every bearing in view, k modulo n
+        return True, k % n
+    # in view when k <= n - 1: phi < last + inc/2
+    k = min(max(k, 0), n - 1)
+    return phi < reach_limit, k
 
 
 @compiled
-def depth_window(  # noqa: PLR0912 - one flat loop, the verdict table inline
+def depth_window(
     r: NDArray[np.float64],
     bearing: NDArray[np.float64],
     z: NDArray[np.float64],
@@ -59,8 +110,7 @@ def depth_window(  # noqa: PLR0912 - one flat loop, the verdict table inline
     n = z.size
     tau = 2.0 * math.pi
     high = low + tau
-    inverse = 1.0 / step if step > 0.0 else 0.0
-    offset = 0.5 + 1e-9 / step if step > 0.0 else 0.0
+    inverse, offset = index_constants(step)
     for i in range(h):
         for j in range(w):
             rr = r[i, j]
@@ -70,21 +120,8 @@ def depth_window(  # noqa: PLR0912 - one flat loop, the verdict table inline
                 phi += tau
             if phi >= high:
                 phi -= tau
-            seen = rr <= range_limit
-            if single:
-                seen = seen and phi <= reach_limit
-                k = 0
-            else:
-                if not full_circle:
-                    seen = seen and phi < reach_limit
-                # k = round(phi / inc), ties counter-clockwise (nearest_beam)
-                k = math.floor(phi * inverse + offset)
-                if full_circle:
-                    k = k % n
-                elif k < 0:
-                    k = 0
-                elif k > n - 1:
-                    k = n - 1
+            seen_angle, k = beam_of(phi, inverse, offset, n, full_circle, reach_limit, single)
+            seen = rr <= range_limit and seen_angle
             f = np.uint8(7)
             if seen:
                 d = rr - z[k]

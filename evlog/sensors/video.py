@@ -32,6 +32,7 @@ from evlog.errors import SensorError
 from evlog.evidence.frames import OMEGA, OMEGA_SIZE, F, H
 from evlog.evidence.simple import SimpleSupportGrid
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, StaticMap
+from evlog.sensors._even_beams import depth_window_even
 from evlog.sensors._kernels import depth_window
 from evlog.sensors.geometry import (
     ANGLE_TOLERANCE,
@@ -52,6 +53,8 @@ from evlog.sensors.params import MapParams, VideoParams
 from evlog.sensors.static_map import cells_without_humans
 
 __all__ = ["DetectionCounts", "VideoDepthModel", "VideoGrid"]
+
+FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,7 +95,16 @@ class VideoDepthModel:
     (``map.walls_exclude_humans``). The cell centres are computed here once.
     """
 
-    __slots__ = ("_bearing", "_centres", "_mass_of", "_no_humans", "_range", "_seen", "params")
+    __slots__ = (
+        "_bearing",
+        "_centres",
+        "_deferred",
+        "_mass_of",
+        "_no_humans",
+        "_range",
+        "_seen",
+        "params",
+    )
 
     def __init__(
         self,
@@ -112,12 +124,14 @@ class VideoDepthModel:
         mass_of[OCCUPIED] = self.params.occupied
         mass_of[F] = self.params.free
         self._mass_of = mass_of
-        # Scratch for each window cell's range and world bearing from the sensor,
-        # kept between frames: a sensor that stays where it is (a fixed laser, a
-        # robot standing still) reuses them whatever its heading and beams.
-        self._range = np.empty(geometry.rows * geometry.cols, dtype=np.float64)
-        self._bearing = np.empty_like(self._range)
+        # Scratch for uneven beams: each window cell's range and world bearing from
+        # the sensor, kept between frames (a sensor that stays where it is reuses
+        # them whatever its heading and beams); allocated on first use.
+        self._range = np.empty(0, dtype=np.float64)
+        self._bearing = np.empty(0, dtype=np.float64)
         self._seen: tuple[Window, float, float] | None = None
+        # Scratch for the flat indices of the cells the even-beam kernel defers.
+        self._deferred = np.empty(0, dtype=np.intp)
 
     @property
     def geometry(self) -> GridGeometry:
@@ -182,33 +196,30 @@ class VideoDepthModel:
     ) -> NDArray[np.bool_]:
         """Fill the window's ``focal`` and ``mass`` from the depth beams; its cells in view.
 
-        Each cell's range ``r`` and bearing from ``(x, y)`` are computed once per
-        sensor position (kept in the model's scratch while the sensor stays put);
         ``first``: the first beam's world bearing. Evenly spaced beams or a single one
-        go through the compiled kernel (:func:`~evlog.sensors._kernels.depth_window`),
-        uneven ones through :func:`depth_verdict`; both decide alike to the bit.
+        go through the even-beam kernel (:func:`~evlog.sensors._even_beams.depth_window_even`:
+        no trigonometry per cell), which leaves the cells a rounding error from a
+        boundary to :func:`~evlog.sensors._kernels.depth_window` on numpy's ``hypot``
+        and ``arctan2``; uneven beams go through :func:`depth_verdict`, each cell's
+        range and bearing kept in the model's scratch while the sensor stays put. All
+        decide alike to the bit.
         """
         rows, cols = window
         h, w = rows.stop - rows.start, cols.stop - cols.start
-        r = self._range[: h * w].reshape(h, w)
-        bearing = self._bearing[: h * w].reshape(h, w)
-        if self._seen != (window, x, y):
-            dx, dy = self._centres.offsets(window, x, y)
-            np.hypot(dx, dy, out=r)
-            np.arctan2(dy, dx, out=bearing)
-            self._seen = (window, x, y)
         in_view = np.empty((h, w), dtype=np.bool_)
         single = table.directions.size == 1
+        dx, dy = self._centres.offsets(window, x, y)
         if table.step is None and not single:
+            r, bearing = self._ranges_and_bearings(window, x, y, dx, dy)
             phi = angle_from(bearing, first, table.lead)
             focal_seen, seen = depth_verdict(table, r, phi, self.geometry.resolution)
             focal[...] = focal_seen
             mass[...] = self._mass_of[focal_seen]
             in_view[...] = seen
             return in_view
-        depth_window(
-            r,
-            bearing,
+        if self._deferred.size < h * w:
+            self._deferred = np.empty(h * w, dtype=np.intp)
+        arguments = (
             table.z,
             math.remainder(first, math.tau),
             -table.lead - ANGLE_TOLERANCE,
@@ -219,11 +230,40 @@ class VideoDepthModel:
             table.max_range + LENGTH_TOLERANCE,
             self.geometry.resolution / 2.0 + LENGTH_TOLERANCE,
             self._mass_of,
-            focal,
-            mass,
-            in_view,
         )
+        count = depth_window_even(dx[0], dy[:, 0], *arguments, focal, mass, in_view, self._deferred)
+        if count:
+            # the cells a hair from a boundary: numpy's range and bearing decide
+            flat = self._deferred[:count]
+            i, j = flat // w, flat % w
+            ddx, ddy = dx[0, j], dy[i, 0]
+            r = np.hypot(ddx, ddy)[np.newaxis, :]
+            bearing = np.arctan2(ddy, ddx)[np.newaxis, :]
+            f = np.empty((1, count), dtype=np.uint8)
+            m = np.empty((1, count), dtype=np.float32)
+            v = np.empty((1, count), dtype=np.bool_)
+            depth_window(r, bearing, *arguments, f, m, v)
+            focal[i, j] = f[0]
+            mass[i, j] = m[0]
+            in_view[i, j] = v[0]
         return in_view
+
+    def _ranges_and_bearings(
+        self, window: Window, x: float, y: float, dx: FloatArray, dy: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """``(h, w)`` each window cell's range and world bearing, kept while the sensor stays."""
+        h, w = dy.shape[0], dx.shape[1]
+        if self._range.size < h * w:
+            self._range = np.empty(self.geometry.rows * self.geometry.cols, dtype=np.float64)
+            self._bearing = np.empty_like(self._range)
+            self._seen = None
+        r = self._range[: h * w].reshape(h, w)
+        bearing = self._bearing[: h * w].reshape(h, w)
+        if self._seen != (window, x, y):
+            np.hypot(dx, dy, out=r)
+            np.arctan2(dy, dx, out=bearing)
+            self._seen = (window, x, y)
+        return r, bearing
 
     def _place_humans(
         self,
