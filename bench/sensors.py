@@ -14,10 +14,14 @@ per frame (median):
   least a per-cell model must compute;
 - the references, timed interleaved with the model in CPU time (``time.thread_time``,
   best of the repeats: the host is shared): the numpy form of the depth verdict the
-  compiled kernel replaced (``depth_verdict`` over numpy's ``hypot`` and ``arctan2``),
-  and a copy of the window's output (a ``uint8`` and a ``float32`` window, what
-  filling it costs at the least); the model again with the sensor standing still
-  (a fixed laser: each cell's range and bearing are kept between frames);
+  compiled kernels replaced (``depth_verdict`` over numpy's ``hypot`` and ``arctan2``),
+  the per-cell kernel the even-beam one replaced (``depth_window`` over numpy's
+  ``hypot`` and ``arctan2``, as the model ran before), those two functions alone
+  (the floor of the per-cell kernel), and a copy of the window's output (a ``uint8``
+  and a ``float32`` window, what filling it costs at the least); the model again
+  with the sensor standing still (a fixed laser);
+- the same on the frames of ``sample_data/corridor.mcap`` (541 beams, 10 m, its
+  400 x 400 grid), a moving robot;
 - the video grid on a 2000 x 2000 grid (100 m): the window keeps the cost that of
   the 10 m reach, plus filling the full-size output arrays; the audio grid there,
   whose cones run 50 m to the grid's edge.
@@ -29,19 +33,31 @@ import math
 import statistics
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
+from evlog.config import load_config
 from evlog.evidence.frames import OMEGA
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, Pose2D, SoundSources
+from evlog.recording.frames import frames
+from evlog.recording.reader import open_recording
 from evlog.sensors import AudioModel, AudioParams, VideoDepthModel
-from evlog.sensors.geometry import CellCentres, angle_from, sector_bounds
+from evlog.sensors._kernels import depth_window
+from evlog.sensors.geometry import (
+    ANGLE_TOLERANCE,
+    LENGTH_TOLERANCE,
+    CellCentres,
+    angle_from,
+    sector_bounds,
+)
 from evlog.sensors.inverse_sensor_model import beam_table, depth_verdict
 
 RESOLUTION = 0.05
 BEAMS = 720
 FOV = math.radians(270.0)
 RANGE_MAX = 10.0
+CORRIDOR = Path(__file__).resolve().parents[1] / "sample_data" / "corridor.mcap"
 
 
 def _median_ms(run: Callable[[int], object], repeats: int) -> float:
@@ -106,11 +122,77 @@ def numpy_form(geometry: GridGeometry) -> Callable[[DepthScan], object]:
     return grid
 
 
+def per_cell_kernel(
+    geometry: GridGeometry, *, trigonometry_only: bool = False
+) -> Callable[[DepthScan], object]:
+    """The depth grid as the model made it before the even-beam kernel (no detections).
+
+    Each window cell's ``np.hypot`` and ``np.arctan2`` into kept scratch, then
+    ``depth_window``; with ``trigonometry_only``, the two numpy calls alone.
+    """
+    centres = CellCentres(geometry)
+    mass_of = np.zeros(8, dtype=np.float32)
+    mass_of[3] = mass_of[4] = 0.9
+    r_buffer = np.empty(geometry.rows * geometry.cols)
+    bearing_buffer = np.empty_like(r_buffer)
+
+    def grid(scan: DepthScan) -> object:
+        table, _ = beam_table(scan, scan.range_max)
+        pose = scan.pose
+        first = pose.yaw + float(scan.angles[0])
+        window = centres.window(
+            sector_bounds(pose.x, pose.y, first - table.lead, table.width, scan.range_max)
+        )
+        dx, dy = centres.offsets(window, pose.x, pose.y)
+        h, w = dy.shape[0], dx.shape[1]
+        r = r_buffer[: h * w].reshape(h, w)
+        bearing = bearing_buffer[: h * w].reshape(h, w)
+        np.hypot(dx, dy, out=r)
+        np.arctan2(dy, dx, out=bearing)
+        if trigonometry_only:
+            return r, bearing
+        focal = np.full(geometry.shape, OMEGA, dtype=np.uint8)
+        mass = np.zeros(geometry.shape, dtype=np.float32)
+        depth_window(
+            r,
+            bearing,
+            table.z,
+            math.remainder(first, math.tau),
+            -table.lead - ANGLE_TOLERANCE,
+            float(table.step or 0.0),
+            table.full_circle,
+            table.reach - ANGLE_TOLERANCE,
+            False,  # noqa: FBT003 - a single beam? (numba: positional only)
+            table.max_range + LENGTH_TOLERANCE,
+            geometry.resolution / 2.0 + LENGTH_TOLERANCE,
+            mass_of,
+            focal[window],
+            mass[window],
+            np.empty((h, w), dtype=np.bool_),
+        )
+        return focal, mass
+
+    return grid
+
+
+def corridor_scans(count: int) -> list[DepthScan]:
+    """The first ``count`` depth scans of ``sample_data/corridor.mcap``, as evlog reads them."""
+    with open_recording(CORRIDOR) as source:
+        scans = []
+        for frame in frames(source, load_config().recording):
+            scans.append(frame.depth)
+            if len(scans) == count:
+                break
+    return scans
+
+
 def compared(geometry: GridGeometry, scans: list[DepthScan], repeats: int) -> dict[str, float]:
-    """The model, its numpy form, a copy of its output, and the model standing still."""
+    """The model, the forms it replaced, a copy of its output, and the model standing still."""
     video = VideoDepthModel(geometry)
     still = VideoDepthModel(geometry)
     old = numpy_form(geometry)
+    before = per_cell_kernel(geometry)
+    floor = per_cell_kernel(geometry, trigonometry_only=True)
     nobody = HumanDetections()
     focal = np.full(geometry.shape, OMEGA, dtype=np.uint8)
     mass = np.zeros(geometry.shape, dtype=np.float32)
@@ -131,7 +213,9 @@ def compared(geometry: GridGeometry, scans: list[DepthScan], repeats: int) -> di
     return _best_cpu_ms(
         {
             "model": lambda t: video.grid(scans[t], nobody),
-            "numpy form (before)": lambda t: old(scans[t]),
+            "numpy form": lambda t: old(scans[t]),
+            "per-cell kernel (before)": lambda t: before(scans[t]),
+            "its hypot + arctan2 alone": lambda t: floor(scans[t]),
             "copy of the output": copy,
             "model, sensor standing still": lambda t: still.grid(fixed[t], nobody),
         },
@@ -193,9 +277,11 @@ def main(repeats: int = 30) -> dict[str, float]:
     # a Hokuyo UTM-30LX as in ../shared/real/corridor_odom_hokuyo.bag: 726 beams over
     # 255 degrees, 30 m, on 800 x 800 cells of 5 cm (the view covers nearly all of it)
     hokuyo = [room_scan(t, beams=726, fov=math.radians(255.0)) for t in range(repeats)]
+    corridor = GridGeometry(400, 400, 0.05, 0.0, 0.0)
     for name, grid, laser in (
         ("720 beams over 270 deg, 10 m, 400 x 400 cells", geometry, scans),
         ("726 beams over 255 deg, 10 m, 800 x 800 cells", centred_geometry(800), hokuyo),
+        ("corridor's frames, 541 beams, 10 m, 400 x 400", corridor, corridor_scans(repeats)),
     ):
         cpu = compared(grid, laser, repeats)
         print(f"  depth grid, {name} (best CPU ms, interleaved):")
@@ -203,6 +289,8 @@ def main(repeats: int = 30) -> dict[str, float]:
             ratio = ms / cpu["copy of the output"]
             print(f"    {key:<34} {ms:7.2f} ms  {ratio:5.1f}x the copy")
             figures[f"{name}: {key}"] = ms
+        speedup = cpu["per-cell kernel (before)"] / cpu["model"]
+        print(f"    {'model against the kernel before':<34} {speedup:7.2f}x faster")
     return figures
 
 

@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 from evlog.errors import SensorError
 from evlog.evidence.frames import OMEGA, F, H, O
 from evlog.measurements import DepthScan
-from evlog.sensors.geometry import ANGLE_TOLERANCE, LENGTH_TOLERANCE
+from evlog.sensors.geometry import ANGLE_TOLERANCE, LENGTH_TOLERANCE, angle_from
 
 __all__ = [
     "OCCUPIED",
@@ -53,7 +53,9 @@ __all__ = [
     "depth_verdict",
     "field_of_view",
     "nearest_beam",
+    "sees",
     "view_edges",
+    "view_mask",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -257,6 +259,43 @@ def nearest_beam(table: BeamTable, phi: FloatArray) -> IndexArray:
     return nearest
 
 
+def view_mask(table: BeamTable, r: FloatArray, phi: FloatArray) -> NDArray[np.bool_]:
+    """Which points are in the field of view and within ``max_range`` (spec 1.1).
+
+    ``r``: float64 of any shape, each point's range from the sensor; ``phi``: its
+    bearing measured from the first beam, wrapped into ``[-lead, 2 pi - lead)``
+    (:func:`~evlog.sensors.geometry.angle_from`). In view: ``r <= max_range`` and the
+    nearest beam is one of the scan's, ``k = round(phi / inc) <= n - 1``, i.e. ``phi``
+    within half an increment past the last beam (always, over a full turn). The
+    rule of every cell's centre (:func:`depth_verdict`; the compiled kernels state
+    it as :func:`~evlog.sensors._kernels.beam_of`) and of the simulator's ground
+    truth (:func:`sees`).
+    """
+    in_view: NDArray[np.bool_] = r <= table.max_range + LENGTH_TOLERANCE
+    if table.directions.size == 1:
+        # a single beam: its declared view, both ends in (a ray: its bearing alone)
+        in_view &= phi <= table.reach + ANGLE_TOLERANCE
+    elif not table.full_circle:
+        # the nearest beam is one of the scan's (k <= n - 1): phi < last + inc/2
+        in_view &= phi < table.reach - ANGLE_TOLERANCE
+    return in_view
+
+
+def sees(scan: DepthScan, max_range: float, x: FloatArray, y: FloatArray) -> NDArray[np.bool_]:
+    """Whether the world points ``(x, y)`` are in the scan's view and range (spec 1.1).
+
+    ``x``, ``y``: float64 of one shape. The rule by which a cell's centre is in view
+    (:func:`view_mask`: half an increment past each end beam, ``r <= max_range``),
+    asked of any point; line of sight is not asked. Raises
+    :class:`~evlog.errors.SensorError` as :func:`beam_table` does.
+    """
+    table, _ = beam_table(scan, max_range)
+    pose = scan.pose
+    dx, dy = x - pose.x, y - pose.y
+    phi = angle_from(np.arctan2(dy, dx), pose.yaw + float(scan.angles[0]), table.lead)
+    return view_mask(table, np.hypot(dx, dy), phi)
+
+
 def depth_verdict(
     table: BeamTable, r: FloatArray, phi: FloatArray, resolution: float
 ) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
@@ -269,13 +308,7 @@ def depth_verdict(
     Omega bitmask (F, {H,O} or Omega) and ``in_view``: ``(h, w)`` bool, the centre is
     in the field of view and within ``max_range`` (whatever its beam says).
     """
-    in_view = r <= table.max_range + LENGTH_TOLERANCE
-    if table.directions.size == 1:
-        # a single beam: its declared view, both ends in (a ray: its bearing alone)
-        in_view &= phi <= table.reach + ANGLE_TOLERANCE
-    elif not table.full_circle:
-        # the nearest beam is one of the scan's (k <= n - 1): phi < last + inc/2
-        in_view &= phi < table.reach - ANGLE_TOLERANCE
+    in_view = view_mask(table, r, phi)
     half_cell = resolution / 2.0 + LENGTH_TOLERANCE
     # d = r - z: the centre before the hit (d < -res/2), at it, or behind it
     # (d > res/2); -inf for no return (before it); NaN for an invalid reading.

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog.measurements import Pose2D
+from evlog.measurements import DepthScan, Pose2D
+from evlog.sensors.inverse_sensor_model import sees
 from evlog.simulate.raycast import Disc, cast_rays, elementwise
 from evlog.simulate.scenario import (
     DepthCameraSpec,
@@ -118,11 +119,7 @@ class SensorSimulator:
             ranges = self._camera(scenario.depth, true_ranges)
         else:
             ranges = self._laser(scenario.depth, true_ranges)
-        depth = scenario.depth
-        in_view = tuple(
-            self._visible(depth.fov, depth.range_max, sensor, index, discs)[0]
-            for index in range(len(agents))
-        )
+        in_view = self._in_depth_view(sensor, ranges, discs)
         detections: tuple[Detection, ...] = ()
         if scenario.detector is not None:
             detections = self._detect(scenario.detector, sensor, agents, discs)
@@ -149,23 +146,58 @@ class SensorSimulator:
         depth[dropped] = np.nan
         return depth
 
+    def _in_depth_view(
+        self, sensor: Pose2D, ranges: FloatArray, discs: list[Disc]
+    ) -> tuple[bool, ...]:
+        """Per agent: centre in the depth sensor's view and range, in line of sight.
+
+        "In view" is the depth model's own rule for a cell's centre
+        (:func:`evlog.sensors.inverse_sensor_model.sees`, spec 1.1: each beam covers
+        half an increment on either side), asked of the scan the sensor publishes:
+        its beams, from ``-fov/2`` to ``+fov/2`` (a camera's outer pixel edges, a
+        cloud's outer shares).
+        """
+        if not discs:
+            return ()
+        depth = self.scenario.depth
+        order = np.argsort(self.beam_angles)  # a camera's columns turn clockwise
+        half = depth.fov / 2
+        scan = DepthScan(
+            sensor, self.beam_angles[order], ranges[order], 0.0, depth.range_max, -half, half
+        )
+        xs = np.array([disc.x for disc in discs])
+        ys = np.array([disc.y for disc in discs])
+        within = sees(scan, depth.range_max, xs, ys)
+        return tuple(
+            bool(within[agent]) and self._in_sight(sensor, agent, discs)
+            for agent in range(len(discs))
+        )
+
     def _visible(
         self, fov: float, range_max: float, sensor: Pose2D, agent: int, discs: list[Disc]
     ) -> tuple[bool, float, float]:
-        """Whether agent ``agent`` is seen, and its centre in the sensor frame."""
+        """Whether agent ``agent`` is seen by the detector, and its centre in the sensor frame.
+
+        The detector's own field of view: ``|bearing| <= fov / 2``, ``range_max``.
+        """
         disc = discs[agent]
         local_x, local_y = sensor.inverse().to_parent(np.array([[disc.x, disc.y]]))[0]
         bearing = math.atan2(local_y, local_x)
         distance = math.hypot(local_x, local_y)
         if abs(bearing) > fov / 2 or distance > range_max:
             return False, local_x, local_y
+        return self._in_sight(sensor, agent, discs), local_x, local_y
+
+    def _in_sight(self, sensor: Pose2D, agent: int, discs: list[Disc]) -> bool:
+        """Whether the ray from the sensor to agent ``agent``'s centre meets it first."""
+        disc = discs[agent]
         hits = cast_rays(
             (sensor.x, sensor.y),
             np.array([math.atan2(disc.y - sensor.y, disc.x - sensor.x)]),
             self.scenario.map.obstacles,
             discs,
         )
-        return bool(hits.shape[0] == len(self.scenario.map.obstacles) + agent), local_x, local_y
+        return bool(hits.shape[0] == len(self.scenario.map.obstacles) + agent)
 
     def _detect(
         self, spec: DetectorSpec, sensor: Pose2D, agents: tuple[AgentState, ...], discs: list[Disc]
