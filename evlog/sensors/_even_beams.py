@@ -200,6 +200,27 @@ def _arc_by_pseudo_angle(
 
 
 @inline
+def _run_length(low_slack: float, high_slack: float, low_y: float, high_y: float) -> float:
+    """How far along its row (``+x``) a certified cell's arc stays certified, or -1.
+
+    ``low_slack``, ``high_slack``: the cell's ``u_a x v`` and ``v x u_(a+1)`` less the
+    margin (both positive); ``low_y``, ``high_y``: the edges' ``y`` components. Moving
+    by ``d`` along the row, ``u_a x v`` changes by ``-low_y d``, ``v x u_(a+1)`` by
+    ``high_y d`` and the margin by at most ``ANGLE_BAND d``: linear, so both slacks
+    stay positive for ``d`` below each slack over its rate (the ``1e-6`` spares the
+    rounding of these few operations; the slacks themselves hold ``1 %`` of the band).
+    """
+    length = math.inf
+    rate = low_y + ANGLE_BAND
+    if rate > 0.0:
+        length = low_slack / rate
+    rate = ANGLE_BAND - high_y
+    if rate > 0.0:
+        length = min(length, high_slack / rate)
+    return length * (1.0 - 1e-6)
+
+
+@inline
 def _squared_thresholds(
     z: NDArray[np.float64], half_cell: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -291,6 +312,9 @@ def depth_window_even(  # noqa: C901, PLR0912, PLR0915 - one flat loop, the verd
         y_abs = abs(y)
         y2 = y * y
         a = -1
+        stride = 0
+        run_start = 0.0
+        run_length = -1.0
         for j in range(w):
             x = dx[j]
             d2 = x * x + y2
@@ -303,28 +327,51 @@ def depth_window_even(  # noqa: C901, PLR0912, PLR0915 - one flat loop, the verd
                 deferred[count] = i * w + j
                 count += 1
                 continue
-            margin = ANGLE_BAND * (abs(x) + y_abs)
-            found = -1
-            if a >= 0:
-                for _ in range(_WALK):
-                    # u_a x v and v x u_(a+1): inside the arc when both exceed the margin
-                    after_low = ux[a] * y - uy[a] * x
-                    before_high = uy[a + 1] * x - ux[a + 1] * y
-                    if after_low > margin:
-                        if before_high > margin:
-                            found = a
+            if a >= 0 and x - run_start < run_length:
+                found = a  # still inside the arc the run was certified in
+            else:
+                margin = ANGLE_BAND * (abs(x) + y_abs)
+                found = -1
+                last = a
+                if a >= 0:
+                    # along a row the arc moves by about as much as it did last cell
+                    a += stride
+                    if a >= a_count:
+                        a -= a_count
+                    elif a < 0:
+                        a += a_count
+                    for _ in range(_WALK):
+                        # u_a x v and v x u_(a+1): inside the arc when both exceed the margin
+                        after_low = ux[a] * y - uy[a] * x
+                        before_high = uy[a + 1] * x - ux[a + 1] * y
+                        if after_low > margin:
+                            if before_high > margin:
+                                found = a
+                                break
+                            a = a + 1 if a + 1 < a_count else 0
+                        elif before_high > margin:
+                            a = a - 1 if a > 0 else a_count - 1
+                        else:
                             break
-                        a = a + 1 if a + 1 < a_count else 0
-                    elif before_high > margin:
-                        a = a - 1 if a > 0 else a_count - 1
-                    else:
-                        break
-            if found < 0:
-                found = _arc_by_pseudo_angle(x, y, q0, rq, bucket)
                 if found < 0:
-                    deferred[count] = i * w + j
-                    count += 1
-                    continue
+                    found = _arc_by_pseudo_angle(x, y, q0, rq, bucket)
+                    if found < 0:
+                        deferred[count] = i * w + j
+                        count += 1
+                        run_length = -1.0
+                        continue
+                    after_low = ux[found] * y - uy[found] * x
+                    before_high = uy[found + 1] * x - ux[found + 1] * y
+                run_start = x
+                run_length = _run_length(
+                    after_low - margin, before_high - margin, uy[found], uy[found + 1]
+                )
+                if last >= 0:
+                    stride = found - last
+                    if stride > a_count // 2:
+                        stride -= a_count
+                    elif stride < -(a_count // 2):
+                        stride += a_count
             a = found
             if not seen_of[a]:
                 focal[i, j] = 7

@@ -2,16 +2,20 @@
 
 :func:`~evlog.sensors.inverse_sensor_model.depth_verdict` spelled as numpy builds a
 dozen window-sized temporaries (bearing wrapped, beam index, the beam's range, the
-difference, three masks, the focal sets). This kernel reads each cell's range and
-bearing once and writes its focal set, mass and "in view" flag once, with the same
-floating-point operations in the same order as the numpy form, so its decisions are
-the same bit for bit (``tests/sensors/test_video.py`` compares the two). It takes
-evenly spaced beams (``k = round(phi / inc)``, spec section 2) or a single beam;
-uneven ones (a depth image's columns) stay with the numpy form's binary search.
+difference, three masks, the focal sets). :func:`depth_window` reads each cell's
+range and bearing once and writes its focal set, mass and "in view" flag once, with
+the same floating-point operations in the same order as the numpy form, so its
+decisions are the same bit for bit (``tests/sensors/test_kernel.py`` compares the
+two). It takes evenly spaced beams (``k = round(phi / inc)``, spec section 2) or a
+single beam; uneven ones (a depth image's columns) stay with the numpy form's binary
+search.
 
-The cell's bearing itself comes from numpy's vectorized ``arctan2`` (measured faster
-than a scalar ``atan2`` per cell here, and the one the outputs were made with): the
-kernel only measures it from the first beam (:func:`~evlog.sensors.geometry.angle_from`).
+The cell's bearing comes from numpy's vectorized ``arctan2`` (measured faster than a
+scalar ``atan2`` per cell here, and the one the outputs were made with): the kernel
+only measures it from the first beam (:func:`~evlog.sensors.geometry.angle_from`).
+The model runs it on the few cells the even-beam kernel
+(:mod:`evlog.sensors._even_beams`, no trigonometry per cell) leaves undecided;
+:func:`beam_of` is the view rule both kernels state.
 """
 
 from __future__ import annotations
@@ -33,8 +37,14 @@ _F = TypeVar("_F", bound=Callable[..., object])
 
 
 def inline(function: _F) -> _F:
-    """``function`` compiled for the kernels to call (numba, nopython, cached)."""
-    return cast(_F, numba.njit(cache=True, nogil=True, error_model="numpy")(function))
+    """``function`` compiled into the kernels that call it (numba, nopython, inlined).
+
+    Inlined in numba's own IR: a call between compiled functions would otherwise
+    count references to every array it passes, at every cell.
+    """
+    return cast(
+        _F, numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(function)
+    )
 
 
 @inline
