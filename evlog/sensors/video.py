@@ -103,6 +103,7 @@ class VideoDepthModel:
         "_no_humans",
         "_range",
         "_seen",
+        "_where",
         "params",
     )
 
@@ -130,6 +131,8 @@ class VideoDepthModel:
         self._range = np.empty(0, dtype=np.float64)
         self._bearing = np.empty(0, dtype=np.float64)
         self._seen: tuple[Window, float, float] | None = None
+        self._where: tuple[Window, float, float] | None = None
+        """The last frame's window and sensor position."""
         # Scratch for the flat indices of the cells the even-beam kernel defers.
         self._deferred = np.empty(0, dtype=np.intp)
 
@@ -217,8 +220,6 @@ class VideoDepthModel:
             mass[...] = self._mass_of[focal_seen]
             in_view[...] = seen
             return in_view
-        if self._deferred.size < h * w:
-            self._deferred = np.empty(h * w, dtype=np.intp)
         arguments = (
             table.z,
             math.remainder(first, math.tau),
@@ -231,6 +232,16 @@ class VideoDepthModel:
             self.geometry.resolution / 2.0 + LENGTH_TOLERANCE,
             self._mass_of,
         )
+        stayed = self._where == (window, x, y)
+        self._where = (window, x, y)
+        if stayed:
+            # a sensor standing still: its kept ranges and bearings cost less to read
+            # than the cheap tests cost to run
+            r, bearing = self._ranges_and_bearings(window, x, y, dx, dy)
+            depth_window(r, bearing, *arguments, focal, mass, in_view)
+            return in_view
+        if self._deferred.size < h * w:
+            self._deferred = np.empty(h * w, dtype=np.intp)
         count = depth_window_even(dx[0], dy[:, 0], *arguments, focal, mass, in_view, self._deferred)
         if count:
             # the cells a hair from a boundary: numpy's range and bearing decide
