@@ -13,6 +13,13 @@ recordings and the real bags:
   ``2.5 * ANGLE_BAND`` rad of an arc edge; range: within ``2.5 * RANGE_BAND`` of a
   threshold, relative; or the sensor's own position), and the count is reported;
 - with the deferred cells decided, the model's grid is the per-cell kernel's.
+
+And against :mod:`tests.sensors.spec_reading` (section 2 read literally, no
+tolerance), on LaserScans drawn by hypothesis and seeded: the model's grid differs
+only in cells within ``SPEC_BAND`` (4e-9 rad or m) of a beam boundary or a range
+threshold, where evlog's 1e-9 tolerances decide a tie (13 of 34,560 cells on the
+seeded scans, built to have such ties; none on the samples'
+frames, ``test_against_the_spec.py``).
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -36,6 +44,8 @@ from evlog.sensors._even_beams import ANGLE_BAND, RANGE_BAND, depth_window_even
 from evlog.sensors._kernels import depth_window, index_constants
 from evlog.sensors.geometry import ANGLE_TOLERANCE, LENGTH_TOLERANCE, CellCentres, sector_bounds
 from evlog.sensors.inverse_sensor_model import beam_table
+from tests.sensors.spec_reading import LaserBeams
+from tests.sensors.spec_reading import _video_cell as spec_video_cell
 from tests.sensors.test_kernel import numpy_grid, random_scan
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
@@ -312,3 +322,126 @@ def test_every_frame_of_the_recordings_decides_as_the_per_cell_kernel(recording:
     # cells a hair from a boundary would still be decided exactly (deferred), but
     # these recordings have none: every cell of every frame took the cheap tests
     assert deferred == 0, f"{recording.name}: {deferred} of {cells} cells deferred"
+
+
+SPEC_BAND = 4e-9
+"""Radians and metres: evlog's boundaries sit ``ANGLE_TOLERANCE`` / ``LENGTH_TOLERANCE``
+(1e-9) from the spec's exact ones; a cell may differ from the spec's reading only
+this close to a boundary."""
+
+
+def spec_differences(
+    geometry: GridGeometry,
+    pose: Pose2D,
+    angle_min: float,
+    inc: float,
+    ranges: NDArray[np.float64],
+    max_range: float | None,
+) -> int:
+    """Cells where the model's depth grid is not spec_reading's; each near a boundary.
+
+    The scan is a LaserScan's: ``n`` beams at ``angle_min + i * inc``, its declared
+    field of view from the first beam to the last (spec 1.1 widens it by half an
+    increment). Returns how many cells differ; asserts each lies within
+    :data:`SPEC_BAND` of a beam boundary (the view's edges included) or of a range
+    threshold.
+    """
+    n = ranges.size
+    angles = angle_min + inc * np.arange(n, dtype=np.float64)
+    scan = DepthScan(pose, angles, ranges, 0.05, 10.0, angle_min, float(angles[-1]))
+    params = VideoParams(max_range=max_range)
+    focal = VideoDepthModel(geometry, params).grid(scan, NOBODY).grid.focal
+    message = SimpleNamespace(
+        angle_min=angle_min, angle_increment=inc, ranges=ranges, range_min=0.05, range_max=10.0
+    )
+    beams = LaserBeams(message)
+    reach = 10.0 if max_range is None else max_range
+    res = geometry.resolution
+    own = geometry.cell_of(pose.x, pose.y)
+    differ = 0
+    for row in range(geometry.rows):
+        for col in range(geometry.cols):
+            if (row, col) == own:
+                continue
+            x, y = geometry.centre_of(row, col)
+            r = math.hypot(x - pose.x, y - pose.y)
+            phi = math.atan2(y - pose.y, x - pose.x) - pose.yaw
+            _, expected = spec_video_cell(r, phi, beams, reach, res)
+            if focal[row, col] == expected:
+                continue
+            differ += 1
+            # from the first beam, in increments: boundaries at half-integers
+            position = ((phi - angle_min + inc / 2) % math.tau - inc / 2) / inc
+            near_edge = abs(position + 0.5 - round(position + 0.5)) * inc <= SPEC_BAND
+            k = min(max(round(position), 0), n - 1) if n * inc < math.tau else round(position) % n
+            z = float(ranges[k])
+            thresholds = [reach, z - res / 2, z + res / 2]
+            near_range = any(abs(r - t) <= SPEC_BAND for t in thresholds if math.isfinite(t))
+            assert near_edge or near_range, (
+                f"cell {(row, col)} differs from the spec ({focal[row, col]} against "
+                f"{expected}) away from every boundary: r={r!r}, phi={phi!r}"
+            )
+    return differ
+
+
+@st.composite
+def laser_scans(
+    draw: st.DrawFn,
+) -> tuple[GridGeometry, Pose2D, float, float, NDArray[np.float64], float | None]:
+    rows, cols = draw(st.integers(2, 24)), draw(st.integers(2, 24))
+    resolution = draw(st.sampled_from([0.1, 0.25, 0.5, 1.0]))
+    geometry = GridGeometry(rows, cols, resolution, 0.0, 0.0)
+    if draw(st.booleans()):  # a grid-aligned scene: centres, corners, right angles
+        x = resolution * draw(st.integers(0, 2 * cols)) / 2
+        y = resolution * draw(st.integers(0, 2 * rows)) / 2
+        yaw = math.radians(draw(st.sampled_from([0.0, 90.0, -90.0, 180.0])))
+        inc = math.radians(draw(st.sampled_from([0.25, 0.5, 1.0, 45.0, 90.0])))
+        angle_min = math.radians(draw(st.sampled_from([-135.0, -90.0, 0.0])))
+        if draw(st.booleans()):  # beam boundaries on the axes and the diagonals
+            angle_min += inc / 2
+    else:
+        x = draw(st.floats(-1.0, cols * resolution + 1.0))
+        y = draw(st.floats(-1.0, rows * resolution + 1.0))
+        yaw, angle_min = draw(st.floats(-4.0, 4.0)), draw(st.floats(-math.pi, math.pi))
+        inc = draw(st.floats(1e-3, 0.3))
+    n = draw(st.integers(2, min(1000, int(1.1 * math.tau / inc) + 2)))
+    reading = st.one_of(
+        st.floats(0.0, 11.0),
+        st.sampled_from([math.inf, math.nan, -1.0]),
+        st.integers(0, 40).map(lambda q: q * resolution / 2),
+    )
+    ranges = np.array(draw(st.lists(reading, min_size=n, max_size=n)), dtype=np.float64)
+    max_range = draw(st.one_of(st.none(), st.floats(0.5, 10.0)))
+    return geometry, Pose2D(x, y, yaw), angle_min, inc, ranges, max_range
+
+
+@settings(max_examples=150, deadline=None)
+@given(laser_scans())
+def test_random_laser_scans_read_as_the_spec_away_from_boundaries(
+    case: tuple[GridGeometry, Pose2D, float, float, NDArray[np.float64], float | None],
+) -> None:
+    spec_differences(*case)
+
+
+def test_how_many_cells_differ_from_the_spec_on_seeded_scans() -> None:
+    # 60 seeded scans, half of them grid-aligned, their beams along the axes and the
+    # diagonals, the readings 5e-10 m short of a quarter metre: the cells on the
+    # axes at z + res/2 + 5e-10 are {H,O} to evlog (LENGTH_TOLERANCE) and occluded to
+    # the spec. Those differ, each within SPEC_BAND of a boundary (asserted).
+    rng = np.random.default_rng(7)
+    geometry = GridGeometry(24, 24, 0.25, 0.0, 0.0)
+    differ = cells = 0
+    for scene in range(60):
+        if scene % 2:
+            pose = Pose2D(0.125 * int(rng.integers(0, 48)), 0.125 * int(rng.integers(0, 48)), 0.0)
+            inc, angle_min = math.radians(1.0), math.radians(-135.0)
+            ranges = np.round(rng.uniform(0.0, 8.0, 271) * 4.0) / 4.0 - 5e-10
+        else:
+            x, y = (float(v) for v in rng.uniform(0.0, 6.0, 2))
+            pose = Pose2D(x, y, float(rng.uniform(-4.0, 4.0)))
+            inc, angle_min = float(rng.uniform(0.002, 0.02)), float(rng.uniform(-math.pi, 0.0))
+            ranges = rng.uniform(0.0, 9.0, int(rng.integers(50, 700)))
+        differ += spec_differences(geometry, pose, angle_min, inc, ranges, None)
+        cells += geometry.rows * geometry.cols
+    assert 0 < differ <= cells // 100, (differ, cells)
+    print(f"cells differing from the spec: {differ} of {cells}")
