@@ -91,17 +91,25 @@ message is kept in :attr:`RunSummary.examples`."""
 
 
 class Stopwatch:
-    """Wall time per pipeline stage, summed over frames."""
+    """Wall time and the main thread's CPU time per pipeline stage, summed over frames.
+
+    Wall time minus CPU time is what the stage waited: for ``write``, on the writer
+    thread's queue; for any stage, for a core (the host's other load) or the GIL.
+    """
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = dict.fromkeys(STAGES, 0.0)
+        self.cpu: dict[str, float] = dict.fromkeys(STAGES, 0.0)
+        """Stage -> CPU seconds of the thread that lapped (``time.thread_time``)."""
         self._last = time.perf_counter()
+        self._last_cpu = time.thread_time()
 
     def lap(self, stage: str) -> None:
         """Charge the time since the previous lap to ``stage``."""
-        now = time.perf_counter()
+        now, now_cpu = time.perf_counter(), time.thread_time()
         self.seconds[stage] += now - self._last
-        self._last = now
+        self.cpu[stage] += now_cpu - self._last_cpu
+        self._last, self._last_cpu = now, now_cpu
 
 
 @dataclass(slots=True)
@@ -123,11 +131,16 @@ class RunSummary:
     """Span of the frames' stamps."""
     output_bytes: int = 0
     stages: dict[str, float] = field(default_factory=dict)
-    """Stage -> wall seconds in the main thread (``write``: handing over to the
-    writer thread, and waiting for it when it lags)."""
+    """Stage -> wall seconds in the main thread (``write``: packing the grids, handing
+    them over to the writer thread, and waiting for it when it lags)."""
+    stages_cpu: dict[str, float] = field(default_factory=dict)
+    """Stage -> CPU seconds of the main thread (:attr:`stages` less the waits)."""
     writer_busy: float = 0.0
     """Seconds the writer thread worked (serializing, compressing, writing) beside
     the main thread: near :attr:`seconds`, the output bounds the run's speed."""
+    writer_cpu: dict[str, float] = field(default_factory=dict)
+    """The writer thread's CPU seconds: ``total``, and of it ``zstd`` and ``crc32``
+    (:attr:`RunWriter.cpu_seconds <evlog.output.run_writer.RunWriter.cpu_seconds>`)."""
     choices: list[str] = field(default_factory=list)
     """What evlog chose on its own beside the roles (the grid source), for the log."""
     examples: dict[str, str] = field(default_factory=dict)
@@ -455,13 +468,14 @@ def process_recording(
                 raise RecordingError(f"{source}: no frame could be made ({reasons})")
             assert outputs.writer is not None  # process always writes a run
             summary.frames, summary.written = run.frames, outputs.writer.grids_written
-            summary.stages = run.watch.seconds
+            summary.stages, summary.stages_cpu = run.watch.seconds, run.watch.cpu
             if strict and summary.problems():
                 summary.seconds = time.perf_counter() - started
                 raise StrictError(summary)
             outputs.finish()  # a full disk shows here, before any output is put in place
             run.watch.lap("write")
             summary.writer_busy = outputs.writer.busy_seconds
+            summary.writer_cpu = outputs.writer.cpu_seconds
     summary.seconds = time.perf_counter() - started
     summary.output_bytes = target.stat().st_size
     return summary

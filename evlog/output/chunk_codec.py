@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import contextlib
 import threading
+import time
 import types
 import zlib
 from collections.abc import Iterator
@@ -37,7 +38,14 @@ from isal import isal_zlib
 
 from evlog.errors import OutputError
 
-__all__ = ["DEFAULT_ZSTD_LEVEL", "TESTED_MCAP", "crc32", "install", "zstd_level"]
+__all__ = [
+    "DEFAULT_ZSTD_LEVEL",
+    "TESTED_MCAP",
+    "crc32",
+    "install",
+    "thread_seconds",
+    "zstd_level",
+]
 
 TESTED_MCAP: Final = ((1, 6), (1, 7))
 """The mcap releases the stand-ins were tested with: from the first, below the second."""
@@ -48,6 +56,22 @@ crc32: Final = isal_zlib.crc32
 """CRC-32 (zlib's polynomial and values) by ISA-L."""
 
 _thread = threading.local()
+
+
+def _tally(step: str, started: float) -> None:
+    """Add the calling thread's CPU time since ``started`` to its ``step`` tally."""
+    seconds: dict[str, float] = _thread.__dict__.setdefault("seconds", {})
+    seconds[step] = seconds.get(step, 0.0) + time.thread_time() - started
+
+
+def thread_seconds() -> dict[str, float]:
+    """CPU seconds the calling thread spent in the stand-ins: ``zstd`` and ``crc32``.
+
+    Two clock reads per chunk (a chunk is at least ``output.chunk_size`` bytes), so that
+    a run can tell what its writer thread's time went to (``bench/process.py``).
+    """
+    seconds: dict[str, float] = _thread.__dict__.get("seconds", {})
+    return {"zstd": seconds.get("zstd", 0.0), "crc32": seconds.get("crc32", 0.0)}
 
 
 def _compressor(level: int) -> zstandard.ZstdCompressor:
@@ -69,7 +93,10 @@ class _Zstandard(types.ModuleType):
         """``zstandard.compress``: at ``level``, or the thread's :func:`zstd_level`."""
         if level is None:
             level = getattr(_thread, "level", DEFAULT_ZSTD_LEVEL)
-        return _compressor(level).compress(data)
+        started = time.thread_time()
+        compressed = _compressor(level).compress(data)
+        _tally("zstd", started)
+        return compressed
 
     def __getattr__(self, name: str) -> object:
         return getattr(zstandard, name)
@@ -81,7 +108,13 @@ class _Zlib(types.ModuleType):
     def __init__(self) -> None:
         super().__init__("zlib", "zlib with the CRC-32 of ISA-L (evlog.output.chunk_codec)")
 
-    crc32 = staticmethod(crc32)
+    @staticmethod
+    def crc32(data: bytes, value: int = 0) -> int:
+        """``zlib.crc32`` by ISA-L (the same values)."""
+        started = time.thread_time()
+        result: int = crc32(data, value)
+        _tally("crc32", started)
+        return result
 
     def __getattr__(self, name: str) -> object:
         return getattr(zlib, name)

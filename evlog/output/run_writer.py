@@ -11,10 +11,11 @@ when complete (:func:`~evlog.output.atomic.atomic_output`, which
 
 from __future__ import annotations
 
+import contextlib
 import queue
 import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from types import TracebackType
 from typing import IO, Final, cast
 
@@ -175,6 +176,12 @@ class RunWriter:
         self.busy_seconds = 0.0
         """Time the writer thread spent serializing, compressing and writing: when it
         nears the run's wall time, the output bounds the run's speed."""
+        self.cpu_seconds: dict[str, float] = {"total": 0.0, "zstd": 0.0, "crc32": 0.0}
+        """The writer thread's CPU seconds (``time.thread_time``), set when it ends:
+        ``total``, and of it compressing (``zstd``) and checksumming (``crc32``)
+        chunks (:func:`~evlog.output.chunk_codec.thread_seconds`); the rest is mcap's
+        Python, its copy of each message into the chunk, serializing the small
+        messages and the file writes. :meth:`finish` adds the summary section's."""
         # a frame is up to five messages: grid, perception, occupancy, timeline, stats
         frame_bytes = self._cells * (self._grid.cell.itemsize + PERCEPTION_CELL.itemsize + 1)
         depth = 5 * max(1, min(4, _QUEUE_BYTES // frame_bytes))
@@ -188,7 +195,7 @@ class RunWriter:
     def _drain(self) -> None:
         """The writer thread: serialize and add messages in the order they came."""
         typestore = ros2_typestore()
-        with chunk_codec.zstd_level(self.params.zstd_level):
+        with chunk_codec.zstd_level(self.params.zstd_level), self._cpu_tally():
             while (item := self._queue.get()) is not None:
                 if self._failure is not None or self._aborted:
                     continue  # keep draining so that the producer never blocks
@@ -210,6 +217,17 @@ class RunWriter:
                 except BaseException as err:  # noqa: BLE001
                     self._failure = err
                 self.busy_seconds += time.perf_counter() - started
+
+    @contextlib.contextmanager
+    def _cpu_tally(self) -> Iterator[None]:
+        """Add the calling thread's CPU time within the block to :attr:`cpu_seconds`."""
+        total, codec = time.thread_time(), chunk_codec.thread_seconds()
+        try:
+            yield
+        finally:
+            self.cpu_seconds["total"] += time.thread_time() - total
+            for step, seconds in chunk_codec.thread_seconds().items():
+                self.cpu_seconds[step] += seconds - codec[step]
 
     def _check(self) -> None:
         if self._failure is not None:
@@ -297,7 +315,7 @@ class RunWriter:
         self._stop()
         self._check()
         started = time.perf_counter()
-        with chunk_codec.zstd_level(self.params.zstd_level):
+        with chunk_codec.zstd_level(self.params.zstd_level), self._cpu_tally():
             self._writer.finish()  # type: ignore[no-untyped-call]
         self.busy_seconds += time.perf_counter() - started
         self._finished = True

@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from evlog.cli import cli
 from evlog.cli.progress import output_bound_hint
 from evlog.config import load_config
-from evlog.pipeline import RunSummary, process_recording
+from evlog.pipeline import STAGES, RunSummary, process_recording
 
 
 def invoke(*args: str) -> tuple[int, str, str]:
@@ -122,3 +122,14 @@ def test_a_run_bound_by_its_output_says_so(seconds: float, busy: float, hinted: 
 def test_the_writer_threads_work_is_counted(recordings: dict[str, Path], tmp_path: Path) -> None:
     summary = process_recording(recordings["mcap"], tmp_path / "run.mcap", load_config())
     assert 0.0 < summary.writer_busy <= summary.seconds
+
+
+def test_each_stage_counts_its_wall_and_cpu_time(
+    recordings: dict[str, Path], tmp_path: Path
+) -> None:
+    summary = process_recording(recordings["mcap"], tmp_path / "run.mcap", load_config())
+    assert set(summary.stages_cpu) == set(summary.stages) == set(STAGES)
+    for stage, cpu in summary.stages_cpu.items():
+        # a thread's CPU time never exceeds the wall time it took (1 ms of clock slack)
+        assert 0.0 < cpu <= summary.stages[stage] + 1e-3, stage
+    assert 0.0 < summary.writer_cpu["total"] <= summary.seconds

@@ -140,7 +140,7 @@ def test_install_is_idempotent() -> None:
     first = vars(mcap.writer)["zlib"]
     chunk_codec.install()
     assert vars(mcap.writer)["zlib"] is first
-    assert first.crc32 is chunk_codec.crc32
+    assert first.crc32(b"evlog", 7) == zlib.crc32(b"evlog", 7)  # ISA-L's, zlib's values
     assert first.adler32 is zlib.adler32  # the rest is zlib's
 
 
@@ -160,6 +160,22 @@ def test_a_runs_chunks_have_zlibs_crc_and_the_configured_level(
         assert chunk.data == zstandard.ZstdCompressor(level=level).compress(raw)
     with target.open("rb") as stream:
         assert sum(1 for _ in make_reader(stream, validate_crcs=True).iter_messages()) > 0
+
+
+def test_the_writer_thread_tallies_its_codec_time(
+    recordings: dict[str, Path], tmp_path: Path
+) -> None:
+    summary = process_recording(recordings["mcap"], tmp_path / "run.mcap", load_config())
+    cpu = summary.writer_cpu
+    assert set(cpu) == {"total", "zstd", "crc32"}
+    assert cpu["zstd"] > 0.0
+    assert cpu["crc32"] > 0.0
+    assert cpu["zstd"] + cpu["crc32"] <= cpu["total"]
+    fresh: list[dict[str, float]] = []  # each thread has its own tally
+    thread = threading.Thread(target=lambda: fresh.append(chunk_codec.thread_seconds()))
+    thread.start()
+    thread.join()
+    assert fresh == [{"zstd": 0.0, "crc32": 0.0}]
 
 
 def test_output_zstd_level_is_checked() -> None:
