@@ -1,27 +1,46 @@
-"""``evlog process`` end to end on the ``corridor`` sample (600 frames, 400 x 400 cells).
+"""``evlog process`` end to end: the corridor sample, then a real Hokuyo log, with defaults.
 
-Figures: frames per second, times real time (the recording spans 60 s), how busy
-the writer thread was, and the share of each stage of the main thread (read,
-sensor grids, fusion, filter, write: handing over to the writer thread and waiting
-for it); then replay with and without writing its run. Two references,
-measured in the same run: reading the same recording into frames and nothing else,
-and serializing and writing the run's output messages with rosbags and mcap alone.
+For each recording: frames per second and times real time; the CPU time of each
+thread; each stage of the main thread in wall and CPU time (read, sensor grids,
+fusion, filter, write: packing the grids, handing them over to the writer thread
+and waiting for it); the writer thread's CPU time, of it zstd and CRC-32. Then
+each figure against references timed in the same run, on the same messages, as
+ratios:
+
+- reading the same recording into frames and nothing else;
+- serializing and writing the run's output messages with rosbags and mcap alone
+  (one thread, mcap's default zstd level 3; note that evlog has installed its
+  ISA-L CRC-32 in mcap's writer for the whole process, :mod:`evlog.output.chunk_codec`);
+- compressing the run's chunks at the run's zstd level and taking their CRC-32,
+  nothing else: the floor of the writer thread;
+- a memcpy of the output's uncompressed payload: the floor of any step that
+  touches every byte once.
+
+The references that hold messages in memory take the first :data:`REFERENCE_FRAMES`
+frames' messages and are compared per frame. On corridor (600 frames of 400 x 400
+cells) the corridor sample's replay is timed too, against processing it again.
 """
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import cast
 
+import numpy as np
+import zstandard
 from mcap.reader import make_reader
+from mcap.records import Chunk
+from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from evlog.allocator import keep_large_buffers
 from evlog.config import load_config
+from evlog.output import chunk_codec
 from evlog.output.params import OutputParams
-from evlog.pipeline import process_recording
+from evlog.pipeline import RunSummary, process_recording
 from evlog.recording.frames import frames
 from evlog.recording.reader import open_recording
 from evlog.replay import replay
@@ -29,9 +48,10 @@ from evlog.ros.typestore import ros2_msgdef, ros2_typestore
 
 CORRIDOR = Path(__file__).resolve().parents[1] / "sample_data" / "corridor.mcap"
 HOKUYO = Path(__file__).resolve().parents[2] / "shared" / "real" / "corridor_odom_hokuyo.bag"
-"""A real ROS 1 log: 726 beams over 255 degrees at 40 Hz, 30 m (``../shared/real``)."""
-HOKUYO_GRID = ("grid.resolution=0.05", "grid.size=[40,40]", "grid.origin=[-20,-20]")
-"""The bag has no map: a 40 m square of 5 cm cells around its start (800 x 800)."""
+"""A real ROS 1 log: 726 beams over 255 degrees at 40 Hz, 30 m (``../shared/real``),
+processed with every default (its grid chosen by evlog from the trajectory)."""
+REFERENCE_FRAMES = 200
+"""Frames whose messages the in-memory references hold (a corridor frame is 8.5 MB)."""
 
 
 def read_only(path: Path) -> tuple[int, float]:
@@ -43,108 +63,157 @@ def read_only(path: Path) -> tuple[int, float]:
     return count, time.perf_counter() - start
 
 
-def write_only(run: Path, scratch: Path) -> float:
-    """Seconds to serialize and write ``run``'s messages again with rosbags and mcap alone.
-
-    The same topics, schemas, chunk size and compression as evlog uses, on one
-    thread, from messages decoded beforehand: what the output costs with no evlog
-    computation at all.
-    """
-    typestore = ros2_typestore()
-    params = OutputParams()
-    messages = []
+def _run_messages(run: Path, frames_kept: int) -> Iterator[tuple[str, str, bytes, int]]:
+    """``(topic, schema, data, log_time)`` of the run's first ``frames_kept`` frames."""
+    stamps: set[int] = set()
     with run.open("rb") as stream:
         for schema, channel, message in make_reader(stream).iter_messages():
             assert schema is not None
-            decoded = typestore.deserialize_cdr(message.data, schema.name)
-            messages.append((channel.topic, schema.name, decoded, message.log_time))
+            stamps.add(message.log_time)
+            if len(stamps) > frames_kept:
+                return
+            yield channel.topic, schema.name, message.data, message.log_time
+
+
+def write_only(run: Path, scratch: Path, frames_kept: int) -> tuple[float, float]:
+    """Seconds per frame to serialize and write ``run``'s messages with rosbags and mcap alone.
+
+    The same topics, schemas, chunk size and compression as evlog uses (at mcap's default
+    level), on one thread, from messages decoded beforehand: what the output costs with
+    no evlog computation at all. Also returns the seconds per frame of a memcpy of the
+    same messages' serialized payload.
+    """
+    typestore = ros2_typestore()
+    params = OutputParams()
+    decoded = []
+    payload = []
+    for topic, typename, data, stamp in _run_messages(run, frames_kept):
+        decoded.append((topic, typename, typestore.deserialize_cdr(data, typename), stamp))
+        payload.append(np.frombuffer(data, np.uint8))
+    count = len({stamp for *_, stamp in decoded})
     schemas: dict[str, int] = {}
     channels: dict[str, int] = {}
     start = time.perf_counter()
     with (scratch / "rewritten.mcap").open("wb") as out:
         writer = Writer(out, chunk_size=params.chunk_size, compression=CompressionType.ZSTD)
         writer.start(profile="ros2", library="bench")
-        for topic, typename, decoded, stamp in messages:
+        for topic, typename, message, stamp in decoded:
             if typename not in schemas:
                 schemas[typename] = writer.register_schema(
                     typename, "ros2msg", ros2_msgdef(typename).encode()
                 )
             if topic not in channels:
                 channels[topic] = writer.register_channel(topic, "cdr", schemas[typename])
-            data = typestore.serialize_cdr(decoded, typename)
-            # a memoryview, as evlog's run writer passes it: mcap's writer takes any
-            # buffer (its annotation says bytes), and a copy would cost time
-            writer.add_message(
-                channels[topic], log_time=stamp, data=cast(bytes, data), publish_time=stamp
-            )
-        writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer.finish is unannotated
-    return time.perf_counter() - start
+            data = typestore.serialize_cdr(message, typename)
+            writer.add_message(channels[topic], log_time=stamp, data=data, publish_time=stamp)
+        writer.finish()
+    write_seconds = (time.perf_counter() - start) / count
+    target = np.empty(max(len(p) for p in payload), np.uint8)
+    start = time.perf_counter()
+    for part in payload:
+        target[: len(part)] = part
+    return write_seconds, (time.perf_counter() - start) / count
 
 
-def real_bag() -> dict[str, float]:
-    """``evlog process`` on the real Hokuyo bag against writing its output alone."""
-    if not HOKUYO.exists():
-        print(f"process {HOKUYO.name}: skipped, {HOKUYO.parent} is absent")
-        return {}
-    config = load_config(overrides=list(HOKUYO_GRID))
-    with tempfile.TemporaryDirectory() as scratch:
-        run = Path(scratch) / "run.mcap"
-        cpu = time.process_time()
-        summary = process_recording(HOKUYO, run, config)
-        cpu = time.process_time() - cpu
-        write_seconds = write_only(run, Path(scratch))
+def codec_only(run: Path, level: int) -> tuple[float, float]:
+    """CPU seconds of compressing the run's chunks at zstd ``level``, and of their CRC-32."""
+    compressor = zstandard.ZstdCompressor(level=level)
+    decompressor = zstandard.ZstdDecompressor()
+    zstd_seconds = crc_seconds = 0.0
+    with run.open("rb") as stream:
+        for record in StreamReader(stream, emit_chunks=True).records:
+            if not isinstance(record, Chunk):
+                continue
+            raw = decompressor.decompress(record.data)
+            start = time.thread_time()
+            compressor.compress(raw)
+            middle = time.thread_time()
+            chunk_codec.crc32(raw)
+            zstd_seconds += middle - start
+            crc_seconds += time.thread_time() - middle
+    return zstd_seconds, crc_seconds
+
+
+def _ms(seconds: float, frames_done: int) -> float:
+    return 1e3 * seconds / frames_done
+
+
+def report(path: Path, summary: RunSummary, read_seconds: float, scratch: Path) -> dict[str, float]:
+    """Print one run's figures against the references; return the figures."""
+    n = summary.frames
+    level = OutputParams().zstd_level
+    write_ref, memcpy_ref = write_only(summary.output, scratch, REFERENCE_FRAMES)
+    zstd_ref, crc_ref = codec_only(summary.output, level)
+    wall = summary.seconds / n
+    main_cpu = sum(summary.stages_cpu.values())
+    writer = summary.writer_cpu
     real = summary.recording_seconds / summary.seconds
-    print(f"process {HOKUYO.name}: {summary.frames} frames on 800 x 800 cells, every grid written")
-    print(f"  evlog process                 {summary.seconds:8.2f} s   CPU {cpu:6.2f} s")
-    print(f"  times real time               {real:8.1f} x   (goal >= 10)")
-    busy = summary.writer_busy / summary.seconds
-    print(f"  writer thread busy            {100 * busy:8.0f} %   of the run's wall time")
-    print(f"  writing its output only (ref.) {write_seconds:7.2f} s")
-    print(f"  process / writing only        {summary.seconds / write_seconds:8.2f} x")
-    print(f"  output                        {summary.output_bytes / 2**20:8.1f} MiB")
-    total = sum(summary.stages.values())
-    print("  main thread:")
+    print(f"process {path.name}: {n} frames, every grid written, defaults")
+    print(f"  {'; '.join(summary.choices)}")
+    print(
+        f"  evlog process       {summary.seconds:7.2f} s  {n / summary.seconds:6.1f} frames/s"
+        f"  {real:5.1f}x real time  output {summary.output_bytes / 2**20:.1f} MiB"
+    )
+    cores = (main_cpu + writer["total"]) / summary.seconds
+    print(
+        f"  CPU time            main {main_cpu:6.2f} s  writer {writer['total']:6.2f} s"
+        f"  = {cores:.2f} of the 2 cores busy; writer busy {summary.writer_busy:6.2f} s wall"
+    )
+    print("  references, timed in this run             ms/frame   process / reference")
+    references = {
+        "process (wall)": wall,
+        "reading frames only": read_seconds / n,
+        "rosbags + mcap writing only": write_ref,
+        f"zstd {level} + CRC-32 of its chunks only": (zstd_ref + crc_ref) / n,
+        "memcpy of its payload": memcpy_ref,
+    }
+    for name, seconds in references.items():
+        ratio = "" if name.startswith("process") else f"{wall / seconds:10.1f}x"
+        print(f"    {name:<38} {1e3 * seconds:8.2f}   {ratio}")
+    print("  main thread, ms/frame      wall     CPU   (wall - CPU: waiting for the writer,")
+    print("                                             the GIL or a core)")
     for stage, seconds in summary.stages.items():
-        share = 100 * seconds / total
-        print(f"    {stage:<14} {1e3 * seconds / summary.frames:7.2f} ms/frame  {share:5.1f} %")
-    return {"hokuyo_real_time": real, "hokuyo_write_only_s": write_seconds}
+        cpu = summary.stages_cpu[stage]
+        print(f"    {stage:<20} {_ms(seconds, n):8.2f} {_ms(cpu, n):7.2f}")
+    print(f"    {'total':<20} {_ms(sum(summary.stages.values()), n):8.2f} {_ms(main_cpu, n):7.2f}")
+    rest = writer["total"] - writer["zstd"] - writer["crc32"]
+    print("  writer thread, CPU ms/frame")
+    zstd, crc = _ms(writer["zstd"], n), _ms(writer["crc32"], n)
+    print(f"    zstd level {level:<9} {zstd:8.2f}   (alone: {_ms(zstd_ref, n):.2f})")
+    print(f"    CRC-32 (ISA-L)       {crc:8.2f}   (alone: {_ms(crc_ref, n):.2f})")
+    print(f"    the rest             {_ms(rest, n):8.2f}   (mcap's Python and its copy of each")
+    print("                                    message, small messages' CDR, file writes)")
+    print(f"    total                {_ms(writer['total'], n):8.2f}")
+    return {
+        "real_time": real,
+        "wall_ms": 1e3 * wall,
+        "main_cpu_ms": _ms(main_cpu, n),
+        "writer_cpu_ms": _ms(writer["total"], n),
+        "write_ref_ms": 1e3 * write_ref,
+        "codec_ref_ms": _ms(zstd_ref + crc_ref, n),
+        "memcpy_ref_ms": 1e3 * memcpy_ref,
+    }
 
 
-def main(path: Path = CORRIDOR) -> dict[str, float]:
-    """Measure and print; return the figures."""
-    keep_large_buffers()  # as the evlog command does, for the references too
-    count, read_seconds = read_only(path)
-    with tempfile.TemporaryDirectory() as scratch:
-        run = Path(scratch) / "run.mcap"
-        cpu = time.process_time()
-        summary = process_recording(path, run, load_config())
-        cpu = time.process_time() - cpu
-        write_seconds = write_only(run, Path(scratch))
-        # the reference for a replay: processing the recording again with its change
-        again = process_recording(
-            path, Path(scratch) / "p02.mcap", load_config(overrides=["filter.gamma=0.2"])
-        )
-        start = time.perf_counter()
-        replay(run, Path(scratch) / "g02.mcap", overrides=["filter.gamma=0.2"])
-        replay_seconds = time.perf_counter() - start
-        start = time.perf_counter()
-        replay(run, None, overrides=["filter.gamma=0.2"])
-        compare_seconds = time.perf_counter() - start
-    fps = summary.frames / summary.seconds
-    real = summary.recording_seconds / summary.seconds
-    print(f"process {path.name}: {summary.frames} frames, every grid written")
-    print(f"  evlog process                 {summary.seconds:8.2f} s  {fps:7.1f} frames/s")
-    print(f"  CPU time of both threads      {cpu:8.2f} s")
-    print(f"  times real time               {real:8.1f} x   (goal >= 20)")
-    busy = summary.writer_busy / summary.seconds
-    print(f"  writer thread busy            {100 * busy:8.0f} %   of the run's wall time")
-    read_fps = count / read_seconds
-    print(f"  reading frames only (ref.)    {read_seconds:8.2f} s  {read_fps:7.1f} frames/s")
-    print(f"  process / reading only        {summary.seconds / read_seconds:8.1f} x")
-    write_fps = summary.frames / write_seconds
-    print(f"  writing its output only (ref.) {write_seconds:7.2f} s  {write_fps:7.1f} frames/s")
-    print(f"  process / writing only        {summary.seconds / write_seconds:8.2f} x")
-    print(f"  output                        {summary.output_bytes / 2**20:8.1f} MiB")
+def one(path: Path, scratch: Path) -> dict[str, float]:
+    """Process ``path`` with defaults and report it against the references."""
+    _, read_seconds = read_only(path)
+    summary = process_recording(path, scratch / f"{path.stem}.run.mcap", load_config())
+    return report(path, summary, read_seconds, scratch)
+
+
+def replays(path: Path, scratch: Path) -> dict[str, float]:
+    """Replay of ``path``'s run, with and without writing, against processing it again."""
+    run = scratch / f"{path.stem}.run.mcap"
+    again = process_recording(
+        path, scratch / "p02.mcap", load_config(overrides=["filter.gamma=0.2"])
+    )
+    start = time.perf_counter()
+    replay(run, scratch / "g02.mcap", overrides=["filter.gamma=0.2"])
+    replay_seconds = time.perf_counter() - start
+    start = time.perf_counter()
+    replay(run, None, overrides=["filter.gamma=0.2"])
+    compare_seconds = time.perf_counter() - start
     print(f"  process, filter.gamma=0.2     {again.seconds:8.2f} s   (the reference for replay)")
     print(
         f"  replay -o, filter.gamma=0.2   {replay_seconds:8.2f} s  "
@@ -154,24 +223,27 @@ def main(path: Path = CORRIDOR) -> dict[str, float]:
         f"  replay, no -o (compare only)  {compare_seconds:8.2f} s  "
         f"{again.seconds / compare_seconds:5.2f}x faster"
     )
-    total = sum(summary.stages.values())
-    print("  main thread:")
-    for stage, seconds in summary.stages.items():
-        share = 100 * seconds / total
-        print(f"    {stage:<14} {1e3 * seconds / summary.frames:7.2f} ms/frame  {share:5.1f} %")
-    print()
-    hokuyo = real_bag()
-    return {
-        **hokuyo,
-        "frames_per_second": fps,
-        "real_time": real,
-        "writer_busy": busy,
-        "write_only_s": write_seconds,
-        "process_gamma_s": again.seconds,
-        "replay_s": replay_seconds,
-        "compare_s": compare_seconds,
-        **summary.stages,
-    }
+    return {"replay_s": replay_seconds, "compare_s": compare_seconds}
+
+
+def main(path: Path = CORRIDOR) -> dict[str, float]:
+    """Measure and print; return the figures."""
+    keep_large_buffers()  # as the evlog command does, for the references too
+    print(f"host load (1, 5, 15 min): {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    figures: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as name:
+        scratch = Path(name)
+        figures |= one(path, scratch)
+        figures |= replays(path, scratch)
+        (scratch / f"{path.stem}.run.mcap").unlink()
+        print()
+        if HOKUYO.exists():
+            hokuyo = one(HOKUYO, scratch)
+            figures |= {f"hokuyo_{key}": value for key, value in hokuyo.items()}
+        else:
+            print(f"process {HOKUYO.name}: skipped, {HOKUYO.parent} is absent")
+    print(f"host load (1, 5, 15 min): {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    return figures
 
 
 if __name__ == "__main__":
