@@ -16,9 +16,8 @@ ratios:
 - a memcpy of the output's uncompressed payload: the floor of any step that
   touches every byte once.
 
-The references that hold messages in memory take the first :data:`REFERENCE_FRAMES`
-frames' messages and are compared per frame. On corridor (600 frames of 400 x 400
-cells) the corridor sample's replay is timed too, against processing it again.
+All references cover every frame of the run and are compared per frame. On corridor
+(600 frames of 400 x 400 cells) the replay is timed too, against processing it again.
 """
 
 from __future__ import annotations
@@ -50,8 +49,9 @@ CORRIDOR = Path(__file__).resolve().parents[1] / "sample_data" / "corridor.mcap"
 HOKUYO = Path(__file__).resolve().parents[2] / "shared" / "real" / "corridor_odom_hokuyo.bag"
 """A real ROS 1 log: 726 beams over 255 degrees at 40 Hz, 30 m (``../shared/real``),
 processed with every default (its grid chosen by evlog from the trajectory)."""
-REFERENCE_FRAMES = 200
-"""Frames whose messages the in-memory references hold (a corridor frame is 8.5 MB)."""
+BATCH_FRAMES = 50
+"""Frames whose messages the writing reference decodes at a time (a corridor frame is
+8.5 MB): memory stays bounded, and every frame of the run is written."""
 
 
 def read_only(path: Path) -> tuple[int, float]:
@@ -63,56 +63,67 @@ def read_only(path: Path) -> tuple[int, float]:
     return count, time.perf_counter() - start
 
 
-def _run_messages(run: Path, frames_kept: int) -> Iterator[tuple[str, str, bytes, int]]:
-    """``(topic, schema, data, log_time)`` of the run's first ``frames_kept`` frames."""
+def _batches(run: Path, frames_per_batch: int) -> Iterator[list[tuple[str, str, bytes, int]]]:
+    """``(topic, schema, data, log_time)`` of the run's messages, ``frames_per_batch`` frames
+    at a time (the messages of one frame share its stamp)."""
+    batch: list[tuple[str, str, bytes, int]] = []
     stamps: set[int] = set()
     with run.open("rb") as stream:
         for schema, channel, message in make_reader(stream).iter_messages():
             assert schema is not None
+            if message.log_time not in stamps and len(stamps) == frames_per_batch:
+                yield batch
+                batch, stamps = [], set()
             stamps.add(message.log_time)
-            if len(stamps) > frames_kept:
-                return
-            yield channel.topic, schema.name, message.data, message.log_time
+            batch.append((channel.topic, schema.name, message.data, message.log_time))
+    if batch:
+        yield batch
 
 
-def write_only(run: Path, scratch: Path, frames_kept: int) -> tuple[float, float]:
-    """Seconds per frame to serialize and write ``run``'s messages with rosbags and mcap alone.
+def write_only(run: Path, scratch: Path) -> tuple[float, float]:
+    """Seconds to serialize and write ``run``'s messages with rosbags and mcap alone.
 
     The same topics, schemas, chunk size and compression as evlog uses (at mcap's default
-    level), on one thread, from messages decoded beforehand: what the output costs with
-    no evlog computation at all. Also returns the seconds per frame of a memcpy of the
-    same messages' serialized payload.
+    level), on one thread, from messages decoded beforehand (:data:`BATCH_FRAMES` frames
+    at a time, untimed): what the output costs with no evlog computation at all. Also
+    returns the seconds of a memcpy of the same messages' serialized payload.
     """
     typestore = ros2_typestore()
     params = OutputParams()
-    decoded = []
-    payload = []
-    for topic, typename, data, stamp in _run_messages(run, frames_kept):
-        decoded.append((topic, typename, typestore.deserialize_cdr(data, typename), stamp))
-        payload.append(np.frombuffer(data, np.uint8))
-    count = len({stamp for *_, stamp in decoded})
     schemas: dict[str, int] = {}
     channels: dict[str, int] = {}
-    start = time.perf_counter()
+    write_seconds = memcpy_seconds = 0.0
+    target = np.empty(0, np.uint8)
     with (scratch / "rewritten.mcap").open("wb") as out:
         writer = Writer(out, chunk_size=params.chunk_size, compression=CompressionType.ZSTD)
         writer.start(profile="ros2", library="bench")
-        for topic, typename, message, stamp in decoded:
-            if typename not in schemas:
-                schemas[typename] = writer.register_schema(
-                    typename, "ros2msg", ros2_msgdef(typename).encode()
-                )
-            if topic not in channels:
-                channels[topic] = writer.register_channel(topic, "cdr", schemas[typename])
-            data = typestore.serialize_cdr(message, typename)
-            writer.add_message(channels[topic], log_time=stamp, data=data, publish_time=stamp)
+        for batch in _batches(run, BATCH_FRAMES):
+            decoded = [
+                (topic, typename, typestore.deserialize_cdr(data, typename), stamp)
+                for topic, typename, data, stamp in batch
+            ]
+            start = time.perf_counter()
+            for topic, typename, message, stamp in decoded:
+                if typename not in schemas:
+                    schemas[typename] = writer.register_schema(
+                        typename, "ros2msg", ros2_msgdef(typename).encode()
+                    )
+                if topic not in channels:
+                    channels[topic] = writer.register_channel(topic, "cdr", schemas[typename])
+                data = typestore.serialize_cdr(message, typename)
+                writer.add_message(channels[topic], log_time=stamp, data=data, publish_time=stamp)
+            write_seconds += time.perf_counter() - start
+            payload = [np.frombuffer(data, np.uint8) for _, _, data, _ in batch]
+            if len(target) < max(len(part) for part in payload):
+                target = np.empty(max(len(part) for part in payload), np.uint8)
+            start = time.perf_counter()
+            for part in payload:
+                target[: len(part)] = part
+            memcpy_seconds += time.perf_counter() - start
+        start = time.perf_counter()
         writer.finish()
-    write_seconds = (time.perf_counter() - start) / count
-    target = np.empty(max(len(p) for p in payload), np.uint8)
-    start = time.perf_counter()
-    for part in payload:
-        target[: len(part)] = part
-    return write_seconds, (time.perf_counter() - start) / count
+        write_seconds += time.perf_counter() - start
+    return write_seconds, memcpy_seconds
 
 
 def codec_only(run: Path, level: int) -> tuple[float, float]:
@@ -142,7 +153,8 @@ def report(path: Path, summary: RunSummary, read_seconds: float, scratch: Path) 
     """Print one run's figures against the references; return the figures."""
     n = summary.frames
     level = OutputParams().zstd_level
-    write_ref, memcpy_ref = write_only(summary.output, scratch, REFERENCE_FRAMES)
+    write_seconds, memcpy_seconds = write_only(summary.output, scratch)
+    write_ref, memcpy_ref = write_seconds / n, memcpy_seconds / n
     zstd_ref, crc_ref = codec_only(summary.output, level)
     wall = summary.seconds / n
     main_cpu = sum(summary.stages_cpu.values())
