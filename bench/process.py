@@ -55,12 +55,12 @@ BATCH_FRAMES = 50
 
 
 def read_only(path: Path) -> tuple[int, float]:
-    """Frames and seconds of reading ``path`` into frames, nothing more."""
+    """Frames and CPU seconds of reading ``path`` into frames, nothing more."""
     config = load_config()
-    start = time.perf_counter()
+    start = time.thread_time()
     with open_recording(path) as recording:
         count = sum(1 for _ in frames(recording, config.recording))
-    return count, time.perf_counter() - start
+    return count, time.thread_time() - start
 
 
 def _batches(run: Path, frames_per_batch: int) -> Iterator[list[tuple[str, str, bytes, int]]]:
@@ -81,12 +81,13 @@ def _batches(run: Path, frames_per_batch: int) -> Iterator[list[tuple[str, str, 
 
 
 def write_only(run: Path, scratch: Path) -> tuple[float, float]:
-    """Seconds to serialize and write ``run``'s messages with rosbags and mcap alone.
+    """CPU seconds to serialize and write ``run``'s messages with rosbags and mcap alone.
 
     The same topics, schemas, chunk size and compression as evlog uses (at mcap's default
     level), on one thread, from messages decoded beforehand (:data:`BATCH_FRAMES` frames
     at a time, untimed): what the output costs with no evlog computation at all. Also
-    returns the seconds of a memcpy of the same messages' serialized payload.
+    returns the CPU seconds of a memcpy of the same messages' serialized payload. (CPU
+    time of this one thread: the host's other load stretches wall times, not these.)
     """
     typestore = ros2_typestore()
     params = OutputParams()
@@ -102,7 +103,7 @@ def write_only(run: Path, scratch: Path) -> tuple[float, float]:
                 (topic, typename, typestore.deserialize_cdr(data, typename), stamp)
                 for topic, typename, data, stamp in batch
             ]
-            start = time.perf_counter()
+            start = time.thread_time()
             for topic, typename, message, stamp in decoded:
                 if typename not in schemas:
                     schemas[typename] = writer.register_schema(
@@ -112,17 +113,17 @@ def write_only(run: Path, scratch: Path) -> tuple[float, float]:
                     channels[topic] = writer.register_channel(topic, "cdr", schemas[typename])
                 data = typestore.serialize_cdr(message, typename)
                 writer.add_message(channels[topic], log_time=stamp, data=data, publish_time=stamp)
-            write_seconds += time.perf_counter() - start
+            write_seconds += time.thread_time() - start
             payload = [np.frombuffer(data, np.uint8) for _, _, data, _ in batch]
             if len(target) < max(len(part) for part in payload):
                 target = np.empty(max(len(part) for part in payload), np.uint8)
-            start = time.perf_counter()
+            start = time.thread_time()
             for part in payload:
                 target[: len(part)] = part
-            memcpy_seconds += time.perf_counter() - start
-        start = time.perf_counter()
+            memcpy_seconds += time.thread_time() - start
+        start = time.thread_time()
         writer.finish()
-        write_seconds += time.perf_counter() - start
+        write_seconds += time.thread_time() - start
     return write_seconds, memcpy_seconds
 
 
@@ -171,17 +172,31 @@ def report(path: Path, summary: RunSummary, read_seconds: float, scratch: Path) 
         f"  CPU time            main {main_cpu:6.2f} s  writer {writer['total']:6.2f} s"
         f"  = {cores:.2f} of the 2 cores busy; writer busy {summary.writer_busy:6.2f} s wall"
     )
-    print("  references, timed in this run             ms/frame   process / reference")
+    both = (main_cpu + writer["total"]) / n
+    # neither thread runs faster than its own CPU time, nor both faster than 2 cores
+    floor = max(both / 2, main_cpu / n, writer["total"] / n)
+    print(
+        f"  per frame: wall {1e3 * wall:.2f} ms; CPU main {_ms(main_cpu, n):.2f} ms + writer "
+        f"{_ms(writer['total'], n):.2f} ms = {1e3 * both:.2f} ms; with 2 cores of its own the "
+        f"wall is at least {1e3 * floor:.2f} ms ({summary.recording_seconds / (floor * n):.1f}x "
+        "real time)"
+    )
+    print("  references, this run, one thread's CPU   ms/frame   both threads / ref, thread / ref")
     references = {
-        "process (wall)": wall,
-        "reading frames only": read_seconds / n,
-        "rosbags + mcap writing only": write_ref,
-        f"zstd {level} + CRC-32 of its chunks only": (zstd_ref + crc_ref) / n,
-        "memcpy of its payload": memcpy_ref,
+        "reading frames only": (read_seconds / n, main_cpu / n, "main"),
+        "rosbags + mcap writing only": (write_ref, writer["total"] / n, "writer"),
+        f"zstd {level} + CRC-32 of its chunks only": (
+            (zstd_ref + crc_ref) / n,
+            writer["total"] / n,
+            "writer",
+        ),
+        "memcpy of its payload": (memcpy_ref, writer["total"] / n, "writer"),
     }
-    for name, seconds in references.items():
-        ratio = "" if name.startswith("process") else f"{wall / seconds:10.1f}x"
-        print(f"    {name:<38} {1e3 * seconds:8.2f}   {ratio}")
+    for name, (seconds, thread, which) in references.items():
+        print(
+            f"    {name:<38} {1e3 * seconds:8.2f}   {both / seconds:8.1f}x"
+            f"   {which} {thread / seconds:5.1f}x"
+        )
     print("  main thread, ms/frame      wall     CPU   (wall - CPU: waiting for the writer,")
     print("                                             the GIL or a core)")
     for stage, seconds in summary.stages.items():
@@ -198,6 +213,7 @@ def report(path: Path, summary: RunSummary, read_seconds: float, scratch: Path) 
     print(f"    total                {_ms(writer['total'], n):8.2f}")
     return {
         "real_time": real,
+        "floor_real_time": summary.recording_seconds / (floor * n),
         "wall_ms": 1e3 * wall,
         "main_cpu_ms": _ms(main_cpu, n),
         "writer_cpu_ms": _ms(writer["total"], n),
