@@ -27,6 +27,7 @@ import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import zstandard
@@ -111,7 +112,8 @@ def write_only(run: Path, scratch: Path) -> tuple[float, float]:
                     )
                 if topic not in channels:
                     channels[topic] = writer.register_channel(topic, "cdr", schemas[typename])
-                data = typestore.serialize_cdr(message, typename)
+                # mcap takes any buffer (its annotation says bytes)
+                data = cast(bytes, typestore.serialize_cdr(message, typename))
                 writer.add_message(channels[topic], log_time=stamp, data=data, publish_time=stamp)
             write_seconds += time.thread_time() - start
             payload = [np.frombuffer(data, np.uint8) for _, _, data, _ in batch]
@@ -122,7 +124,7 @@ def write_only(run: Path, scratch: Path) -> tuple[float, float]:
                 target[: len(part)] = part
             memcpy_seconds += time.thread_time() - start
         start = time.thread_time()
-        writer.finish()
+        writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer.finish is unannotated
         write_seconds += time.thread_time() - start
     return write_seconds, memcpy_seconds
 
