@@ -304,9 +304,7 @@ class FilterRun:
         ``conflict_eq2``: the conflict the perception rule moved onto F, eq (2);
         ``view``: the depth sensor's pose and field of view; ``perception_cdr``: the
         ``/evlog/perception`` message already serialized. Returns the frame's
-        record, whose arrays are the filter's until its next step. ``perception``
-        must not change afterwards: the run writer packs its planes on its own
-        thread, once it gets to them.
+        record, whose arrays are the filter's until its next step.
         """
         raise_if_interrupted()  # a Ctrl-C that a numba compile swallowed stops here
         report = self.filter.step(perception, stamp=stamp_ns * 1e-9)

@@ -16,13 +16,11 @@ import queue
 import threading
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
 from types import TracebackType
 from typing import IO, Final, cast
 
 import numpy as np
 from mcap.writer import CompressionType, Writer
-from numpy.typing import NDArray
 
 from evlog import __version__
 from evlog.errors import OutputError
@@ -77,27 +75,6 @@ _COMPRESSION: Final = {
 }
 
 
-@dataclass(frozen=True, slots=True)
-class _PackPlanes:
-    """A grid message whose cells the writer thread packs: ``planes`` ``(k, n)`` interleaved.
-
-    For planes that stay as they are once made (a frame's perception grid is a new
-    array every frame, unlike the filter's state): packing them on the writer thread
-    takes it off the main thread at no cost of a copy.
-    """
-
-    layout: CdrLayout
-    planes: NDArray[np.float32]
-    cells: int
-    stamp_ns: int
-
-    def pack(self) -> memoryview:
-        """The message's CDR: the layout's prefix, stamped, then the packed cells."""
-        message, cells = self.layout.buffer(self.stamp_ns)
-        pack_planes(self.planes, cells.view(np.float32).reshape(self.cells, -1))
-        return message
-
-
 class RunWriter:
     """Writes one run's MCAP to an open binary stream: a ``FrameSink``.
 
@@ -110,10 +87,7 @@ class RunWriter:
 
     Serialization, compression and writing happen on a writer thread fed through a
     bounded queue, so that they overlap the next frame's computation; messages are
-    written in the order they are given, so the bytes do not depend on timing. The
-    ``/evlog/grid`` cells are packed on the calling thread (the filter's planes
-    change at its next step), the ``/evlog/perception`` cells on the writer thread
-    (a frame's perception grid is its own array, which must not change once given).
+    written in the order they are given, so the bytes do not depend on timing.
     :meth:`finish` completes the file; :meth:`abort` stops the thread of a run that
     failed, without writing what is queued. As a context manager the writer
     finishes on success and aborts on any exception (Ctrl-C included): either way
@@ -230,8 +204,6 @@ class RunWriter:
                 try:
                     # a memoryview: mcap's writer takes any buffer (its annotation says
                     # bytes), and a copy costs time
-                    if isinstance(message, _PackPlanes):
-                        message = message.pack()
                     data = (
                         message
                         if isinstance(message, bytes | memoryview)
@@ -295,9 +267,12 @@ class RunWriter:
         if record.perception_cdr is not None:
             self._write("perception", record.perception_cdr, record.stamp_ns)
             return
-        planes = record.perception.planes.reshape(len(PERCEPTION_FIELDS), -1)
-        packing = _PackPlanes(self._layouts["perception"], planes, self._cells, record.stamp_ns)
-        self._write("perception", packing, record.stamp_ns)
+        message, cells = self._layouts["perception"].buffer(record.stamp_ns)
+        pack_planes(
+            record.perception.planes.reshape(len(PERCEPTION_FIELDS), -1),
+            cells.view(np.float32).reshape(self._cells, -1),
+        )
+        self._write("perception", message, record.stamp_ns)
 
     def _write_estimate(self, record: FrameRecord) -> None:
         """``/evlog/grid`` (and ``/evlog/occupancy``) for a frame."""
