@@ -9,8 +9,9 @@ ratios:
 
 - reading the same recording into frames and nothing else;
 - serializing and writing the run's output messages with rosbags and mcap alone
-  (one thread, mcap's default zstd level 3; note that evlog has installed its
-  ISA-L CRC-32 in mcap's writer for the whole process, :mod:`evlog.output.chunk_codec`);
+  (one thread, mcap's stock writer: zlib's CRC-32 and zstd at its default level 3,
+  with :mod:`evlog.output.chunk_codec`'s stand-ins taken out of ``mcap.writer`` while
+  it runs);
 - compressing the run's chunks at the run's zstd level and taking their CRC-32,
   nothing else: the floor of the writer thread;
 - a memcpy of the output's uncompressed payload: the floor of any step that
@@ -22,13 +23,16 @@ All references cover every frame of the run and are compared per frame. On corri
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 import time
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import cast
 
+import mcap.writer
 import numpy as np
 import zstandard
 from mcap.reader import make_reader
@@ -90,6 +94,27 @@ def write_only(run: Path, scratch: Path) -> tuple[float, float]:
     returns the CPU seconds of a memcpy of the same messages' serialized payload. (CPU
     time of this one thread: the host's other load stretches wall times, not these.)
     """
+    with _stock_mcap_writer():
+        return _write_only(run, scratch)
+
+
+@contextlib.contextmanager
+def _stock_mcap_writer() -> Iterator[None]:
+    """``mcap.writer`` as released, for the reference: zlib's CRC-32 and zstandard's own.
+
+    evlog's chunk codec installs its stand-ins in ``mcap.writer``'s globals for the whole
+    process (:func:`evlog.output.chunk_codec.install`); the reference must not use them.
+    """
+    names = vars(mcap.writer)
+    kept = {name: names[name] for name in ("zlib", "zstandard")}
+    names.update(zlib=zlib, zstandard=zstandard)
+    try:
+        yield
+    finally:
+        names.update(kept)
+
+
+def _write_only(run: Path, scratch: Path) -> tuple[float, float]:
     typestore = ros2_typestore()
     params = OutputParams()
     schemas: dict[str, int] = {}
