@@ -43,10 +43,12 @@ _SETS: Final = 8
 """Masses per cell: the filter's focal sets (FILTER_SETS)."""
 _THETA: Final = 7
 """Theta's index in FILTER_SETS: where a cell with no positive mass is put."""
+_BLOCK: Final = 256
+"""Cells per block of :func:`pack_grid_uint16`: its scratch (about 40 KiB) stays in cache."""
 
 
 @compiled
-def pack_grid_uint16(  # noqa: C901 - one flat loop over the cells, as a compiled kernel is
+def pack_grid_uint16(  # noqa: C901, PLR0912, PLR0915 - one compiled kernel
     planes: NDArray[np.float32],
     label: NDArray[np.uint8],
     decision: NDArray[np.uint8],
@@ -59,57 +61,89 @@ def pack_grid_uint16(  # noqa: C901 - one flat loop over the cells, as a compile
     ``planes`` ``(8, n)`` and the readings ``(n,)`` go into ``words`` ``(n, 10)`` and
     ``raw`` ``(n, 20)``, two views of one buffer: masses at bytes 0-15 (uint16),
     label, decision and occupancy at 16-18, byte 19 zero.
+
+    Largest remainder is computed as rounding to nearest (half up: every remainder
+    >= 0.5 gets its unit), then the few units too many or too few taken or given
+    where the order of remainders says: the same integers as floor-then-largest-
+    remainders. The cells go by blocks, one set at a time across the block's cells
+    (loops without branches, which the compiler vectorizes: sums, one division per
+    cell, floors), then one pass over the cells interleaves the integers and fixes
+    up the few cells (about 1 in 10) whose rounded integers do not sum to 65535.
+    Each cell's arithmetic is the same float64 operations in the same order as a
+    cell-by-cell loop: the same integers, whatever the blocking.
     """
     scale = np.float64(MASS_SCALE)
-    remainder = np.empty(_SETS, np.float64)
-    for i in range(planes.shape[1]):
-        total = 0.0
+    n = planes.shape[1]
+    total = np.empty(_BLOCK, np.float64)
+    factor = np.empty(_BLOCK, np.float64)
+    given = np.empty(_BLOCK, np.float64)
+    rounded = np.empty((_SETS, _BLOCK), np.uint16)
+    remainder = np.empty((_SETS, _BLOCK), np.float64)
+    mass = np.empty((_SETS, _BLOCK), np.float64)
+    for start in range(0, n, _BLOCK):
+        size = min(_BLOCK, n - start)
+        # sum(m): in FILTER_SETS order, negative or NaN read as no mass
+        for j in range(size):
+            total[j] = 0.0
         for k in range(_SETS):
-            m = float(planes[k, i])
-            m = m if m > 0.0 else 0.0  # negative or NaN: no mass
-            remainder[k] = m
-            total += m
-        if not (0.0 < total < np.inf):  # no mass at all: vacuous
-            for k in range(_SETS):
-                words[i, k] = 0
-            words[i, _THETA] = MASS_SCALE
-        else:
-            # largest remainder, computed as rounding to nearest (half up: every
-            # remainder >= 0.5 gets its unit) and then the few units too many or too
-            # few taken or given where the order of remainders says; the same integers
-            # as floor-then-largest-remainders, at half the cost
-            factor = scale / total
-            given = 0
-            for k in range(_SETS):
-                # s_k = 65535 m_k / sum(m): sums to 65535 up to float64 rounding
-                exact = remainder[k] * factor
+            for j in range(size):
+                m = np.float64(planes[k, start + j])
+                m = m if m > 0.0 else np.float64(0.0)
+                mass[k, j] = m
+                total[j] += m
+        for j in range(size):
+            factor[j] = scale / total[j]  # inf or NaN for a cell without mass: unused
+            given[j] = 0.0
+        # s_k = 65535 m_k / sum(m) (sums to 65535 up to float64 rounding), rounded
+        # half up; the integers kept as float64 (exact) until stored, and their sum
+        for k in range(_SETS):
+            for j in range(size):
+                exact = mass[k, j] * factor[j]
                 whole = np.floor(exact)
-                left = exact - whole
-                rounded = int(whole) + (1 if left >= 0.5 else 0)
-                words[i, k] = np.uint16(rounded)
-                remainder[k] = left
-                given += rounded
-            # units short: to the largest remainders rounded down, first set on a tie
-            # (there are enough: sum(floor(s_k)) >= 65535 - 7)
-            for _ in range(MASS_SCALE - given):
-                best, largest = 0, -1.0
+                part = exact - whole
+                up = whole + 1.0 if part >= 0.5 else whole
+                rounded[k, j] = np.uint16(up)
+                remainder[k, j] = part
+                given[j] += up
+        for j in range(size):
+            i = start + j
+            for k in range(_SETS):
+                words[i, k] = rounded[k, j]
+            raw[i, 16] = label[i]
+            raw[i, 17] = decision[i]
+            raw[i, 18] = np.uint8(occupancy[i])
+            raw[i, 19] = 0
+        # the cells whose integers miss 65535 (a cell without mass: NaN)
+        for j in range(size):
+            if given[j] == scale:
+                continue
+            i = start + j
+            if not (0.0 < total[j] < np.inf):  # no mass at all: vacuous
                 for k in range(_SETS):
-                    if largest < remainder[k] < 0.5:
-                        best, largest = k, remainder[k]
+                    words[i, k] = 0
+                words[i, _THETA] = MASS_SCALE
+                continue
+            # units short: to the largest remainders rounded down, first set on a tie
+            # (there are enough: sum(floor(s_k)) >= 65535 - 7); units too many: from
+            # the smallest remainders rounded up, last set on a tie
+            for _ in range(MASS_SCALE - int(given[j])):
+                best, largest = 0, -1.0
+                for k in range(_SETS):  # no branches: the remainders are unordered
+                    part = remainder[k, j]
+                    better = (part > largest) & (part < 0.5)
+                    best = k if better else best
+                    largest = part if better else largest
                 words[i, best] += np.uint16(1)
-                remainder[best] = 2.0  # not again
-            # units too many: from the smallest remainders rounded up, last set on a tie
-            for _ in range(given - MASS_SCALE):
+                remainder[best, j] = 2.0  # not again
+            for _ in range(int(given[j]) - MASS_SCALE):
                 best, smallest = 0, 2.0
                 for k in range(_SETS):
-                    if 0.5 <= remainder[k] <= smallest:
-                        best, smallest = k, remainder[k]
+                    part = remainder[k, j]
+                    better = (part >= 0.5) & (part <= smallest)
+                    best = k if better else best
+                    smallest = part if better else smallest
                 words[i, best] -= np.uint16(1)
-                remainder[best] = -1.0  # not again
-        raw[i, 16] = label[i]
-        raw[i, 17] = decision[i]
-        raw[i, 18] = np.uint8(occupancy[i])
-        raw[i, 19] = 0
+                remainder[best, j] = -1.0  # not again
 
 
 @compiled
