@@ -214,3 +214,23 @@ def test_ties_go_to_the_first_set(masses: list[float], expected: list[int]) -> N
     assert reference_words(masses) == expected
     _, words = packed(np.asarray(masses, np.float32)[:, None])
     assert words[0].tolist() == expected
+
+
+def test_cells_across_blocks_match_the_reference_each() -> None:
+    """The kernel goes by blocks of cells: every cell of a grid spanning several, the
+    last one partial, is rounded as alone, whatever kind its neighbours are."""
+    rng = np.random.default_rng(17)
+    n = 3 * 256 + 77
+    planes = rng.random((8, n)) ** 4
+    planes[rng.random((8, n)) < 0.5] = 0
+    planes = (planes / np.maximum(planes.sum(axis=0), 1e-30)).astype(np.float32)
+    kinds = rng.integers(0, 6, n)
+    planes[:, kinds == 1] = 0  # no mass: vacuous
+    planes[:, kinds == 2] = np.array([0.25] * 4 + [0] * 4, np.float32)[:, None]  # ties
+    planes[:, kinds == 3] = np.array([0] * 7 + [1], np.float32)[:, None]  # all on Theta
+    planes[:, kinds == 4] *= np.float32(3.7)  # a sum far from 1
+    planes[0, kinds == 5] = np.nan
+    _, words = packed(planes)
+    for i in range(n):
+        assert words[i].tolist() == reference_words(planes[:, i].tolist()), i
+    assert (words[kinds == 1] == [0] * 7 + [MASS_SCALE]).all()
