@@ -184,15 +184,11 @@ class _RunEstimate:
             theirs, label = frame.masses, frame.label
         else:
             return None
-        changed, largest = estimate_difference(
-            theirs.reshape(theirs.shape[0], -1),
-            planes.reshape(planes.shape[0], -1),
-            label.reshape(-1),
-            readings.label.reshape(-1),
-        )
         # stored uint16 masses: a difference the rounding explains is none
         tolerance = self.tolerance if self.shadow is None else 0.0
-        return FrameChange(index, frame.stamp_ns, changed, _beyond(largest, tolerance))
+        return _frame_change(
+            index, frame.stamp_ns, (theirs, label), (planes, readings.label), tolerance
+        )
 
 
 def _within(tolerance: float) -> str:
@@ -204,9 +200,26 @@ def _within(tolerance: float) -> str:
     )
 
 
-def _beyond(largest: float, tolerance: float) -> float:
-    """``largest``, or 0 when it is within ``tolerance`` (what the rounding explains)."""
-    return largest if largest > tolerance else 0.0
+def _frame_change(
+    index: int,
+    stamp_ns: int,
+    theirs: tuple[NDArray[np.float32], NDArray[np.uint8]],
+    ours: tuple[NDArray[np.float32], NDArray[np.uint8]],
+    tolerance: float,
+) -> FrameChange:
+    """How estimate ``ours`` (mass planes, labels) differs from ``theirs`` at one frame.
+
+    A largest mass difference within ``tolerance`` (what stored uint16 masses' rounding
+    explains) counts as none.
+    """
+    (their_planes, their_label), (our_planes, our_label) = theirs, ours
+    changed, largest = estimate_difference(
+        their_planes.reshape(their_planes.shape[0], -1),
+        our_planes.reshape(our_planes.shape[0], -1),
+        their_label.reshape(-1),
+        our_label.reshape(-1),
+    )
+    return FrameChange(index, stamp_ns, changed, largest if largest > tolerance else 0.0)
 
 
 def _reproduces_run(info: RunInfo, old: Config, grids: int = 2) -> bool:
@@ -399,13 +412,13 @@ def compare_runs(old: RunInfo, new: RunInfo) -> Iterator[FrameChange]:
             continue
         assert old_frame.label is not None
         assert frame.label is not None
-        changed, largest = estimate_difference(
-            old_frame.masses.reshape(old_frame.masses.shape[0], -1),
-            frame.masses.reshape(frame.masses.shape[0], -1),
-            old_frame.label.reshape(-1),
-            frame.label.reshape(-1),
+        yield _frame_change(
+            index,
+            frame.stamp_ns,
+            (old_frame.masses, old_frame.label),
+            (frame.masses, frame.label),
+            tolerance,
         )
-        yield FrameChange(index, frame.stamp_ns, changed, _beyond(largest, tolerance))
 
 
 def _compared_runs(old: RunInfo, new: RunInfo) -> str:
