@@ -13,12 +13,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from evlog.evidence.frames import OMEGA, F, H, O
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, Pose2D, SoundSources
 from evlog.sensors import AudioModel, AudioParams, VideoDepthModel, VideoParams
+from evlog.sensors.geometry import ANGLE_TOLERANCE
 from tests.sensors.reference import reference_audio, reference_video
 
 FINITE = {"allow_nan": False, "allow_infinity": False}
@@ -57,6 +58,10 @@ def scans(draw: st.DrawFn, geometry: GridGeometry) -> DepthScan:
         # Not uniform: sorted random bearings inside the field of view.
         inner = draw(st.lists(st.floats(0.0, span), min_size=beams, max_size=beams, unique=True))
         angles = np.unique(angle_min + np.array(inner))  # distinct once added
+        # Bearings closer than ANGLE_TOLERANCE are one bearing to the model (its ties go
+        # counter-clockwise), not to the literal reference: beams must be farther apart
+        # (a depth image's columns are 1e-3 rad apart; hypothesis once drew 1e-38).
+        assume(bool(np.all(np.diff(angles) > 10 * ANGLE_TOLERANCE)))
     range_min = draw(st.floats(0.0, 0.3))
     extent = max(geometry.rows, geometry.cols) * geometry.resolution
     range_max = draw(st.floats(range_min + 0.1, 1.5 * extent))
