@@ -18,8 +18,10 @@ settings.register_profile(
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
-if os.environ.get("HYPOTHESIS_PROFILE"):
-    settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
+# make test: the same examples on every run, so that the gate fails only on a change
+# (random search, which finds new cases, is make fuzz's and HYPOTHESIS_PROFILE's)
+settings.register_profile("gate", derandomize=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "gate"))
 
 SAMPLES = Path(__file__).resolve().parents[1] / "sample_data"
 SUFFIX = {
