@@ -54,7 +54,7 @@ def test_one_run_per_input_into_a_folder(recordings: dict[str, Path], tmp_path: 
     assert code == 0, out
     runs = sorted(p.name for p in (tmp_path / "runs").iterdir())
     assert runs == ["paper.bag.run.mcap", "paper.run.mcap"]
-    assert out.count("26 frames") == 2
+    assert out.count(": 26 frames (") == 2  # not "126 frames/s", the rate a fast host prints
     assert sorted(p.name for p in (tmp_path / "csv").iterdir()) == ["paper", "paper.bag"]
 
 
