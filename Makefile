@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test lint typecheck pytest check-samples bench fuzz samples clean
+.PHONY: install run test test-all lint typecheck pytest pytest-all check-samples bench fuzz samples clean
 
 install: $(STAMP)
 
@@ -31,7 +31,12 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
+# make test leaves out the tests marked slow (more than about 15 s each); each path
+# they cover keeps a fast test in make test. make test-all runs them too.
 pytest: $(STAMP)
+	$(BIN)/pytest -q -m "not slow"
+
+pytest-all: $(STAMP)
 	$(BIN)/pytest -q
 
 # evlog's own CI gate: process each sample and check the run against the
@@ -53,6 +58,8 @@ check-sample-%: $(STAMP)
 		--junit $(CHECK_OUT)/$*.junit.xml
 
 test: lint typecheck pytest check-samples
+
+test-all: lint typecheck pytest-all check-samples
 
 # Regenerate the recordings of sample_data/ from the scenario files beside them.
 samples: $(STAMP)
