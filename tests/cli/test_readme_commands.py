@@ -23,7 +23,7 @@ from evlog.cli import cli
 from evlog.output.run_reader import read_run_info
 
 ROOT = Path(__file__).resolve().parents[2]
-PAGES = (ROOT / "README.md", ROOT / "docs" / "export_check.md")
+PAGES = (ROOT / "README.md", ROOT / "docs" / "commands.md", ROOT / "docs" / "export_check.md")
 
 
 @dataclass(frozen=True)
