@@ -99,7 +99,7 @@ NUMBERS = [k for k in KEYS if k.value_type.kind == "number"]
 
 INFINITY_MEANS_NEVER = {"filter.gamma", "filter.delta_t", "sync.max_gap", "sync.max_speed"}
 """Number keys where .inf is meaningful: forget everything at once, never static,
-never a gap, never a jump. Every other number key refuses it (the README says so)."""
+never a gap, never a jump. Every other number key refuses it (docs/robustness.md says so)."""
 
 
 def test_the_keys_that_take_infinity_are_the_documented_ones() -> None:
