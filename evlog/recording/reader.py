@@ -2,13 +2,14 @@
 
 Formats: MCAP (``ros2`` profile with CDR, ``ros1`` profile), ROS 2 bag folders
 (``.db3`` or ``.mcap`` storage, with ``metadata.yaml``) and ROS 1 ``.bag`` files.
-Each is read by one :class:`RawSource`, which hands over raw messages:
+Each is read by one :class:`~evlog.recording.sources.RawSource`, which hands over
+raw messages:
 
-- :class:`~evlog.recording.mcap_source.McapSource`: MCAP files, with mcap's own
+- :class:`~evlog.recording.sources.mcap.McapSource`: MCAP files, with mcap's own
   reader (it reads around damaged chunks, and is faster);
-- :class:`~evlog.recording.rosbags_source.RosbagsSource`: bag folders and indexed
+- :class:`~evlog.recording.sources.rosbags.RosbagsSource`: bag folders and indexed
   ``.bag`` files, with rosbags' :class:`~rosbags.highlevel.AnyReader`;
-- :class:`~evlog.recording.bag1_salvage.Bag1Salvage`: a ``.bag`` whose index rosbags
+- :class:`~evlog.recording.sources.bag1.Bag1Salvage`: a ``.bag`` whose index rosbags
   refuses (a truncated bag), read from the start.
 
 Messages of every format are decoded by rosbags into the same classes, so adapters
@@ -31,15 +32,15 @@ import enum
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple, Protocol, Self
+from typing import TYPE_CHECKING, NamedTuple, Self
 
 from rosbags.serde import SerdeError
 from rosbags.typesys import TypesysError
 
 from evlog.errors import RecordingError
-from evlog.recording.bag1_salvage import Bag1Salvage, check_bag_version
-from evlog.recording.mcap_source import McapSource, mcap_profile
-from evlog.recording.rosbags_source import RosbagsRefusedError, RosbagsSource
+from evlog.recording.sources.bag1 import Bag1Salvage, check_bag_version
+from evlog.recording.sources.mcap import McapSource, mcap_profile
+from evlog.recording.sources.rosbags import RosbagsRefusedError, RosbagsSource
 from evlog.ros.messages import RosMessage
 from evlog.ros.typestore import ros1_typestore, ros2_typestore, typestore_with
 
@@ -48,11 +49,11 @@ if TYPE_CHECKING:
     from collections.abc import Collection, Iterator
     from types import TracebackType
 
-    from rosbags.interfaces.typing import Typesdict
     from rosbags.typesys.store import Typestore
 
+    from evlog.recording.sources import RawSource
+
 __all__ = [
-    "RawSource",
     "RecordedMessage",
     "Recording",
     "RecordingFormat",
@@ -83,35 +84,6 @@ class TopicInfo:
     """Whether the file carries the type's definition."""
     decodable: bool
     """Whether a definition is known (the file's or evlog's), so messages decode."""
-
-
-class RawSource(Protocol):
-    """One storage read into raw messages: MCAP, a bag through rosbags, a ROS 1 salvage.
-
-    A new storage is one implementation of this protocol; :class:`Recording` decodes
-    what any of them hands over.
-    """
-
-    ros1: bool
-    """Whether messages are ROS 1 serialized (else CDR)."""
-
-    @property
-    def damage(self) -> str | None:
-        """What was read around, or None."""
-
-    def topics(self) -> dict[str, tuple[str, int, bool]]:
-        """Topic -> ``(typename, message count, embeds a definition)``."""
-
-    def definitions(self) -> Typesdict:
-        """The parse trees of the definitions the file embeds."""
-
-    def messages(
-        self, topics: Collection[str]
-    ) -> Iterator[tuple[str, str, int, bytes | memoryview]]:
-        """``(topic, typename, log_time_ns, raw)`` of ``topics``."""
-
-    def close(self) -> None:
-        """Close the file."""
 
 
 class RecordedMessage(NamedTuple):

@@ -9,7 +9,7 @@ compressed (bz2, lz4) or not; connection records' data is a second field list
 rosbags' public API reads a bag only through its index (:class:`rosbags.rosbag1.
 Reader`); its record parser and record kinds are internal (outside
 ``rosbags.rosbag1.__all__``). So evlog parses the format itself here, for the one
-reader that must: :mod:`evlog.recording.bag1_salvage`, which reads what the index no
+reader that must: :mod:`evlog.recording.sources.bag1`, which reads what the index no
 longer describes. Every function here is bounds-checked and returns None where the
 bytes are no record, rather than raising.
 """

@@ -1,8 +1,8 @@
 """ROS 2 bag folders and indexed ROS 1 bags, read through rosbags' AnyReader.
 
-:class:`RosbagsSource` is one :class:`~evlog.recording.reader.RawSource`, beside
-:class:`~evlog.recording.mcap_source.McapSource` and
-:class:`~evlog.recording.bag1_salvage.Bag1Salvage`: rosbags reads the storage
+:class:`RosbagsSource` is one :class:`~evlog.recording.sources.RawSource`, beside
+:class:`~evlog.recording.sources.mcap.McapSource` and
+:class:`~evlog.recording.sources.bag1.Bag1Salvage`: rosbags reads the storage
 (SQLite, MCAP, a ROS 1 bag through its index) and hands over raw messages, which
 :mod:`evlog.recording.reader` decodes like every other format's.
 
@@ -36,7 +36,7 @@ if TYPE_CHECKING:
     from rosbags.interfaces.typing import Typesdict
     from rosbags.typesys.store import Typestore
 
-    from evlog.recording.reader import RawSource
+    from evlog.recording.sources import RawSource
 
 __all__ = ["RosbagsRefusedError", "RosbagsSource"]
 

@@ -7,14 +7,14 @@ disk block in a chunk stops rosbags where it meets it. :class:`Bag1Salvage` read
 such a bag itself, like ``rosbag reindex`` would: every record in file order,
 chunks decompressed (bz2, lz4 or none) and their connection and message records
 read in turn. It offers the same interface as
-:class:`~evlog.recording.mcap_source.McapSource`.
+:class:`~evlog.recording.sources.mcap.McapSource`.
 
 Damage is read around, and noted in :attr:`Bag1Salvage.damage` with its place and
 size:
 
 - bytes that are no record (in the file, or in a chunk's content) are skipped up to
   the next record header that parses whole
-  (:func:`~evlog.recording._bag1_format.resync`): its fields fit its
+  (:func:`~evlog.recording.sources._bag1_format.resync`): its fields fit its
   length exactly, its ``op`` is a record kind with the fields the format requires
   (a message's ``conn`` and ``time``, a chunk's ``compression`` and ``size``...),
   and its data fits where it is;
@@ -22,7 +22,7 @@ size:
   the break; the chunk a truncated bag ends in gives the records it still holds;
 - messages of a connection whose record was lost are counted, not decoded.
 
-The format's records are parsed by :mod:`evlog.recording._bag1_format`.
+The format's records are parsed by :mod:`evlog.recording.sources._bag1_format`.
 """
 
 from __future__ import annotations
@@ -32,7 +32,8 @@ import re
 from typing import TYPE_CHECKING, NamedTuple
 
 from evlog.errors import RecordingError
-from evlog.recording._bag1_format import (
+from evlog.recording._common import ros2_typename
+from evlog.recording.sources._bag1_format import (
     BAG_MAGIC,
     TIME,
     U32,
@@ -44,7 +45,6 @@ from evlog.recording._bag1_format import (
     parse_record,
     resync,
 )
-from evlog.recording._common import ros2_typename
 from evlog.ros.typestore import types_from_definition
 
 if TYPE_CHECKING:
