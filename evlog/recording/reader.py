@@ -51,7 +51,7 @@ if TYPE_CHECKING:
 
     from rosbags.typesys.store import Typestore
 
-    from evlog.recording.sources import RawSource
+    from evlog.recording.sources import RawMessage, RawSource
 
 __all__ = [
     "RecordedMessage",
@@ -184,10 +184,8 @@ class Recording:
                 f"{self.path}: topic {topic!r}: a message does not decode as {typename!r}: {err}"
             ) from err
 
-    def raw_messages(
-        self, topics: Collection[str] | None = None
-    ) -> Iterator[tuple[str, str, int, bytes | memoryview]]:
-        """``(topic, typename, log_time_ns, raw bytes)`` in log order, undecoded."""
+    def raw_messages(self, topics: Collection[str] | None = None) -> Iterator[RawMessage]:
+        """The messages of ``topics`` (all when None) in log order, undecoded."""
         wanted = list(self.topics) if topics is None else list(topics)
         self._check_topics(wanted, decoding=False)
         yield from self._source.messages(set(wanted))

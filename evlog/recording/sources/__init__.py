@@ -5,14 +5,25 @@ A leaf: the sources import it, and :mod:`evlog.recording.reader` composes them.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 if TYPE_CHECKING:
     from collections.abc import Collection, Iterator
 
     from rosbags.interfaces.typing import Typesdict
 
-__all__ = ["RawSource"]
+__all__ = ["RawMessage", "RawSource"]
+
+
+class RawMessage(NamedTuple):
+    """One message as a storage holds it, not decoded yet."""
+
+    topic: str
+    typename: str
+    """Full ROS type name, ``pkg/msg/Name``, for ROS 1 files too."""
+    log_time_ns: int
+    raw: bytes | memoryview
+    """The serialized message: CDR, or ROS 1 serialization (:attr:`RawSource.ros1`)."""
 
 
 class RawSource(Protocol):
@@ -35,10 +46,8 @@ class RawSource(Protocol):
     def definitions(self) -> Typesdict:
         """The parse trees of the definitions the file embeds."""
 
-    def messages(
-        self, topics: Collection[str]
-    ) -> Iterator[tuple[str, str, int, bytes | memoryview]]:
-        """``(topic, typename, log_time_ns, raw)`` of ``topics``."""
+    def messages(self, topics: Collection[str]) -> Iterator[RawMessage]:
+        """The raw messages of ``topics``."""
 
     def close(self) -> None:
         """Close the file."""

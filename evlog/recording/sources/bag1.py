@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 from evlog.errors import RecordingError
 from evlog.recording._common import ros2_typename
+from evlog.recording.sources import RawMessage
 from evlog.recording.sources._bag1_format import (
     BAG_MAGIC,
     TIME,
@@ -156,15 +157,13 @@ class Bag1Salvage:
             types.update(types_from_definition(connection.definition, connection.typename))
         return types
 
-    def messages(
-        self, topics: Collection[str]
-    ) -> Iterator[tuple[str, str, int, bytes | memoryview]]:
-        """``(topic, typename, log_time_ns, raw)`` of ``topics``, in file order."""
+    def messages(self, topics: Collection[str]) -> Iterator[RawMessage]:
+        """The raw messages of ``topics``, in file order."""
         wanted = set(topics)
         for conn, log_time, data in self._messages():
             connection = self._connections.get(conn)
             if connection is not None and connection.topic in wanted:
-                yield connection.topic, connection.typename, log_time, data
+                yield RawMessage(connection.topic, connection.typename, log_time, data)
 
     def _messages(self) -> Iterator[tuple[int, int, bytes]]:
         """``(connection id, log time, data)`` of every message record, from the start.

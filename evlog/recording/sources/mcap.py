@@ -36,6 +36,7 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 
 from evlog.errors import RecordingError
 from evlog.recording._common import describe_error, ros2_typename
+from evlog.recording.sources import RawMessage
 from evlog.ros.typestore import types_from_definition
 
 if TYPE_CHECKING:
@@ -220,10 +221,8 @@ class McapSource:
                 )
         return types
 
-    def messages(
-        self, topics: Collection[str]
-    ) -> Iterator[tuple[str, str, int, bytes | memoryview]]:
-        """``(topic, typename, log_time_ns, raw)`` of ``topics``.
+    def messages(self, topics: Collection[str]) -> Iterator[RawMessage]:
+        """The raw messages of ``topics``.
 
         In log-time order when the file has a chunk index, else in file order (the
         frame assembler's reorder window absorbs what is out of order). Damage is read
@@ -234,7 +233,7 @@ class McapSource:
         wanted = set(topics)
         records = self._indexed(wanted) if self._chunks else self._linear(wanted)
         for schema, channel, message in records:
-            yield channel.topic, _typename(schema), message.log_time, message.data
+            yield RawMessage(channel.topic, _typename(schema), message.log_time, message.data)
 
     def _indexed(self, topics: set[str]) -> Iterator[Record]:
         """The messages of ``topics`` chunk by chunk, merged into log-time order."""

@@ -27,6 +27,7 @@ from rosbags.typesys import TypesysError
 
 from evlog.errors import RecordingError
 from evlog.recording._common import describe_error
+from evlog.recording.sources import RawMessage
 from evlog.ros.typestore import types_from_definition
 
 if TYPE_CHECKING:
@@ -178,10 +179,8 @@ class RosbagsSource:
                 )
         return types
 
-    def messages(
-        self, topics: Collection[str]
-    ) -> Iterator[tuple[str, str, int, bytes | memoryview]]:
-        """``(topic, typename, log_time_ns, raw)`` of ``topics``, in log-time order.
+    def messages(self, topics: Collection[str]) -> Iterator[RawMessage]:
+        """The raw messages of ``topics``, in log-time order.
 
         Past damage that rosbags cannot step over, a ROS 1 bag is read on by the
         salvage (in file order), from the messages rosbags had not given yet.
@@ -199,7 +198,7 @@ class RosbagsSource:
                 if log_time != last:
                     last, at_last = log_time, Counter()
                 at_last[connection.topic] += 1
-                yield connection.topic, connection.msgtype, log_time, raw
+                yield RawMessage(connection.topic, connection.msgtype, log_time, raw)
         except _ROSBAGS_ERRORS as err:
             what = f"damaged after {read} messages ({describe_error(err)})"
             rest = self._open_rest()
@@ -220,20 +219,19 @@ class RosbagsSource:
 
 
 def _after(
-    messages: Iterator[tuple[str, str, int, bytes | memoryview]],
+    messages: Iterator[RawMessage],
     last: int,
     at_last: Counter[str],
-) -> Iterator[tuple[str, str, int, bytes | memoryview]]:
+) -> Iterator[RawMessage]:
     """The ``messages`` that rosbags has not given yet.
 
     rosbags reads in log-time order: it gave every message before the log time
     ``last``, and ``at_last`` (per topic) of those at ``last``.
     """
     for message in messages:
-        topic, _, log_time, _ = message
-        if log_time < last:
+        if message.log_time_ns < last:
             continue
-        if log_time == last and at_last[topic] > 0:
-            at_last[topic] -= 1
+        if message.log_time_ns == last and at_last[message.topic] > 0:
+            at_last[message.topic] -= 1
             continue
         yield message
