@@ -48,6 +48,9 @@ __all__ = [
     "choose_grid",
     "describe_grid",
     "grid_over",
+    "map_frame",
+    "needs_extent",
+    "place_map",
     "resolution_that_fits",
     "with_grid",
 ]
@@ -222,16 +225,54 @@ def _from_trajectory(
     return _sized(size, (x, y), res), f"grid.origin and {basis}"
 
 
+def map_frame(recording: Recording, roles: RoleAssignment) -> str | None:
+    """The frame of the map topic's first message; None without a map topic or message."""
+    if roles.map is None:
+        return None
+    first = recording.first_message(roles.map)
+    return frame_name(first.message.header.frame_id) if first is not None else None
+
+
+def needs_extent(config: Config, roles: RoleAssignment) -> bool:
+    """Whether the grid or the map's placement needs the sensor's trajectory.
+
+    A grid given whole (``grid.size`` and ``grid.origin``) or taken from
+    ``grid.map_yaml`` does not; a map topic does, to know whether the depth sensor
+    is ever placed in its frame (:func:`place_map`).
+    """
+    grid = config.grid
+    if grid.map_yaml is not None:
+        return False
+    return roles.map is not None or grid.size is None or grid.origin is None
+
+
+def place_map(
+    recording: Recording, config: Config, roles: RoleAssignment, extent: SensorExtent | None
+) -> RoleAssignment:
+    """``roles``, with the map topic left out when its frame is not the grid's.
+
+    The map lies under the grid only when the depth sensor is placed in the map's
+    frame (:meth:`~evlog.recording.extent.SensorExtent.map_out_of_reach`): a map in
+    ``map`` with no ``map -> odom`` link is left out, and the grid is in the root of
+    the sensor's tree, as below a TF link on another clock.
+    """
+    frame = map_frame(recording, roles) if extent is not None else None
+    if extent is None or frame is None:
+        return roles
+    why = extent.map_out_of_reach(frame, config.recording.world_frame)
+    if why is None:
+        return roles
+    _log.debug("map %s left out: %s", roles.map, why)
+    return roles.without_map(why)
+
+
 def _trajectory_bounds(
-    recording: Recording, config: Config, roles: RoleAssignment
+    recording: Recording, config: Config, roles: RoleAssignment, extent: SensorExtent | None
 ) -> tuple[SensorExtent, Bounds]:
-    extent = sensor_extent(recording, config.recording, roles)
-    map_frame = None
-    if roles.map is not None:
-        first = recording.first_message(roles.map)
-        map_frame = frame_name(first.message.header.frame_id) if first is not None else None
+    extent = extent or sensor_extent(recording, config.recording, roles)
+    map_frame_id = map_frame(recording, roles)
     named = config.recording.world_frame
-    world = extent.world_frame(named, map_frame)
+    world = extent.world_frame(named, map_frame_id)
     positions = extent.positions.get(world)
     if positions is None and not named:
         # a link on another clock: the frame assembler falls back below it, to the
@@ -255,11 +296,13 @@ def choose_grid(
     roles: RoleAssignment,
     map_geometry: GridGeometry | None,
     map_source: str,
+    extent: SensorExtent | None = None,
 ) -> GridChoice:
     """The grid of a run on ``recording`` (see the module docstring).
 
     ``map_geometry``: the static map's grid, or None without a map; ``map_source``:
-    where the map came from, for :attr:`GridChoice.source`.
+    where the map came from, for :attr:`GridChoice.source`; ``extent``: the sensor's
+    trajectory when already read (:func:`~evlog.recording.extent.sensor_extent`).
 
     Raises:
         ConfigError: the grid is over ``grid.max_cells``, or a given origin lies beyond
@@ -280,7 +323,7 @@ def choose_grid(
         if choice.geometry != map_geometry:
             choice = GridChoice(choice.geometry, f"config grid.* and {map_source}", chosen=True)
     else:
-        extent, positions = _trajectory_bounds(recording, config, roles)
+        extent, positions = _trajectory_bounds(recording, config, roles, extent)
         margin = _reach(extent, params, config.video.max_range)
         basis = "the fixed sensor's reach" if extent.fixed else "the trajectory"
         _log.debug(

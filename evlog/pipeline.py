@@ -31,7 +31,7 @@ from evlog import __version__
 from evlog.config import Config, to_yaml
 from evlog.errors import ConfigError, RecordingError, SensorError
 from evlog.evidence import Decay, EvidentialFilter, PerceptionGrid, fuse_sensor_grids
-from evlog.grid_choice import GridChoice, choose_grid, with_grid
+from evlog.grid_choice import GridChoice, choose_grid, needs_extent, place_map, with_grid
 from evlog.interrupts import raise_if_interrupted
 from evlog.measurements import Frame, FrameIssues, GridGeometry, StaticMap
 from evlog.output.frame_record import (
@@ -44,9 +44,10 @@ from evlog.output.frame_record import (
 from evlog.output.run_outputs import run_outputs
 from evlog.output.scene import field_of_view
 from evlog.recording.depth import nan_report
+from evlog.recording.extent import sensor_extent
 from evlog.recording.frames import ReadingStats, frames
 from evlog.recording.reader import Recording, open_recording
-from evlog.recording.roles import assign_roles
+from evlog.recording.roles import RoleAssignment, assign_roles
 from evlog.recording.static_map import load_map_yaml, recording_map
 from evlog.ros.digest import file_digest
 from evlog.sensors import AudioGrid, AudioModel, VideoDepthModel, VideoGrid
@@ -236,10 +237,19 @@ def run_metadata(config: Config, inputs: Sequence[Mapping[str, str]]) -> dict[st
     }
 
 
-def _grid_source(recording: Recording, config: Config) -> tuple[GridChoice, StaticMap | None]:
-    """The grid (:func:`~evlog.grid_choice.choose_grid`) and the static map on it, if any."""
+def _grid_source(
+    recording: Recording, config: Config
+) -> tuple[GridChoice, StaticMap | None, RoleAssignment]:
+    """The grid (:func:`~evlog.grid_choice.choose_grid`), its static map, and the roles.
+
+    The roles leave the map topic out when its frame is not the grid's.
+    """
     grid = config.grid
     roles = assign_roles(recording, config.recording)
+    extent = None
+    if needs_extent(config, roles):
+        extent = sensor_extent(recording, config.recording, roles)
+        roles = place_map(recording, config, roles, extent)
     static_map = None
     if grid.map_yaml is not None:
         static_map = load_map_yaml(grid.map_yaml)
@@ -256,11 +266,11 @@ def _grid_source(recording: Recording, config: Config) -> tuple[GridChoice, Stat
             "grid.origin, or grid.map_yaml"
         )
     choice = choose_grid(
-        recording, config, roles, static_map.geometry if static_map else None, source
+        recording, config, roles, static_map.geometry if static_map else None, source, extent
     )
     if static_map is not None and static_map.geometry != choice.geometry:
         static_map = None  # the map's walls only apply on its own grid
-    return choice, static_map
+    return choice, static_map, roles
 
 
 class FilterRun:
@@ -447,7 +457,7 @@ def process_recording(
             run: FilterRun | None = None
             first_stamp = 0
             refused = 0  # frames the sensor models refused since the last one made
-            for frame in frames(recording, config.recording, stats):
+            for frame in frames(recording, config.recording, stats, scene.roles):
                 if run is None:
                     world = stats.world_frame  # named or chosen: every output's frame_id
                     assert world is not None  # the placer names it before the first frame
@@ -492,10 +502,13 @@ class _Scene:
     cells: list[tuple[int, int]]
     config: Config
     """The run's config, with the grid evlog chose (for the run's metadata)."""
+    roles: RoleAssignment
+    """The roles the frames are read with (the map topic left out when its frame is
+    not the grid's)."""
 
     @classmethod
     def of(cls, recording: Recording, config: Config, summary: RunSummary) -> _Scene:
-        choice, static_map = _grid_source(recording, config)
+        choice, static_map, roles = _grid_source(recording, config)
         geometry = choice.geometry
         summary.choices.append(choice.line)
         if choice.chosen:
@@ -507,6 +520,7 @@ class _Scene:
             AudioModel(geometry, config.audio, static_map, config.map),
             timeline_cells(geometry, config, str(recording.path)),
             config,
+            roles,
         )
 
 

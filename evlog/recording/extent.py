@@ -14,7 +14,9 @@ the frame assembler's:
 - its position is kept in every frame above it (``odom``, ``map``, ...), so that the
   world frame is a choice made at the end, by the frame assembler's rule
   (:meth:`SensorExtent.world_frame`): ``inputs.world_frame``, else the map topic's
-  frame, else ``map`` when the tree holds it, else the root of the sensor's chain;
+  frame, else ``map`` when the sensor is placed in it, else the root of the sensor's
+  chain; a map whose frame the sensor is never placed in is left out
+  (:meth:`SensorExtent.map_out_of_reach`);
 - a fixed sensor (``inputs.pose: ""``, no pose source) is at the origin of its own
   frame, which is the world.
 
@@ -108,8 +110,9 @@ class SensorExtent:
     def world_frame(self, named: str | None, map_frame: str | None) -> str:
         """The world frame by the frame assembler's rule.
 
-        ``named`` (``inputs.world_frame``), else ``map_frame`` (the map topic's), else
-        ``map`` when the tree holds it, else the root of the sensor's chain.
+        ``named`` (``inputs.world_frame``), else ``map_frame`` (the map topic's, None when
+        it is left out), else ``map`` when the sensor is placed in it, else the root of
+        the sensor's chain.
         """
         if self.fixed:
             return named or self.sensor_frame
@@ -117,9 +120,36 @@ class SensorExtent:
             return named
         if map_frame:
             return map_frame
-        if "map" in self.tree:
+        if "map" in self.positions:
             return "map"
         return self.root or self.sensor_frame
+
+    def map_out_of_reach(self, map_frame: str, named: str | None) -> str | None:
+        """Why a static map in ``map_frame`` cannot lie under the grid; None when it can.
+
+        It can when the grid's frame is the map's: ``inputs.world_frame`` when named,
+        else the map's frame when the sensor is placed in it. A fixed sensor keeps its
+        map (its frame is the world, with no TF to say otherwise).
+        """
+        if self.fixed or not map_frame:
+            return None
+        if named:
+            if named == map_frame:
+                return None
+            return f"it is in {map_frame!r}, and the grid in {named!r} (inputs.world_frame)"
+        if map_frame in self.positions:
+            return None
+        if map_frame in self.tree:
+            return (
+                f"the depth sensor's frame {self.sensor_frame!r} is never placed in the map's "
+                f"frame {map_frame!r} by TF"
+            )
+        root = self.root or self.sensor_frame
+        return (
+            f"its frame {map_frame!r} is not in the depth sensor's TF tree (no link joins "
+            f"it to {self.sensor_frame!r}); the grid is in {root!r}, the root of the "
+            "sensor's tree"
+        )
 
 
 class _Trajectory:

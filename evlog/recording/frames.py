@@ -56,11 +56,13 @@ def frames(
     recording: Recording,
     options: RecordingOptions | None = None,
     stats: ReadingStats | None = None,
+    roles: RoleAssignment | None = None,
 ) -> Iterator[Frame]:
     """The synchronized frames of ``recording``, in stamp order.
 
     ``stats``, when given, is filled as the frames are read: the roles chosen, the
-    world frame, and the counts of skipped frames and bad readings.
+    world frame, and the counts of skipped frames and bad readings. ``roles``: the
+    roles already resolved (a map left out), else :func:`assign_roles`'s.
 
     Raises:
         RecordingError: roles cannot be assigned (missing depth or pose topic,
@@ -69,7 +71,7 @@ def frames(
     """
     options = options or RecordingOptions()
     stats = stats if stats is not None else ReadingStats()
-    roles = assign_roles(recording, options)
+    roles = roles if roles is not None else assign_roles(recording, options)
     _log_roles(recording, roles)
     stats.roles = roles
     stats.nan_is = options.nan_is

@@ -14,9 +14,11 @@ and sound messages that joined it), it makes the frame's readings:
 - sound bearings get the array's pose at the frame's stamp.
 
 The world frame is ``inputs.world_frame`` when named, else the static map's frame,
-else ``map`` when the TF tree holds it, else the root of the depth sensor's chain; a
-fixed sensor's is its own frame. It is chosen once, when the first frame asks, and
-said with its reason (:attr:`ReadingStats.world_frame`, ``world_why``, ``notes``).
+else ``map`` when the TF tree joins it to the depth sensor, else the root of the
+depth sensor's chain; a fixed sensor's is its own frame. A map whose frame the
+sensor is never placed in is left out before (:mod:`evlog.grid_choice`). It is
+chosen once, when the first frame asks, and said with its reason
+(:attr:`ReadingStats.world_frame`, ``world_why``, ``notes``).
 A TF link between the sensor and that frame stamped on another clock
 (:mod:`evlog.recording.clocks`: a ``map -> odom`` from another machine) cannot be
 interpolated at the frames' stamps: a chosen world frame then falls back to the
@@ -193,11 +195,14 @@ class Placer:
             world, why = frame, "the depth sensor's own frame (a fixed sensor)"
         elif self.map_frame:
             world, why = self.map_frame, f"the frame of the map topic {self.roles.map}"
-        elif "map" in self.buffer.frames():
+        elif self.buffer.links_between("map", frame) is not None:
             world, why = "map", "the TF tree holds 'map'"
         else:
             world = self.buffer.root_of(frame)
-            why = "the root of the depth sensor's TF chain (no map frame)"
+            left_out = self.roles.left_out_map
+            why = "the root of the depth sensor's TF chain " + (
+                f"(the map topic {left_out} is left out)" if left_out else "(no map frame)"
+            )
         broken = self._other_clock(world, frame)
         if broken is not None:
             if named:

@@ -24,7 +24,7 @@ detection uses the camera info with its own frame id (or the only one).
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 from evlog.errors import RecordingError
@@ -107,6 +107,16 @@ class RoleAssignment:
     """Topic -> why evlog does not use it."""
     problems: dict[str, str] = field(default_factory=dict)
     """Role -> what is wrong (ambiguous or missing); empty when usable."""
+    left_out_map: str | None = None
+    """The map topic left out because its frame is not the grid's (:meth:`without_map`)."""
+
+    def without_map(self, why: str) -> RoleAssignment:
+        """These roles with the map topic left out, ``why`` said in :attr:`chosen`."""
+        if self.map is None:
+            return self
+        chosen = self.chosen | {"map": f"none: {self.map} is left out: {why}"}
+        ignored = self.ignored | {self.map: f"left out: {why}"}
+        return replace(self, map=None, chosen=chosen, ignored=ignored, left_out_map=self.map)
 
     def role_of(self, topic: str) -> str | None:
         """The role ``topic`` plays, or None."""
