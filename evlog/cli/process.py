@@ -105,13 +105,14 @@ def _report(summary: RunSummary, *, quiet: bool, told: RunStart | None = None) -
 
 
 @click.command()
-@click.argument("inputs", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.argument("inputs", nargs=-1, type=click.Path(exists=True, path_type=Path))
 @click.option(
     "-o",
     "--output",
     required=False,
     type=click.Path(path_type=Path),
-    help="The run MCAP to write (one input), or a folder (several inputs).",
+    help="The run MCAP to write (one input), or a folder (several inputs); with "
+    "--print-config, the YAML file to write.",
 )
 @config_options()
 @click.option(
@@ -134,7 +135,9 @@ def _report(summary: RunSummary, *, quiet: bool, told: RunStart | None = None) -
     metavar="X,Y",
     help="Track the cell holding a world point (repeatable).",
 )
-@click.option("--print-config", is_flag=True, help="Print the effective config as YAML and exit.")
+@click.option("--print-config", is_flag=True,
+              help="Print the effective config as YAML (or write it to -o FILE) and exit; "
+                   "no input needed.")  # fmt: skip
 @click.option("--force", is_flag=True, help="Replace existing outputs.")
 @click.option("--strict", is_flag=True,
               help="Fail (exit 1, no output written) on any damage, skipped frame or "
@@ -183,22 +186,22 @@ def process(
       evlog process a.mcap b.bag -o runs/
       evlog process logs/*.mcap -o runs/ --jobs 2
       evlog process logs/*.mcap -o /shared/runs/ --dask tcp://scheduler:8786
-      evlog process rec.mcap --print-config > evlog.yaml
+      evlog process --print-config -o evlog.yaml   # the defaults, documented
       evlog process field.mcap -o run.mcap --strict   # CI: any damage fails
     """
-    from evlog.config import to_yaml
-
     refuse_quiet(quiet=quiet)
+    if not inputs and not print_config:
+        raise click.UsageError("missing argument 'INPUTS...' (or use --print-config)")
     _refuse_runs(inputs)
     config = _config(config_file, settings, cells, points)
+    read = [*inputs, *([config_file] if config_file is not None else [])]
     if print_config:
-        click.echo(to_yaml(config.tree), nl=False)
+        _print_config(config, output, read, force=force)
         return
     if output is None:
         raise click.UsageError("missing option -o/--output (or use --print-config)")
     targets = _targets(inputs, output)
     csv_targets = _csv_targets(inputs, targets, csv_dir)
-    read = [*inputs, *([config_file] if config_file is not None else [])]
     _refuse_replacing(targets, csv_targets, read)
     if len(inputs) == 1 and dask_address is None:
         _process_one(
@@ -210,6 +213,26 @@ def process(
         inputs, targets, csv_targets, config, jobs, dask_address, dask_timeout,
         force=force, strict=strict, quiet=quiet,
     )  # fmt: skip
+
+
+def _print_config(
+    config: Config, output: Path | None, read: Sequence[Path], *, force: bool
+) -> None:
+    """The effective config as YAML: on stdout, or written atomically to ``output``.
+
+    Written by evlog, an existing file is replaced only once the new text is whole
+    (and only with ``force``), and never when the config is refused: the shell's
+    ``> evlog.yaml`` empties the file before evlog even starts.
+    """
+    from evlog.config import to_yaml
+    from evlog.output.atomic import atomic_output
+
+    text = to_yaml(config.tree)
+    if output is None:
+        click.echo(text, nl=False)
+        return
+    with atomic_output(output, force=force, inputs=read) as path:
+        path.write_text(text, encoding="utf-8")
 
 
 def _refuse_runs(inputs: Sequence[Path]) -> None:

@@ -44,7 +44,9 @@ class InputTopics:
 
     depth: str | None = field(
         default=None,
-        metadata=setting("inputs.depth", "depth topic (LaserScan or depth Image); null: by type"),
+        metadata=setting(
+            "inputs.depth", "depth topic (LaserScan, depth Image or PointCloud2); null: by type"
+        ),
     )
     camera_info: str | None = field(
         default=None, metadata=setting("inputs.camera_info", "CameraInfo topic of the depth camera")

@@ -46,6 +46,51 @@ def test_print_config_is_loadable_yaml(recordings: dict[str, Path]) -> None:
     assert yaml.safe_load(out)["filter"]["gamma"] == 0.3
 
 
+def test_print_config_needs_no_input() -> None:
+    code, out, _ = invoke("process", "--print-config", "--set", "filter.gamma=0.3")
+    assert code == 0
+    assert yaml.safe_load(out)["filter"]["gamma"] == 0.3
+
+
+def test_process_without_input_or_print_config_is_a_usage_error() -> None:
+    code, _, err = invoke("process", "-o", "run.mcap")
+    assert code == 2
+    assert "missing argument 'INPUTS...' (or use --print-config)" in err
+
+
+def test_print_config_to_a_file_keeps_it_when_the_config_is_refused(tmp_path: Path) -> None:
+    target = tmp_path / "evlog.yaml"
+    assert invoke("process", "--print-config", "-o", str(target))[0] == 0
+    written = target.read_text()
+    assert yaml.safe_load(written)["filter"]["gamma"] == 0.4
+    code, _, err = invoke(
+        "process", "--print-config", "-o", str(target), "--set", "filter.gamma=-1", "--force"
+    )
+    assert code == 2
+    assert "filter.gamma must be >= 0, got -1" in err
+    assert target.read_text() == written
+    code, _, err = invoke("process", "--print-config", "-o", str(target), "--set", "filter.gamma=1")
+    assert code == 1
+    assert "exists already (use --force to replace it)" in err
+    assert target.read_text() == written
+    code, _, _ = invoke(
+        "process", "--print-config", "-o", str(target), "--set", "filter.gamma=1", "--force"
+    )
+    assert code == 0
+    assert yaml.safe_load(target.read_text())["filter"]["gamma"] == 1
+
+
+def test_print_config_does_not_replace_its_own_config_file(tmp_path: Path) -> None:
+    config = tmp_path / "evlog.yaml"
+    config.write_text("filter:\n  gamma: 0.2\n")
+    code, _, err = invoke(
+        "process", "--config", str(config), "--print-config", "-o", str(config), "--force"
+    )
+    assert code == 2
+    assert "is an input of this command" in err
+    assert config.read_text() == "filter:\n  gamma: 0.2\n"
+
+
 def test_one_run_per_input_into_a_folder(recordings: dict[str, Path], tmp_path: Path) -> None:
     code, out, _ = invoke(
         "process", str(recordings["mcap"]), str(recordings["ros1"]), "-o", str(tmp_path / "runs"),

@@ -1,19 +1,33 @@
-"""The README's commands work in the order they are written, after ``make run``.
+"""Every command shown in README.md and docs/*.md runs as shown, in order, after ``make run``.
 
-Issue 14.6: ``make test`` replaced the ``out/paper.run.mcap`` that ``make run`` wrote
-(its tracked cell lost), and the README's export then failed with "timeline.csv
-exists already". The Makefile's recipes are read with ``make -n``; the commands of
-``make run``, of the paper's ``check-samples`` and then every ``evlog`` command of
-the README and of docs/export_check.md whose inputs exist are run in a folder
-holding the samples, in order. Each must succeed (or exit as the page says).
+The pages are read in order (README.md first, then docs/*.md by name) and their
+commands run in a folder holding a copy of sample_data/, as a reader would type them
+from the repository's folder. What counts as a command, and what as its output:
+
+- in a ```sh block, each line that begins with ``evlog `` (``# ...`` comments and a
+  final ``> FILE`` redirection allowed);
+- in a plain ``` block, each line that begins with ``$ `` (evlog or another shell
+  command: ``cut``, ``python -c``); the lines after it, up to the next ``$ `` line,
+  are its output (none: not shown, not compared); ``$ echo $?`` then the number
+  gives the last command's exit code;
+- a plain ``` block right after a ```sh block of one command is that command's output.
+
+Output is compared line by line, runs of spaces counting as one (a table's rule of
+dashes as any such rule): a line ``...``
+stands for any number of lines, ``...`` inside a line for any text, and the run's
+wall time, rate and sizes (``in 5.3 s (5 frames/s, 4.7x real time)``, ``(60.5 KiB)``)
+for any value. Commands on the reader's own files (:data:`READERS_FILES`) are not run.
 """
 
 from __future__ import annotations
 
+import os
+import re
 import shlex
 import shutil
 import subprocess
-from dataclasses import dataclass
+import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
@@ -23,14 +37,131 @@ from evlog.cli import cli
 from evlog.output.run_reader import read_run_info
 
 ROOT = Path(__file__).resolve().parents[2]
-PAGES = (ROOT / "README.md", ROOT / "docs" / "commands.md", ROOT / "docs" / "export_check.md")
+PAGES = (ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")))
+READERS_FILES = frozenset({"my_robot.bag", "corridor_odom_hokuyo.bag"})
+"""Inputs the pages show as the reader's own: their commands are examples, not run."""
+
+_WALL = (
+    (re.compile(r"in \d+(\.\d+)? s \(\d+ frames?/s, \d+(\.\d+)?x real time\)"), "in <wall>"),
+    (re.compile(r"\(\d+(\.\d+)? (B|KiB|MiB|GiB)\)"), "(<size>)"),
+)
 
 
-@dataclass(frozen=True)
+@dataclass
 class Command:
     where: str
-    args: list[str]
+    line: str
+    output: list[str] | None = None
     exit_code: int = 0
+    words: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.words = shlex.split(self.line, comments=True)
+
+
+def _blocks(page: Path) -> list[tuple[str, int, list[str]]]:
+    """The page's fenced blocks: (language, line number of the first line, lines)."""
+    blocks = []
+    language: str | None = None
+    start = 0
+    body: list[str] = []
+    for number, line in enumerate(page.read_text().splitlines(), start=1):
+        if line.startswith("```"):
+            if language is None:
+                language, start, body = line[3:].strip(), number + 1, []
+            else:
+                blocks.append((language, start, body))
+                language = None
+        elif language is not None:
+            body.append(line)
+    return blocks
+
+
+def _dollar_commands(where: str, start: int, body: list[str]) -> list[Command]:
+    """The ``$ `` lines of a plain block, each with the lines after it as its output."""
+    found: list[Command] = []
+    lines = iter(enumerate(body))
+    for i, line in lines:
+        if line == "$ echo $?":
+            found[-1].exit_code = int(next(lines)[1])
+        elif line.startswith("$ "):
+            found.append(Command(f"{where}:{start + i}", line[2:], []))
+        elif found and found[-1].output is not None:
+            found[-1].output.append(line)
+    for command in found:
+        if command.output is not None and not any(line.strip() for line in command.output):
+            command.output = None  # shown without its output
+    return found
+
+
+def page_commands(page: Path) -> list[Command]:
+    """The commands of ``page`` with the output and exit code it shows for them."""
+    found: list[Command] = []
+    after_sh: Command | None = None
+    for language, start, body in _blocks(page):
+        if language == "sh":
+            here = [
+                Command(f"{page.name}:{start + i}", line)
+                for i, line in enumerate(body)
+                if line.startswith("evlog ")
+            ]
+            found.extend(here)
+            after_sh = here[0] if len(here) == 1 else None
+        elif not language and any(line.startswith("$ ") for line in body):
+            found.extend(_dollar_commands(page.name, start, body))
+            after_sh = None
+        else:
+            if not language and after_sh is not None:
+                after_sh.output = body
+            after_sh = None
+    return found
+
+
+def _normal(line: str) -> str:
+    for pattern, placeholder in _WALL:
+        line = pattern.sub(placeholder, line)
+    return "---" if set(line.strip()) == {"-"} else " ".join(line.split())
+
+
+def _pattern(line: str) -> re.Pattern[str]:
+    return re.compile(".*".join(re.escape(part) for part in _normal(line).split("...")))
+
+
+def matches(shown: list[str], printed: list[str]) -> bool:
+    """Whether ``printed`` is what ``shown`` shows (``...`` lines: any lines)."""
+    want = [_normal(line) for line in shown if line.strip()]
+    got = [_normal(line) for line in printed if line.strip()]
+
+    def match(i: int, j: int) -> bool:
+        if i == len(want):
+            return j == len(got)
+        if want[i] == "...":
+            return any(match(i + 1, k) for k in range(j, len(got) + 1))
+        return (
+            j < len(got) and _pattern(want[i]).fullmatch(got[j]) is not None and match(i + 1, j + 1)
+        )
+
+    return match(0, 0)
+
+
+def _run(command: Command) -> tuple[int, str]:
+    """Run ``command`` in the current folder: its exit code and what it printed."""
+    words = command.words
+    if words[0] != "evlog":
+        path = f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"
+        done = subprocess.run(
+            command.line, shell=True, capture_output=True, text=True, env={**os.environ,
+            "PATH": path}, check=False,
+        )  # fmt: skip
+        return done.returncode, done.stdout + done.stderr
+    target = None
+    if len(words) > 2 and words[-2] == ">":
+        words, target = words[:-2], Path(words[-1])
+    result = CliRunner().invoke(cli, words[1:])
+    if target is not None:
+        target.write_text(result.stdout)
+        return result.exit_code, result.stderr
+    return result.exit_code, result.output
 
 
 def _recipe(*targets: str) -> list[list[str]]:
@@ -48,36 +179,6 @@ def _recipe(*targets: str) -> list[list[str]]:
     return commands
 
 
-def _page_commands(page: Path) -> list[Command]:
-    """``evlog ...`` lines of the page's ``sh`` blocks and ``$ evlog ...`` lines.
-
-    A ``$ echo $?`` after a command gives its expected exit code (the line after it).
-    """
-    lines = page.read_text().splitlines()
-    found: list[Command] = []
-    block = None
-    for number, line in enumerate(lines):
-        if line.startswith("```"):
-            block = None if block is not None else line[3:].strip()
-            continue
-        text = line.removeprefix("$ ") if line.startswith("$ ") else line
-        if block is None or not text.startswith("evlog ") or (block != "sh" and text == line):
-            if line == "$ echo $?" and found:
-                last = found[-1]
-                found[-1] = Command(last.where, last.args, int(lines[number + 1]))
-            continue
-        words = shlex.split(text, comments=True)
-        found.append(Command(f"{page.name}:{number + 1}", words[1:]))
-    return found
-
-
-def _inputs_exist(args: list[str]) -> bool:
-    """Whether the command's first argument (its input) exists: else it is a sketch
-    (``rec.mcap``, ``a.mcap b_ros2/``) that needs the reader's own files."""
-    positional = [a for a in args[1:] if not a.startswith("-")]
-    return bool(positional) and Path(positional[0]).exists()
-
-
 def test_check_samples_writes_into_a_folder_of_its_own() -> None:
     run = _recipe("run")
     samples = _recipe("check-samples")
@@ -90,33 +191,71 @@ def test_check_samples_writes_into_a_folder_of_its_own() -> None:
     assert made_by_run == {"out/paper.run.mcap", "out/paper"}
 
 
-def test_the_readme_commands_work_in_order_after_make_run(
+def test_the_pages_commands_run_as_shown_in_order_after_make_run(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     shutil.copytree(ROOT / "sample_data", tmp_path / "sample_data")
     monkeypatch.chdir(tmp_path)
-    paper_check = _recipe("check-sample-paper")
-    commands = [
-        *(Command("make run", a) for a in _recipe("run")),
-        *(Command("make check-sample-paper", a) for a in paper_check),
-        *(c for page in PAGES for c in _page_commands(page)),
-    ]
+    for args in _recipe("run"):
+        assert CliRunner().invoke(cli, args).exit_code == 0, args
     ran = []
-    for command in commands:
-        if not _inputs_exist(command.args):
-            continue
-        result = CliRunner().invoke(cli, command.args)
-        assert result.exit_code == command.exit_code, (command, result.output)
-        ran.append(" ".join(command.args[:1]))
+    for page in PAGES:
+        for command in page_commands(page):
+            if READERS_FILES & set(command.words):
+                continue
+            exit_code, printed = _run(command)
+            assert exit_code == command.exit_code, (command.where, command.line, printed)
+            if command.output is not None:
+                assert matches(command.output, printed.splitlines()), (
+                    f"{command.where}: {command.line}\nshown:\n"
+                    + "\n".join(command.output)
+                    + f"\nprinted:\n{printed}"
+                )
+            ran.append(command.words[1] if command.words[0] == "evlog" else command.words[0])
     # the sample's run still holds the cell make run tracked
     config = read_run_info(Path("out/paper.run.mcap")).config
     assert config["timeline"]["cells"] == [[36, 28]], "out/paper.run.mcap lost its tracked cell"
     assert {"process", "check", "replay", "export", "info", "simulate"} <= set(ran), ran
 
 
-def test_the_export_and_check_page_is_a_page_of_its_own() -> None:
-    """Issue 14.17: it began "Sections for the README (to be merged there)"."""
-    text = (ROOT / "docs" / "export_check.md").read_text()
-    assert text.startswith("# Exporting and checking runs")
-    assert "to be merged" not in text
-    assert "Sections for the README" not in text
+def test_the_comparison_allows_placeholders_and_nothing_else() -> None:
+    shown = ["a.mcap: 26 frames (0 skipped) in 5.3 s (5 frames/s, 4.7x real time) -> r (60.5 KiB)"]
+    assert matches(
+        shown,
+        ["a.mcap: 26 frames (0 skipped) in 1.0 s (26 frames/s, 25.0x real time) -> r (1 MiB)"],
+    )
+    assert not matches(
+        shown,
+        ["a.mcap: 25 frames (0 skipped) in 1.0 s (26 frames/s, 25.0x real time) -> r (1 MiB)"],
+    )
+    assert matches(["x", "...", "z"], ["x", "y1", "y2", "z"])
+    assert matches(["x", "...", "z"], ["x", "z"])
+    assert not matches(["x", "z"], ["x", "y", "z"])
+    assert matches(["6 frames, ... threshold"], ["6   frames, 6.00 s   threshold"])
+    assert not matches(["12 frames, 12.00 s"], ["11 frames, 11.00 s"])
+
+
+def test_the_parser_finds_commands_outputs_and_exit_codes(tmp_path: Path) -> None:
+    page = tmp_path / "page.md"
+    page.write_text(
+        "```sh\nevlog info a.mcap   # a comment\n```\n\n```\nshown\n```\n\n"
+        "```sh\nevlog process --print-config > c.yaml\nevlog info b.mcap\n```\n\n"
+        "```\nnot output\n```\n\n"
+        "```\n$ evlog check r.mcap --expect e.yaml\n...\nfailed\n$ echo $?\n1\n"
+        "$ cut -f1 x\ny\n```\n"
+    )
+    commands = page_commands(page)
+    assert [c.words for c in commands] == [
+        ["evlog", "info", "a.mcap"],
+        ["evlog", "process", "--print-config", ">", "c.yaml"],
+        ["evlog", "info", "b.mcap"],
+        ["evlog", "check", "r.mcap", "--expect", "e.yaml"],
+        ["cut", "-f1", "x"],
+    ]
+    assert [c.output for c in commands] == [["shown"], None, None, ["...", "failed"], ["y"]]
+    assert [c.exit_code for c in commands] == [0, 0, 0, 1, 0]
+
+
+def test_no_page_waits_to_be_merged_elsewhere() -> None:
+    for page in PAGES:
+        assert "to be merged" not in page.read_text(), page
