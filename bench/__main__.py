@@ -2,7 +2,16 @@
 
 from __future__ import annotations
 
-from bench import auto_grid, filter_step, point_cloud, process, scale, sensors, startup
+from bench import (
+    auto_grid,
+    filter_step,
+    point_cloud,
+    process,
+    scale,
+    scan_matching,
+    sensors,
+    startup,
+)
 
 filter_step.main()
 print()
@@ -17,3 +26,5 @@ print()
 startup.main()
 print()
 auto_grid.main()
+print()
+scan_matching.main()

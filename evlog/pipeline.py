@@ -461,6 +461,8 @@ def process_recording(
                 if run is None:
                     world = stats.world_frame  # named or chosen: every output's frame_id
                     assert world is not None  # the placer names it before the first frame
+                    if stats.estimated_poses is not None:
+                        metadata["poses"] = stats.estimated_poses
                     outputs.start_run(world, config.output, metadata, scene.static_map)
                     run = FilterRun(scene.geometry, config, outputs.sinks, scene.cells)
                     first_stamp = frame.stamp_ns

@@ -144,6 +144,8 @@ class ScanMatcher:
         self._keyframes: deque[tuple[FloatArray, FloatArray]] = deque(maxlen=self.params.keyframes)
         self._keyframe_pose = self.pose
         self._map = _LocalMap()
+        self.keyframes_made = 0
+        """Scans that became a keyframe (the first one included)."""
         self.scores: list[float] = []
         self.failed = 0
         """Scans whose match did not hold (placed with the motion model's guess)."""
@@ -236,6 +238,7 @@ class ScanMatcher:
         world = points[ok] @ rotation.T + (self.pose.x, self.pose.y)
         self._keyframes.append((world, normals[ok] @ rotation.T))
         self._keyframe_pose = self.pose
+        self.keyframes_made += 1
         self._rebuild()
 
     def _rebuild(self) -> None:

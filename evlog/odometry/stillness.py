@@ -15,7 +15,7 @@ __all__ = ["StillnessTest", "beams_agree"]
 
 FloatArray = NDArray[np.float64]
 
-LAGS_S = (1.0, 10.0)
+LAGS_S = (1.0, 10.0, 30.0)
 """Each compared scan is compared with the scans this long before it (seconds)."""
 TOLERANCE_M = 0.05
 TOLERANCE_SHARE = 0.02

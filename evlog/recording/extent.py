@@ -18,7 +18,9 @@ the frame assembler's:
   chain; a map whose frame the sensor is never placed in is left out
   (:meth:`SensorExtent.map_out_of_reach`);
 - a fixed sensor (``inputs.pose: ""``, no pose source) is at the origin of its own
-  frame, which is the world.
+  frame, which is the world;
+- a scan-matched sensor (:mod:`evlog.recording.scan_poses`) is where its estimated
+  trajectory puts it, in the frame of its first scan (``scan_match``).
 
 Memory is bounded as in the frame assembler: samples older than the oldest stamp still
 to place are forgotten.
@@ -38,6 +40,7 @@ from evlog.recording._common import InvalidMessageError, stamp_ns
 from evlog.recording.placer import DEPTH_IMAGE_RANGE_M
 from evlog.recording.poses import add_pose, add_tf, frame_name
 from evlog.recording.roles import LASER_SCAN, POINT_CLOUD, RoleAssignment, assign_roles
+from evlog.recording.scan_poses import SCAN_MATCH, ScanTrajectory, scan_trajectory
 from evlog.recording.transforms import Lookup, TransformBuffer
 
 if TYPE_CHECKING:
@@ -106,6 +109,9 @@ class SensorExtent:
     """The root of the sensor's chain of frames at the end of the recording."""
     chain: tuple[str, ...] = ()
     """The frames above the sensor at the end of the recording, nearest first."""
+    scan_matched: bool = False
+    """The poses are estimated from the scans: the world frame is ``scan_match`` (or
+    the one named), whatever map the recording holds."""
 
     def world_frame(self, named: str | None, map_frame: str | None) -> str:
         """The world frame by the frame assembler's rule.
@@ -116,6 +122,8 @@ class SensorExtent:
         """
         if self.fixed:
             return named or self.sensor_frame
+        if self.scan_matched:
+            return named or SCAN_MATCH
         if named:
             return named
         if map_frame:
@@ -260,6 +268,31 @@ def _depth_sensor(
     return frame, reach if reach > 0.0 else math.inf
 
 
+def _scan_matched(
+    sensor: str, reach: float, trajectory: ScanTrajectory, options: RecordingOptions
+) -> SensorExtent:
+    """The extent of a scan-matched trajectory, in its world frame."""
+    world = options.world_frame or SCAN_MATCH
+    xy = trajectory.poses[:, :2]
+    bounds = (
+        Bounds(float(xy[:, 0].min()), float(xy[:, 0].max()), float(xy[:, 1].min()),
+               float(xy[:, 1].max()))
+        if xy.size
+        else Bounds.at(0.0, 0.0)
+    )  # fmt: skip
+    return SensorExtent(
+        sensor,
+        reach,
+        fixed=False,
+        positions={world: bounds},
+        poses={world: max(len(xy), 1)},
+        tree=frozenset({world}),
+        root=world,
+        chain=(world,),
+        scan_matched=True,
+    )
+
+
 def sensor_extent(
     recording: Recording,
     options: RecordingOptions,
@@ -286,6 +319,11 @@ def sensor_extent(
             positions={sensor: Bounds.at(0.0, 0.0)},
             poses={sensor: 1},
             tree=frozenset({sensor}),
+        )
+    if roles.scan_match:
+        assert roles.depth is not None  # assign_roles guarantees a depth topic
+        return _scan_matched(
+            sensor, reach, scan_trajectory(recording, roles.depth, options), options
         )
     topics = [t for t in (*roles.tf, roles.pose) if t]
     trajectory = _Trajectory(sensor, round(options.pose_timeout_s * 1e9))

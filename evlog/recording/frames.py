@@ -8,7 +8,8 @@ Reading a recording into frames takes two stages, each one idea:
    in header time, with each stream's clock measured against the log times
    (:mod:`evlog.recording.clocks`);
 2. the :class:`~evlog.recording.placer.Placer` puts the frame's readings in the
-   world frame (TF, odometry and stamped poses; the projection of 2D detections).
+   world frame (TF, odometry and stamped poses, or the poses scan matching estimates
+   when the recording has none and the sensor moves; the projection of 2D detections).
 
 Both count what they cannot use in one :class:`ReadingStats`: depth messages that
 made no frame by reason, bad readings by topic and reason; nothing is dropped
@@ -31,6 +32,7 @@ from evlog.recording.placer import Placer
 from evlog.recording.poses import frame_name
 from evlog.recording.reading_stats import ReadingStats
 from evlog.recording.roles import assign_roles
+from evlog.recording.scan_poses import scan_trajectory
 from evlog.recording.synchronizer import Synchronizer
 
 if TYPE_CHECKING:
@@ -76,7 +78,13 @@ def frames(
     stats.roles = roles
     stats.nan_is = options.nan_is
     clocks = Clocks(options, roles.depth)
-    placer = Placer(options, roles, stats, _map_frame(recording, roles), clocks)
+    trajectory = None
+    if roles.scan_match:
+        assert roles.depth is not None  # assign_roles guarantees a depth topic
+        trajectory = scan_trajectory(recording, roles.depth, options)
+        stats.notes.append(f"poses: {trajectory.line()}")
+        stats.estimated_poses = trajectory.line()
+    placer = Placer(options, roles, stats, _map_frame(recording, roles), clocks, trajectory)
     types = {name: info.typename for name, info in recording.topics.items()}
     synchronizer = Synchronizer(options, roles, types, stats, placer, clocks)
     topics = synchronizer.topics()

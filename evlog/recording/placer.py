@@ -15,10 +15,12 @@ and sound messages that joined it), it makes the frame's readings:
 
 The world frame is ``inputs.world_frame`` when named, else the static map's frame,
 else ``map`` when the TF tree joins it to the depth sensor, else the root of the
-depth sensor's chain; a fixed sensor's is its own frame. A map whose frame the
-sensor is never placed in is left out before (:mod:`evlog.grid_choice`). It is
-chosen once, when the first frame asks, and said with its reason
-(:attr:`ReadingStats.world_frame`, ``world_why``, ``notes``).
+depth sensor's chain; a fixed sensor's is its own frame, and a scan-matched sensor's
+(no pose source, poses from :mod:`evlog.recording.scan_poses`) is ``scan_match``, its
+frame at its first scan, where every sensor is placed with the depth sensor's
+estimated pose. A map whose frame the sensor is never placed in is left out before
+(:mod:`evlog.grid_choice`). It is chosen once, when the first frame asks, and said
+with its reason (:attr:`ReadingStats.world_frame`, ``world_why``, ``notes``).
 A TF link between the sensor and that frame stamped on another clock
 (:mod:`evlog.recording.clocks`: a ``map -> odom`` from another machine) cannot be
 interpolated at the frames' stamps: a chosen world frame then falls back to the
@@ -31,6 +33,7 @@ frame is skipped by reason) and on the frame (:class:`FrameIssues`).
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, NamedTuple, NoReturn
 
@@ -53,6 +56,7 @@ from evlog.recording.depth import (
 from evlog.recording.point_cloud import point_cloud_beams
 from evlog.recording.poses import add_pose, add_tf, frame_name
 from evlog.recording.roles import LASER_SCAN, POINT_CLOUD
+from evlog.recording.scan_poses import SCAN_MATCH
 from evlog.recording.transforms import Lookup, Transform, TransformBuffer
 from evlog.ros.messages import RosMessage
 
@@ -61,6 +65,7 @@ if TYPE_CHECKING:
     from evlog.recording.options import RecordingOptions
     from evlog.recording.reading_stats import ReadingStats
     from evlog.recording.roles import RoleAssignment
+    from evlog.recording.scan_poses import ScanTrajectory
     from evlog.recording.synchronizer import Pairing
 
 __all__ = ["DEPTH_IMAGE_RANGE_M", "PlacedReadings", "Placer"]
@@ -122,8 +127,11 @@ class Placer:
         stats: ReadingStats,
         map_frame: str | None,
         clocks: Clocks,
+        trajectory: ScanTrajectory | None = None,
     ) -> None:
         self.options = options
+        self.trajectory = trajectory
+        """The depth sensor's poses estimated from its scans (``roles.scan_match``)."""
         self.roles = roles
         self.stats = stats
         self.map_frame = map_frame
@@ -191,6 +199,9 @@ class Placer:
         named = self.options.world_frame
         if named:
             world, why = named, "named by inputs.world_frame"
+        elif self.trajectory is not None:
+            world = SCAN_MATCH
+            why = "the depth sensor's frame at its first scan (poses from scan matching)"
         elif self.roles.fixed_sensor:
             world, why = frame, "the depth sensor's own frame (a fixed sensor)"
         elif self.map_frame:
@@ -230,7 +241,7 @@ class Placer:
 
         None when no timed link between them is on another clock than the depth's.
         """
-        if self.roles.fixed_sensor:
+        if self.roles.fixed_sensor or self.trajectory is not None:
             return None
         sides = self.buffer.links_between(world, frame)
         if sides is None:
@@ -251,7 +262,7 @@ class Placer:
 
         A pose through a link on another clock is decided now (it will not come).
         """
-        if self.roles.fixed_sensor:
+        if self.roles.fixed_sensor or self.trajectory is not None:
             return Lookup.READY
         frame = frame_name(frame_id)
         world = self._world(frame)
@@ -263,12 +274,20 @@ class Placer:
         if self.roles.fixed_sensor:
             self._world(frame)
             return Transform()
+        if self.trajectory is not None:
+            # every sensor rides with the depth sensor: no TF says otherwise
+            self._world(frame)
+            pose = self.trajectory.at(stamp)
+            if pose is None:
+                return Lookup.BEFORE if stamp < self.trajectory.stamps[0] else Lookup.AFTER
+            half = 0.5 * pose.yaw
+            return Transform((pose.x, pose.y, 0.0), (0.0, 0.0, math.sin(half), math.cos(half)))
         frame = frame_name(frame)
         return self.buffer.lookup(self._world(frame), frame, stamp)
 
     def _sensor_pose(self, frame_id: str, stamp: int) -> Transform | Lookup:
         """The depth sensor's pose; ``AFTER`` for one through a link on another clock."""
-        if self.roles.fixed_sensor:
+        if self.roles.fixed_sensor or self.trajectory is not None:
             return self._place(frame_id, stamp)
         frame = frame_name(frame_id)
         if self._other_clock(self._world(frame), frame) is not None:

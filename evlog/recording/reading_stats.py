@@ -72,6 +72,10 @@ class ReadingStats:
     """What was measured or chosen, one line each: the world frame and why, the clocks
     (header stamps far from log times); filled before the first frame is yielded."""
     roles: RoleAssignment | None = None
+    estimated_poses: str | None = None
+    """How the depth sensor's poses were estimated when the recording has none (scan
+    matching: :mod:`evlog.recording.scan_poses`), for the report and the run's
+    metadata; None when the poses are the recording's (or a fixed sensor's)."""
     damage: str | None = None
     """What is wrong with a damaged recording (:attr:`Recording.damage`), or None."""
     lost: dict[str, tuple[int, int]] = field(default_factory=dict)

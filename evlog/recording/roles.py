@@ -10,8 +10,10 @@ frame tree. An odometry or stamped-pose topic is the robot's pose when the
 options name it, or when the recording has no TF and exactly one such topic.
 ``inputs.pose: ""`` means a fixed sensor: the sensors' frames are the world. A
 recording with no TF, odometry or pose topic at all is a fixed sensor too (said in
-:attr:`RoleAssignment.chosen`, not an error); one with only static TF is placed by
-its static links.
+:attr:`RoleAssignment.chosen`, not an error) when its scans agree with one; when they
+do not, or with ``inputs.pose: scan_match``, the depth sensor's poses are estimated
+from its scans (:mod:`evlog.recording.scan_poses`). One with only static TF is placed
+by its static links.
 
 An image topic is a depth candidate when its first message has a depth encoding
 (``16UC1``, ``32FC1``); a ``PointCloud2`` topic always is (its adapter,
@@ -28,6 +30,7 @@ from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 from evlog.errors import RecordingError
+from evlog.recording.scan_poses import SCAN_MATCH, matchable, sensor_motion
 
 if TYPE_CHECKING:
     from evlog.recording.options import RecordingOptions
@@ -99,8 +102,11 @@ class RoleAssignment:
     map: str | None
     camera_info: tuple[str, ...]
     fixed_sensor: bool = False
-    """No pose source (``inputs.pose: ""``, or no TF, odometry or pose topic at all):
-    the sensors' frames are the world frame."""
+    """No pose source (``inputs.pose: ""``, or no TF, odometry or pose topic at all,
+    and scans that agree with a fixed sensor): the sensors' frames are the world frame."""
+    scan_match: bool = False
+    """The depth sensor's poses are estimated from its scans (``inputs.pose:
+    scan_match``, or no pose source and scans that do not agree with a fixed sensor)."""
     chosen: dict[str, str] = field(default_factory=dict)
     """Role -> how its topic was found (for logs and ``evlog info``)."""
     ignored: dict[str, str] = field(default_factory=dict)
@@ -234,7 +240,8 @@ def _still(tf: tuple[str, ...]) -> str:
         )
     return (
         "none: no TF, odometry or pose topic, so a fixed sensor; the grid is in the depth "
-        "sensor's own frame (name a pose topic with inputs.pose if the sensor moves)"
+        "sensor's own frame (name a pose topic with inputs.pose if the sensor moves, or "
+        "scan_match to estimate its poses from its scans)"
     )
 
 
@@ -247,10 +254,15 @@ def detect_roles(recording: Recording, options: RecordingOptions) -> RoleAssignm
     map_topic = _choose(recording, Role.MAP, options, out)
     tf = tuple(recording.topics_of_type(*TF))
     fixed = options.topic_for(Role.POSE.value) == ""
-    if fixed:
+    matched = options.topic_for(Role.POSE.value) == SCAN_MATCH
+    if fixed or matched:
         pose: str | None = None
         tf = ()
-        out["chosen"]["pose"] = "none: a fixed sensor (inputs.pose is empty)"
+        out["chosen"]["pose"] = (
+            "scan matching of the depth scans (named by inputs.pose)"
+            if matched
+            else "none: a fixed sensor (inputs.pose is empty)"
+        )
     elif options.topic_for(Role.POSE.value) is not None or not _moving(tf):
         pose = _choose(recording, Role.POSE, options, out)
         if pose in tf:
@@ -272,6 +284,7 @@ def detect_roles(recording: Recording, options: RecordingOptions) -> RoleAssignm
         map_topic,
         tuple(recording.topics_of_type(CAMERA_INFO)),
         fixed,
+        matched,
         out["chosen"],
         {},
         out["problems"],
@@ -294,4 +307,35 @@ def assign_roles(recording: Recording, options: RecordingOptions) -> RoleAssignm
     if assignment.problems:
         details = "; ".join(assignment.problems.values())
         raise RecordingError(f"{recording.path}: {details}")
-    return assignment
+    return _fixed_or_moving(recording, assignment, options)
+
+
+def _fixed_or_moving(
+    recording: Recording, roles: RoleAssignment, options: RecordingOptions
+) -> RoleAssignment:
+    """The roles, with a sensor fixed for want of a pose source decided by its scans.
+
+    It stays fixed when its scans agree with a fixed sensor, and is scan-matched when
+    they do not (:mod:`evlog.recording.scan_poses`).
+    """
+    assert roles.depth is not None  # assign_roles guarantees a depth topic
+    typename = recording.topics[roles.depth].typename
+    if roles.scan_match and not matchable(typename):
+        raise RecordingError(
+            f"{recording.path}: inputs.pose: {SCAN_MATCH} needs planar scans on the depth "
+            f"topic (LaserScan or PointCloud2), and {roles.depth!r} has {typename!r}"
+        )
+    if not roles.fixed_sensor or options.topic_for(Role.POSE.value) == "":
+        return roles
+    if not matchable(typename):
+        return roles
+    chosen = dict(roles.chosen)
+    motion = sensor_motion(recording, roles.depth, options)
+    if not motion.moves:
+        chosen["pose"] += f"; fixed: {motion.line()}"
+        return replace(roles, chosen=chosen)
+    chosen["pose"] = (
+        f"scan matching of {roles.depth}: no TF, odometry or pose topic, and the sensor "
+        f"moves: {motion.line()} (inputs.pose: '' keeps it fixed)"
+    )
+    return replace(roles, fixed_sensor=False, scan_match=True, chosen=chosen)
