@@ -61,7 +61,11 @@ class InputTopics:
     )
     pose: str | None = field(
         default=None,
-        metadata=setting("inputs.pose", "pose topic (Odometry, PoseStamped); null: TF"),
+        metadata=setting(
+            "inputs.pose",
+            "pose topic (Odometry, PoseStamped); null: TF or by type, with none the "
+            "scans tell fixed from moving; '': a fixed sensor; scan_match: from the scans",
+        ),
     )
     map: str | None = field(
         default=None,
