@@ -65,7 +65,7 @@ def test_grid_equals_the_filter_driven_with_the_written_perception(paper_run: Pa
         expected = f.planes().reshape(len(FILTER_SETS), -1).T
         np.testing.assert_array_equal(masses_of(g_data, len(FILTER_SETS)), expected)
         np.testing.assert_array_equal(g_data[:, 32], f.readings().label.reshape(-1))
-        assert [fl.name for fl in grid.fields][:8] == [f"m:{n}" for n in FILTER_SET_NAMES]
+        assert [fl.name for fl in grid.fields][3:] == [f"m:{n}" for n in FILTER_SET_NAMES]
 
 
 def test_rosbags_anyreader_decodes_every_message(paper_run: Path) -> None:

@@ -141,9 +141,9 @@ def grid_layout(masses: GridMasses) -> GridLayout:
 def layout_of(fields: Sequence[RosMessage]) -> GridLayout:
     """The layout a decoded Grid's ``fields`` (PackedElementField messages) declare.
 
-    The compact layout only when its fields are exactly the compact ones; any other
-    Grid is read as float32 cells (runs of every evlog version so far), whose size
-    the reader checks.
+    The compact layout only when its fields are exactly the compact ones, in any
+    order (runs list the masses first or the scene first); any other Grid is read as
+    float32 cells (runs of every evlog version so far), whose size the reader checks.
     """
-    declared = tuple((str(f.name), int(f.offset), int(f.type)) for f in fields)
-    return _LAYOUTS["uint16"] if declared == COMPACT_GRID_FIELDS else _LAYOUTS["float32"]
+    declared = {(str(f.name), int(f.offset), int(f.type)) for f in fields}
+    return _LAYOUTS["uint16"] if declared == set(COMPACT_GRID_FIELDS) else _LAYOUTS["float32"]

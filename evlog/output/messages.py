@@ -76,10 +76,16 @@ _FLOAT32, _UINT16, _UINT8, _INT8 = 7, 3, 1, 2  # foxglove_msgs/PackedElementFiel
 
 
 def _grid_fields(size: int = 4, kind: int = _FLOAT32) -> list[tuple[str, int, int]]:
-    fields = [(f"m:{name}", size * i, kind) for i, name in enumerate(FILTER_SET_NAMES)]
+    """The Grid's fields, the scene first: a viewer colours a Grid by its first field.
+
+    ``occupancy`` then shows walls and people against the rest at a glance, where
+    ``m:Hs`` (the first in the cell) is 0 over most of a run; the order of the list
+    is not the order in the cell, whose masses come first.
+    """
+    masses = [(f"m:{name}", size * i, kind) for i, name in enumerate(FILTER_SET_NAMES)]
     base = size * len(FILTER_SET_NAMES)
-    return [*fields, ("label", base, _UINT8), ("decision", base + 1, _UINT8),
-            ("occupancy", base + 2, _INT8)]  # fmt: skip
+    return [("occupancy", base + 2, _INT8), ("decision", base + 1, _UINT8),
+            ("label", base, _UINT8), *masses]  # fmt: skip
 
 
 def _perception_fields() -> list[tuple[str, int, int]]:

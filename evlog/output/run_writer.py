@@ -51,9 +51,10 @@ from evlog.output.scene import (
     pose_message,
 )
 from evlog.ros.messages import RosMessage
+from evlog.ros.qos import qos_metadata
 from evlog.ros.typestore import ros2_msgdef, ros2_typestore
 
-__all__ = ["METADATA_NAME", "TOPICS", "RunWriter"]
+__all__ = ["LATCHED", "METADATA_NAME", "TOPICS", "RunWriter"]
 
 METADATA_NAME: Final = "evlog"
 TOPICS: Final = {
@@ -66,6 +67,8 @@ TOPICS: Final = {
     "field_of_view": "/evlog/field_of_view",
     "map": "/evlog/map",
 }
+LATCHED: Final = frozenset({"map"})
+"""The layers written once and offered latched (transient local), as a map server does."""
 _QUEUE_BYTES: Final = 256 * 1024 * 1024
 """About how many bytes of messages the writer thread may lag behind."""
 _COMPRESSION: Final = {
@@ -127,8 +130,11 @@ class RunWriter:
         layers = {"grid": GRID_TYPE, "frame_stats": FRAME_STATS_TYPE}
         if self.timeline_cells:  # no tracked cell: no (empty) /evlog/timeline channel
             layers["timeline"] = TIMELINE_TYPE
-        # the scene (evlog.output.scene): what pictures of the run draw over the grid
-        layers |= {"robot": POSE_TYPE, "field_of_view": POLYGON_TYPE, "map": OCCUPANCY_TYPE}
+        # the scene (evlog.output.scene): what pictures of the run draw over the grid; no
+        # static map, no (empty) /evlog/map channel
+        layers |= {"robot": POSE_TYPE, "field_of_view": POLYGON_TYPE}
+        if static_map is not None:
+            layers["map"] = OCCUPANCY_TYPE
         if params.perception:
             layers["perception"] = GRID_TYPE
         if params.occupancy:
@@ -142,7 +148,9 @@ class RunWriter:
                 schemas[typename] = self._writer.register_schema(
                     typename, "ros2msg", ros2_msgdef(typename).encode()
                 )
-            channel = self._writer.register_channel(TOPICS[layer], "cdr", schemas[typename])
+            channel = self._writer.register_channel(
+                TOPICS[layer], "cdr", schemas[typename], qos_metadata(latched=layer in LATCHED)
+            )
             self._channels[layer] = (channel, typename)
         # output.grid_masses: float32 cells, or uint16 ones (lossy, said in the metadata)
         self._grid = grid_layout(params.grid_masses)

@@ -17,19 +17,12 @@ import yaml
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
-from rosbags.interfaces import (
-    Connection,
-    Qos,
-    QosDurability,
-    QosHistory,
-    QosLiveliness,
-    QosReliability,
-    QosTime,
-)
+from rosbags.interfaces import Connection
 from rosbags.rosbag1 import Writer as Bag1Writer
 from rosbags.rosbag2 import Writer as Bag2Writer
 from rosbags.rosbag2.metadata import dump_qos_v9
 
+from evlog.ros.qos import latched_qos
 from evlog.ros.typestore import ros1_typestore, ros2_msgdef, ros2_typestore
 
 if TYPE_CHECKING:
@@ -74,22 +67,6 @@ class RecordingWriter(Protocol):
         """Finish the file."""
 
 
-def _latched_qos() -> Qos:
-    """The QoS of a latched topic: reliable, transient local, keep last 1."""
-    forever = QosTime(9223372036, 854775807)
-    return Qos(
-        QosHistory.KEEP_LAST,
-        1,
-        QosReliability.RELIABLE,
-        QosDurability.TRANSIENT_LOCAL,
-        forever,
-        forever,
-        QosLiveliness.AUTOMATIC,
-        forever,
-        avoid_ros_namespace_conventions=False,
-    )
-
-
 class _McapRos2Writer:
     """An MCAP file of the ``ros2`` profile."""
 
@@ -110,7 +87,7 @@ class _McapRos2Writer:
         metadata = {}
         if latched:
             metadata["offered_qos_profiles"] = yaml.safe_dump(
-                dump_qos_v9([_latched_qos()]), sort_keys=False
+                dump_qos_v9([latched_qos()]), sort_keys=False
             )
         channel = self._mcap.register_channel(
             topic, MessageEncoding.CDR, self._schemas[typename], metadata
@@ -145,7 +122,7 @@ class _Bag2Writer:
             topic,
             typename,
             typestore=self.typestore,
-            offered_qos_profiles=[_latched_qos()] if latched else [],
+            offered_qos_profiles=[latched_qos()] if latched else [],
         )
         self._connections[topic] = (connection, typename)
 

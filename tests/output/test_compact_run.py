@@ -72,8 +72,8 @@ def test_the_compact_grid_declares_uint16_fields_and_says_so(runs: dict[str, Pat
         grid = next(g for _, _, _, g in reader.iter_decoded_messages(topics=["/evlog/grid"]))
     assert grid.cell_stride == 20
     fields = [(f.name, f.offset, f.type) for f in grid.fields]
-    assert fields[:2] == [("m:Hs", 0, 3), ("m:Hm", 2, 3)]  # UINT16
-    assert fields[8:] == [("label", 16, 1), ("decision", 17, 1), ("occupancy", 18, 2)]
+    assert fields[:3] == [("occupancy", 18, 2), ("decision", 17, 1), ("label", 16, 1)]
+    assert fields[3:5] == [("m:Hs", 0, 3), ("m:Hm", 2, 3)]  # UINT16
     assert "mass = q / 65535" in metadata[METADATA_KEY]
     assert "grid_masses: uint16" in metadata["config"]
     with runs["float32"].open("rb") as stream:

@@ -48,12 +48,13 @@ def test_each_field_is_where_the_cell_layout_puts_it(
     expected = [
         (name, layout["masses"][1] + mass.itemsize * i, kind) for i, name in enumerate(names)
     ]
-    expected += [
+    scene = [
         (name, layout[name][1], next(k for k, v in NUMPY_OF.items() if v == cell[name]))
-        for name in ("label", "decision", "occupancy")
+        for name in ("occupancy", "decision", "label")
         if name in layout
     ]
-    assert list(fields) == expected
+    # the scene's fields first (a viewer colours a Grid by its first field), then the masses
+    assert list(fields) == scene + expected
 
 
 def test_a_grid_message_round_trips_with_its_geometry_and_cells() -> None:

@@ -177,13 +177,26 @@ def test_each_layout_reads_back_its_own_fields(masses: str) -> None:
     offsets = {name: offset for name, offset, _ in layout.fields}
     assert layout.cell.fields is not None
     assert offsets["label"] == layout.cell.fields["label"][1]
-    assert [kind for _, _, kind in layout.fields][:8] == [7 if masses == "float32" else 3] * 8
+    assert [kind for _, _, kind in layout.fields][3:] == [7 if masses == "float32" else 3] * 8
+
+
+def test_a_grid_with_its_fields_in_another_order_reads_the_same() -> None:
+    """Runs written before listed the masses first; the layout goes by offsets."""
+
+    class Field:
+        def __init__(self, name: str, offset: int, kind: int) -> None:
+            self.name, self.offset, self.type = name, offset, kind
+
+    for masses in ("float32", "uint16"):
+        layout = grid_layout(masses)
+        older = sorted(layout.fields, key=lambda f: f[1])
+        assert layout_of([Field(*f) for f in older]) is layout
 
 
 def test_the_compact_fields_declare_uint16_masses_then_the_same_layers() -> None:
     assert [name for name, _, _ in COMPACT_GRID_FIELDS] == [name for name, _, _ in GRID_FIELDS]
-    assert COMPACT_GRID_FIELDS[:8] == tuple((GRID_FIELDS[k][0], 2 * k, 3) for k in range(8))
-    assert COMPACT_GRID_FIELDS[8:] == (("label", 16, 1), ("decision", 17, 1), ("occupancy", 18, 2))
+    assert COMPACT_GRID_FIELDS[3:] == tuple((GRID_FIELDS[3 + k][0], 2 * k, 3) for k in range(8))
+    assert COMPACT_GRID_FIELDS[:3] == (("occupancy", 18, 2), ("decision", 17, 1), ("label", 16, 1))
 
 
 def test_stored_is_the_round_trip_and_float32_is_exact() -> None:

@@ -1,9 +1,11 @@
 """The run writer: the channels it declares, by the output settings and tracked cells.
 
-A run with no tracked cell declares no ``/evlog/timeline`` channel (issue 14 item 18);
-runs made before, with the channel declared and empty, are still read, replayed and
-exported. The layers ``output.perception`` and ``output.occupancy`` turn off are not
-declared either. (Its messages against rosbags' serializer: ``test_grid_cdr.py``.)
+A channel is declared only when it gets messages: no ``/evlog/timeline`` without a
+tracked cell, no ``/evlog/map`` without a static map, none for a layer
+``output.perception`` or ``output.occupancy`` turns off; runs made before, with
+empty channels, are still read, replayed and exported. Every channel offers its QoS
+profile, ``/evlog/map`` latched. (Its messages against rosbags' serializer:
+``test_grid_cdr.py``.)
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ from typing import Any
 import pytest
 from click.testing import CliRunner
 from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+from rosbags.interfaces import QosDurability
 
 from evlog.cli import cli
 from evlog.output.messages import TIMELINE_TYPE
@@ -22,7 +26,8 @@ from evlog.output.run_outputs import run_outputs
 from evlog.output.run_reader import read_run_info, run_frames
 from evlog.output.run_writer import TOPICS
 from evlog.replay import replay
-from evlog.ros.typestore import ros2_msgdef
+from evlog.ros.qos import QOS_KEY
+from evlog.ros.typestore import ros2_msgdef, ros2_typestore
 from tests.output.records import CELLS, GEOMETRY, records
 from tests.output.runs import copy_run
 
@@ -112,5 +117,33 @@ def test_layers_turned_off_are_not_declared(
                 sink.write(record)
     declared = _topics(target)
     assert declared.isdisjoint(TOPICS[layer] for layer in missing)
+    assert TOPICS["map"] not in declared  # no static map given: no empty channel
     kept = {"grid", "perception", "occupancy", "timeline", "frame_stats", "robot"} - missing
     assert {TOPICS[layer] for layer in kept} <= declared
+
+
+def test_every_channel_offers_its_qos_the_map_latched(runs: Path) -> None:
+    run = runs / "tracked.mcap"
+    with run.open("rb") as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary is not None
+    channels = {c.topic: c for c in summary.channels.values()}
+    assert set(channels) == {TOPICS[layer] for layer in TOPICS}  # the paper sample has a map
+    assert all(QOS_KEY in c.metadata for c in channels.values())
+    with AnyReader([run], default_typestore=ros2_typestore()) as reader:
+        offered = {c.topic: c.ext.offered_qos_profiles for c in reader.connections}  # type: ignore[union-attr]
+        assert (
+            sum(
+                1
+                for _ in reader.messages(
+                    [c for c in reader.connections if c.topic == TOPICS["map"]]
+                )
+            )
+            == 1
+        )
+    assert all(len(profiles) == 1 for profiles in offered.values())
+    latched = {t for t, p in offered.items() if p[0].durability == QosDurability.TRANSIENT_LOCAL}
+    assert latched == {TOPICS["map"]}
+    assert all(
+        p[0].durability == QosDurability.VOLATILE for t, p in offered.items() if t not in latched
+    )
