@@ -513,6 +513,11 @@ class _Scene:
         choice, static_map, roles = _grid_source(recording, config)
         geometry = choice.geometry
         summary.choices.append(choice.line)
+        if config.video.depth_model != "spec":
+            summary.choices.append(
+                f"depth model: {config.video.depth_model} (video.depth_model; spec 1.1 is "
+                "'spec'), an opt-in variant of mapping practice"
+            )
         if choice.chosen:
             config = with_grid(config, geometry)
         return cls(

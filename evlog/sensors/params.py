@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from evlog.errors import ConfigError
+from evlog.sensors.end_points import DepthModel
 from evlog.settings import check_record, setting
 
 __all__ = ["AudioParams", "MapParams", "VideoParams"]
@@ -47,6 +48,15 @@ class VideoParams:
         metadata=_length("video.max_range", "metres; null: the sensor's range_max"),
     )
     """In metres; None: each scan's own ``range_max``."""
+    depth_model: DepthModel = field(
+        default="spec",
+        metadata=setting(
+            "video.depth_model",
+            "spec: spec 1.1 (each cell asks its nearest beam); end_points: a cell holding "
+            "a return's end point is a hit; end_points_guarded: and no free cell next to one",
+        ),
+    )
+    """Spec 1.1's depth model, or an opt-in variant (:mod:`evlog.sensors.end_points`)."""
 
     def __post_init__(self) -> None:
         check_record(self, ConfigError)

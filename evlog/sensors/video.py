@@ -34,6 +34,7 @@ from evlog.evidence.simple import SimpleSupportGrid
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, StaticMap
 from evlog.sensors._even_beams import depth_window_even
 from evlog.sensors._kernels import depth_window
+from evlog.sensors.end_points import mark_end_points
 from evlog.sensors.geometry import (
     ANGLE_TOLERANCE,
     LENGTH_TOLERANCE,
@@ -172,6 +173,10 @@ class VideoDepthModel:
         mass = np.zeros(geometry.shape, dtype=np.float32)
         focal_seen, mass_seen = focal[window], mass[window]
         in_view = self._decide(table, window, pose.x, pose.y, first, focal_seen, mass_seen)
+        mark_end_points(
+            self.params.depth_model, scan, table, geometry, window, focal_seen, mass_seen,
+            in_view, self.params.occupied,
+        )  # fmt: skip
 
         own = geometry.cell_of(pose.x, pose.y)
         rows, cols = window
