@@ -24,6 +24,9 @@
       - metric: detection_delay
         agent: talker               # optional: default every person
         max_frames: 1               # and / or max_seconds
+      - metric: people_mobile       # against annotated people (the people key):
+        min: 0.75                   # people_mobile, control_mobile, static_mobile
+    people: {topic: /ground_truth_people_tracks, radius: 0.3}   # optional; or csv:
 
 Every key, type and value is checked when the file is read; an error names the
 file, the expectation (``expect[3]``), the key, the value and what is allowed.
@@ -40,6 +43,7 @@ from evlog.check.expectations import (
     CLASSES,
     DECISIONS,
     METRICS,
+    PEOPLE_METRICS,
     Condition,
     ExpectationFile,
     GridExpectation,
@@ -47,8 +51,9 @@ from evlog.check.expectations import (
     Place,
     When,
 )
+from evlog.check.people_truth import PeopleSource
 from evlog.errors import ConfigError
-from evlog.export.selection import parse_frames
+from evlog.export.selection import FrameRange, parse_frames
 from evlog.output.grid_fields import SET_NAMES, check_field
 from evlog.settings import Bounds, ValueType, describe_choices, problem, shown
 from evlog.yaml_file import load_yaml_file
@@ -63,6 +68,14 @@ _METRIC_KEYS: Final = {
     "detection_delay": {"name", "metric", "agent", "max_frames", "max_seconds"},
 }
 _METRIC_KEYS["recall"] = _METRIC_KEYS["precision"]
+for _figure in PEOPLE_METRICS:
+    _METRIC_KEYS[_figure] = {"name", "metric", "frames", "min", "max"}
+_PEOPLE_KEYS: Final = ("topic", "csv", "frame", "radius", "control_offset", "clearance")
+_PEOPLE_NAMES: Final = {
+    "people_mobile": "annotated people labelled mobile",
+    "static_mobile": "occupied static structure labelled mobile",
+    "control_mobile": "places moved away from the people labelled mobile",
+}
 _METRIC_KEYS["time_to_static"] = _METRIC_KEYS["detection_delay"]
 _Body: TypeAlias = Mapping[object, object]
 """A mapping as YAML gives it (its keys need not be strings: each is checked)."""
@@ -235,6 +248,72 @@ def _threshold(where: str, body: _Body, key: str, *, integer: bool = False) -> f
     return value
 
 
+def _frames(where: str, body: _Body) -> FrameRange:
+    frames = body.get("frames")
+    try:
+        if frames is not None and not isinstance(frames, str | int):
+            raise ConfigError(frames)
+        return parse_frames(None if frames is None else str(frames))
+    except ConfigError:
+        raise ConfigError(
+            f"{where}: frames must be 'A:B', 'A:', ':B' or N (frame indices, A < B), "
+            f"got {shown(frames)}"
+        ) from None
+
+
+def _people_metric(where: str, body: _Body, metric: str) -> MetricExpectation:
+    minimum, maximum = _threshold(where, body, "min"), _threshold(where, body, "max")
+    if minimum is None and maximum is None:
+        raise ConfigError(f"{where}: metric {metric} needs a threshold: min, max or both")
+    return MetricExpectation(
+        str(body.get("name") or _PEOPLE_NAMES[metric]), where, metric,
+        frames=_frames(where, body),
+        minimum=None if minimum is None else float(minimum),
+        maximum=None if maximum is None else float(maximum),
+    )  # fmt: skip
+
+
+def _people(path: Path, value: object) -> PeopleSource:
+    where = f"{path}: people"
+    if not isinstance(value, Mapping):
+        raise ConfigError(
+            f"{where} must be a mapping ({', '.join(_PEOPLE_KEYS)}), got {shown(value)}"
+        )
+    unknown = set(value) - set(_PEOPLE_KEYS)
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown key {shown(_first(unknown))}; it takes {', '.join(_PEOPLE_KEYS)}"
+        )
+    if "topic" in value and "csv" in value:
+        raise ConfigError(f"{where}: give topic or csv, not both")
+    texts: dict[str, str] = {}
+    for key in ("topic", "csv", "frame"):
+        text = value.get(key)
+        if text is not None and not (isinstance(text, str) and text.strip() and "\0" not in text):
+            raise ConfigError(f"{where}.{key} must be a non-empty string, got {shown(text)}")
+        if text is not None:
+            texts[key] = str(text)
+    lengths: dict[str, float] = {}
+    for key in ("radius", "control_offset", "clearance"):
+        if key in value:
+            length = value[key]
+            _checked(
+                where,
+                problem(
+                    f"people.{key}", length, _NUMBER,
+                    Bounds(low=0.0, low_open=True, what="a finite length", unit="metres"),
+                ),
+            )  # fmt: skip
+            assert isinstance(length, int | float), "problem() accepted a number"
+            lengths[key] = float(length)
+    return PeopleSource(
+        topic=texts.get("topic"),
+        csv=None if "csv" not in texts else path.parent / texts["csv"],
+        frame=texts.get("frame"),
+        **lengths,
+    )
+
+
 def _metric(where: str, body: _Body) -> MetricExpectation:
     metric = body["metric"]
     _checked(where, problem("metric", metric, ValueType("choice", choices=METRICS)))
@@ -245,6 +324,8 @@ def _metric(where: str, body: _Body) -> MetricExpectation:
         raise ConfigError(
             f"{where}: unknown key {shown(_first(unknown))} for metric {metric}; it takes {allowed}"
         )
+    if metric in PEOPLE_METRICS:
+        return _people_metric(where, body, metric)
     if metric in {"precision", "recall"}:
         if "class" not in body:
             raise ConfigError(f"{where}: metric {metric} needs class: one of {', '.join(CLASSES)}")
@@ -253,16 +334,7 @@ def _metric(where: str, body: _Body) -> MetricExpectation:
         minimum, maximum = _threshold(where, body, "min"), _threshold(where, body, "max")
         if minimum is None and maximum is None:
             raise ConfigError(f"{where}: metric {metric} needs a threshold: min, max or both")
-        frames = body.get("frames")
-        try:
-            if frames is not None and not isinstance(frames, str | int):
-                raise ConfigError(frames)
-            chosen = parse_frames(None if frames is None else str(frames))
-        except ConfigError:
-            raise ConfigError(
-                f"{where}: frames must be 'A:B', 'A:', ':B' or N (frame indices, A < B), "
-                f"got {shown(frames)}"
-            ) from None
+        chosen = _frames(where, body)
         place = _region(where, body["region"]) if "region" in body else None
         name = body.get("name") or f"{metric} of {klass[0]} ({scope[0]} cells)"
         return MetricExpectation(
@@ -292,11 +364,11 @@ def _read(path: Path) -> _Body:
         raise ConfigError(
             f"{path}: an expectation file is a mapping with expect: [...], got {shown(loaded)}"
         )
-    unknown = set(loaded) - {"recording", "expect"}
+    unknown = set(loaded) - {"recording", "expect", "people"}
     if unknown:
         raise ConfigError(
-            f"{path}: unknown key {shown(_first(unknown))}; the file takes expect (a list) "
-            "and recording (a path)"
+            f"{path}: unknown key {shown(_first(unknown))}; the file takes expect (a list), "
+            "recording (a path) and people (annotated people)"
         )
     return loaded
 
@@ -323,6 +395,14 @@ def load_expectations(path: Path) -> ExpectationFile:
         if name is not None and not isinstance(name, str):
             raise ConfigError(f"{where}: name must be a string, got {shown(name)}")
         expectations.append(_metric(where, body) if "metric" in body else _grid(where, body))
+    people = _people(path, loaded["people"]) if "people" in loaded else None
+    if people is None and any(
+        e.metric in PEOPLE_METRICS for e in expectations if isinstance(e, MetricExpectation)
+    ):
+        people = PeopleSource()
     return ExpectationFile(
-        path, None if recording is None else path.parent / recording, tuple(expectations)
+        path,
+        None if recording is None else path.parent / recording,
+        tuple(expectations),
+        people,
     )

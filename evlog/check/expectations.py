@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Final
 
+from evlog.check.people_truth import PeopleSource
 from evlog.evidence import Decision
 from evlog.export.selection import FrameRange
 
@@ -20,6 +21,8 @@ __all__ = [
     "CLASSES",
     "DECISIONS",
     "METRICS",
+    "PEOPLE_METRICS",
+    "TRUTH_METRICS",
     "Condition",
     "ExpectationFile",
     "GridExpectation",
@@ -30,7 +33,11 @@ __all__ = [
 
 DECISIONS: Final = {d.name.lower(): int(d) for d in Decision}
 """Decision names as the file writes them -> their values in the run's grid."""
-METRICS: Final = ("precision", "recall", "detection_delay", "time_to_static")
+TRUTH_METRICS: Final = ("precision", "recall", "detection_delay", "time_to_static")
+"""Metrics against the simulated ground truth (``evlog_msgs/msg/GroundTruth``)."""
+PEOPLE_METRICS: Final = ("people_mobile", "static_mobile", "control_mobile")
+"""Metrics against annotated people (:mod:`~evlog.check.people_truth`)."""
+METRICS: Final = TRUTH_METRICS + PEOPLE_METRICS
 CLASSES: Final = ("human", "object", "free")
 CELL_SCOPES: Final = ("all", "decided", "in_view")
 
@@ -139,8 +146,19 @@ class ExpectationFile:
     """Its ``recording`` key, resolved against the file's folder."""
     items: tuple[GridExpectation | MetricExpectation, ...]
     """In the file's order."""
+    people: PeopleSource | None = None
+    """Its ``people`` key: where annotated people come from (None: no such key)."""
 
     @property
     def metrics(self) -> tuple[MetricExpectation, ...]:
-        """The expectations that need the ground truth."""
-        return tuple(e for e in self.items if isinstance(e, MetricExpectation))
+        """The expectations that need the simulated ground truth."""
+        return tuple(
+            e for e in self.items if isinstance(e, MetricExpectation) and e.metric in TRUTH_METRICS
+        )
+
+    @property
+    def people_metrics(self) -> tuple[MetricExpectation, ...]:
+        """The expectations that need annotated people."""
+        return tuple(
+            e for e in self.items if isinstance(e, MetricExpectation) and e.metric in PEOPLE_METRICS
+        )

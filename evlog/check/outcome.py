@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.check.ground_truth import TruthFrame
+from evlog.check.people_truth import AnnotatedInstant
 from evlog.export.request import GridFrame
 from evlog.measurements import GridGeometry
 
@@ -60,10 +61,18 @@ def polygon_mask(geometry: GridGeometry, corners: NDArray[np.float64]) -> NDArra
 class FrameView:
     """One frame of the run with what checks derive from it, computed at most once."""
 
-    def __init__(self, geometry: GridGeometry, grid: GridFrame, truth: TruthFrame | None) -> None:
+    def __init__(
+        self,
+        geometry: GridGeometry,
+        grid: GridFrame,
+        truth: TruthFrame | None,
+        people: AnnotatedInstant | None = None,
+    ) -> None:
         self.geometry = geometry
         self.grid = grid
         self.truth = truth
+        self.people = people
+        """The annotated people paired with the frame, in the run's frame."""
         self._classes: NDArray[np.uint8] | None = None
         self._in_view: NDArray[np.bool_] | None = None
 

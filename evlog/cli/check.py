@@ -35,7 +35,10 @@ def check(run: Path, expect: Path, junit: Path | None, recording: Path | None) -
     cell, a world point or a region at a frame, time or stamp; counts of cells) and
     how the run does against the ground truth of its recording (precision and recall
     of the decision per class, detection delay, time for a stopped person to become
-    static), with thresholds. Prints one line per expectation: pass or FAIL, the
+    static), with thresholds. With a people key (annotated people: a people topic of
+    the recording or a CSV), it reports the share of people labelled mobile, of
+    static structure labelled mobile and of control places labelled mobile, which
+    expectations can bound. Prints one line per expectation: pass or FAIL, the
     measured value and the threshold.
 
     \b

@@ -38,8 +38,10 @@ from evlog.output.run_reader import read_run_info
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGES = (ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")))
-READERS_FILES = frozenset({"my_robot.bag", "corridor_odom_hokuyo.bag"})
-"""Inputs the pages show as the reader's own: their commands are examples, not run."""
+READERS_FILES = frozenset({"my_robot.bag", "corridor_odom_hokuyo.bag", "leg_benchmark_moving.bag"})
+"""Inputs the pages show as the reader's own: their commands are examples, not run. A
+real recording's commands take minutes here: tests/check/test_leg_benchmark.py (slow)
+runs the leg benchmark's as docs/export_check.md shows them."""
 
 _WALL = (
     (re.compile(r"in \d+(\.\d+)? s \(\d+ frames?/s, \d+(\.\d+)?x real time\)"), "in <wall>"),
@@ -201,7 +203,7 @@ def test_the_pages_commands_run_as_shown_in_order_after_make_run(
     ran = []
     for page in PAGES:
         for command in page_commands(page):
-            if READERS_FILES & set(command.words):
+            if READERS_FILES & {Path(word).name for word in command.words}:
                 continue
             exit_code, printed = _run(command)
             assert exit_code == command.exit_code, (command.where, command.line, printed)
