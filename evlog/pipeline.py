@@ -63,6 +63,7 @@ __all__ = [
     "filter_arguments",
     "input_records",
     "process_recording",
+    "roles_record",
     "run_metadata",
     "timeline_cells",
 ]
@@ -235,6 +236,36 @@ def run_metadata(config: Config, inputs: Sequence[Mapping[str, str]]) -> dict[st
         "config": to_yaml(config.tree),
         "inputs": json.dumps([dict(record) for record in inputs]),
     }
+
+
+def roles_record(roles: RoleAssignment, stats: ReadingStats, choice: GridChoice) -> str:
+    """The run's ``roles`` metadata, as JSON.
+
+    Each role's topic and how it was found, the world frame and why, and the grid
+    and where it came from.
+    """
+    g = choice.geometry
+    record = {
+        "depth": roles.depth,
+        "humans": roles.humans,
+        "sound": roles.sound,
+        "pose": roles.pose,
+        "tf": list(roles.tf),
+        "map": roles.map,
+        "fixed_sensor": roles.fixed_sensor,
+        "chosen": dict(roles.chosen),
+        "world_frame": stats.world_frame,
+        "world_why": stats.world_why,
+        "grid": {
+            "rows": g.rows,
+            "cols": g.cols,
+            "resolution": g.resolution,
+            "origin": [g.origin_x, g.origin_y],
+            "source": choice.source,
+            "line": choice.line,
+        },
+    }
+    return json.dumps(record)
 
 
 def _grid_source(
@@ -463,6 +494,7 @@ def process_recording(
                     assert world is not None  # the placer names it before the first frame
                     if stats.estimated_poses is not None:
                         metadata["poses"] = stats.estimated_poses
+                    metadata["roles"] = roles_record(scene.roles, stats, scene.choice)
                     outputs.start_run(world, config.output, metadata, scene.static_map)
                     run = FilterRun(scene.geometry, config, outputs.sinks, scene.cells)
                     first_stamp = frame.stamp_ns
@@ -507,6 +539,8 @@ class _Scene:
     roles: RoleAssignment
     """The roles the frames are read with (the map topic left out when its frame is
     not the grid's)."""
+    choice: GridChoice
+    """The grid and where it came from."""
 
     @classmethod
     def of(cls, recording: Recording, config: Config, summary: RunSummary) -> _Scene:
@@ -528,6 +562,7 @@ class _Scene:
             timeline_cells(geometry, config, str(recording.path)),
             config,
             roles,
+            choice,
         )
 
 

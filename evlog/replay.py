@@ -62,6 +62,7 @@ from evlog.pipeline import (
     run_metadata,
     timeline_cells,
 )
+from evlog.recording.info import run_roles_lines
 from evlog.ros.digest import file_digest
 
 __all__ = [
@@ -273,6 +274,8 @@ def _filter_only(
     old = load_config(base=info.config, base_name=f"{info.path} metadata")
     baseline = _RunEstimate(info, old, config)
     summary = RunSummary(info.path, target if target is not None else Path(os.devnull))
+    # the run's roles, world frame and grid: the frames replayed are the run's
+    summary.choices += [f"run's {line.strip()}" for line in run_roles_lines(info.roles)[1:]]
     cells = timeline_cells(info.geometry, config, str(info.path))
     changes: list[FrameChange] = []
     with run_outputs(
@@ -280,6 +283,8 @@ def _filter_only(
     ) as outputs:
         if target is not None:
             metadata = run_metadata(config, info.inputs)
+            if info.roles:  # the frames, and so the roles, are the run's
+                metadata["roles"] = json.dumps(info.roles)
             metadata["replayed_from"] = json.dumps(
                 {"name": info.path.name, "sha256": file_digest(info.path)}
             )

@@ -35,13 +35,14 @@ REAL = Path(
 )
 CORRIDOR = REAL / "corridor_odom_hokuyo.bag"
 LEGS = REAL / "legs_fixed_laser.bag"
+NEATO = REAL / "neato_ros2_person"
 
 AGREEMENT = 0.9
 """Share of the last scan's valid returns the last grid must agree with."""
 
 
 def needs(path: Path) -> None:
-    if not path.is_file():
+    if not path.exists():
         pytest.skip(f"{path} is absent: the real recordings are shared fixtures (EVLOG_REAL_LOGS)")
 
 
@@ -171,3 +172,32 @@ def test_legs_fixed_laser_last_grid_agrees_with_the_last_scan(legs: Run) -> None
 
 def test_legs_fixed_laser_world_frame_is_the_outputs_frame_id(legs: Run) -> None:
     assert legs.info.frame_id == "laser"
+
+
+@pytest.fixture(scope="module")
+def neato(tmp_path_factory: pytest.TempPathFactory) -> Run:
+    """A Neato: /scan, its copy /stable_scan, and /projected_stable_scan (a cloud in odom)."""
+    return run(NEATO, tmp_path_factory.mktemp("neato"))
+
+
+def test_neato_chooses_the_raw_scan_by_the_rule(neato: Run) -> None:
+    (depth,) = [n for n in neato.summary.notes if n.startswith("depth: ")]
+    assert depth.startswith("depth: /scan (of 3 depth topics, by the rule")
+    assert "/stable_scan: repeats /scan's readings, published after it" in depth
+    assert "/projected_stable_scan: a cloud, in 'odom'" in depth
+    assert neato.info.roles["depth"] == "/scan"
+
+
+def test_neato_every_scan_the_pose_covers_makes_a_frame(neato: Run) -> None:
+    # the first scan comes before the first odom -> base_footprint sample: no setting helps
+    (reason,) = neato.summary.skipped
+    assert reason.startswith("sensor pose: before the pose's time range")
+    assert reason.endswith("(no setting: the recording's pose starts after these frames)")
+    assert neato.summary.frames == neato.scans - 1
+    assert neato.info.frame_id == "odom"
+
+
+def test_neato_last_grid_agrees_with_the_last_scan(neato: Run) -> None:
+    valid, share = agreement(neato)
+    assert valid > 100
+    assert share >= AGREEMENT

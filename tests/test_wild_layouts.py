@@ -14,11 +14,23 @@ from typing import Any
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
+from evlog.cli import cli
 from evlog.config import load_config
+from evlog.errors import RecordingError
 from evlog.output.run_reader import read_run_info, run_static_map
 from evlog.pipeline import RunSummary, process_recording
-from tests.recording.recordings import SEC, Spec, occupancy_grid, scan, tf, transform, write
+from tests.recording.recordings import (
+    SEC,
+    Spec,
+    occupancy_grid,
+    point_cloud,
+    scan,
+    tf,
+    transform,
+    write,
+)
 
 TF = "tf2_msgs/msg/TFMessage"
 SCAN = "sensor_msgs/msg/LaserScan"
@@ -110,3 +122,93 @@ def test_a_map_frame_in_a_tree_apart_from_the_sensors_is_left_out(tmp_path: Path
     assert read_run_info(tmp_path / "run.mcap").frame_id == "odom"
     line: Any = note(summary, "map: ")
     assert line.startswith("map: none: /map is left out: the depth sensor's frame 'laser' is")
+
+
+CLOUD = "sensor_msgs/msg/PointCloud2"
+
+
+def several_depth_topics(*, names: tuple[str, str] = ("/scan", "/laser_b")) -> list[Spec]:
+    """The drive with its scans on ``names[0]``, each repeated 10 ms later on
+    ``names[1]`` (restamped 0.2 s earlier, as the Neato driver's ``/stable_scan``), and a
+    cloud of the scan's end points in ``odom`` (a projected scan)."""
+    raw, copy = names
+    specs = []
+    for spec in drive():
+        if spec.topic != "/scan":
+            specs.append(spec)
+            continue
+        specs.append(Spec(raw, SCAN, spec.log_time_ns, spec.fields))
+        again = dict(spec.fields)
+        stamp = spec.fields["header"]["stamp"]
+        ns = stamp["sec"] * SEC + stamp["nanosec"] - 200 * MS
+        again["header"] = {"stamp": {"sec": ns // SEC, "nanosec": ns % SEC}, "frame_id": "laser"}
+        specs.append(Spec(copy, SCAN, spec.log_time_ns + 10 * MS, again))
+        points = np.array([[2.0, y, 0.0] for y in np.linspace(-1, 1, 9)])
+        cloud = point_cloud(ns, "odom", points)
+        specs.append(Spec("/projected_scan", CLOUD, spec.log_time_ns + 12 * MS, cloud))
+    return specs
+
+
+def test_of_several_depth_topics_the_raw_scan_is_chosen_by_the_messages(tmp_path: Path) -> None:
+    # names that hint nothing: the copy is told by its readings, the cloud by its frame
+    empty = [("/a_scan", SCAN)]
+    source = write(tmp_path, "ros1", several_depth_topics(), empty=empty)
+    summary = process(source, tmp_path / "run.mcap")
+    assert summary.frames == SCANS
+    assert note(summary, "depth: ") == (
+        "depth: /scan (of 4 depth topics, by the rule: a LaserScan over a depth image over a "
+        "cloud, the raw topic over a derived one, then the most messages; /laser_b: repeats "
+        "/scan's readings, published after it; /projected_scan: a cloud, in 'odom', a root "
+        "frame of the pose tree: projected; /a_scan: no messages; name another with --set "
+        "inputs.depth=/laser_b)"
+    )
+    roles = read_run_info(tmp_path / "run.mcap").roles
+    assert roles["depth"] == "/scan"
+    assert roles["world_frame"] == "odom"
+    assert roles["grid"]["source"] == "the trajectory"
+
+
+def test_the_copy_loses_whatever_its_name(tmp_path: Path) -> None:
+    # the raw topic's name hints "derived"; its readings come first all the same
+    source = write(tmp_path, "ros2-db3", several_depth_topics(names=("/scan_filtered", "/scan")))
+    summary = process(source, tmp_path / "run.mcap")
+    assert note(summary, "depth: ").startswith("depth: /scan_filtered (of 3 depth topics")
+
+
+def test_between_two_lasers_the_one_with_more_messages_wins(tmp_path: Path) -> None:
+    specs = drive()
+    scans = [s for s in specs if s.topic == "/scan"]
+    for spec in scans[::2]:  # another laser, at half the rate, with its own readings
+        fields = dict(spec.fields) | {"ranges": [2.5] * len(spec.fields["ranges"])}
+        specs.append(Spec("/rear_scan", SCAN, spec.log_time_ns + 3 * MS, fields))
+    summary = process(write(tmp_path, "ros1", specs), tmp_path / "run.mcap")
+    assert note(summary, "depth: ").startswith("depth: /scan (of 2 depth topics")
+    assert f"/rear_scan: fewer messages ({SCANS // 2})" in note(summary, "depth: ")
+
+
+def test_an_empty_topic_is_never_chosen_nor_suggested(tmp_path: Path) -> None:
+    specs = [s for s in drive() if s.topic != "/scan"]
+    source = write(tmp_path, "ros1", specs, empty=[("/scan", SCAN), ("/stable_scan", SCAN)])
+    with pytest.raises(RecordingError, match="no depth topic with messages: /scan, /stable_scan"):
+        process(source, tmp_path / "run.mcap")
+    specs = drive()
+    source = write(tmp_path, "ros1", specs, name="one", empty=[("/aaa", SCAN)])
+    summary = process(source, tmp_path / "one.mcap")
+    assert note(summary, "depth: ") == (
+        "depth: /scan (the only sensor_msgs/msg/LaserScan topic for depth; /aaa: no messages)"
+    )
+
+
+def test_info_and_replay_show_the_runs_roles(tmp_path: Path) -> None:
+    source = write(tmp_path, "ros1", drive(map_frame="map"))
+    process(source, tmp_path / "run.mcap")
+    result = CliRunner().invoke(cli, ["info", str(tmp_path / "run.mcap")])
+    assert result.exit_code == 0, result.output
+    assert "roles:\n  depth: /scan (the only" in result.output
+    assert "  map: none: /map is left out: its frame 'map'" in result.output
+    assert "  world frame 'odom': the root of the depth sensor's TF chain" in result.output
+    target = tmp_path / "again.mcap"
+    result = CliRunner().invoke(cli, ["replay", str(tmp_path / "run.mcap"), "-o", str(target)])
+    assert result.exit_code == 0, result.output
+    assert "run's depth: /scan (the only" in result.output
+    assert read_run_info(target).roles == read_run_info(tmp_path / "run.mcap").roles

@@ -81,6 +81,9 @@ class RunInfo:
     same_layouts: bool = False
     """Whether every message definition in the run is this evlog's own, so that its
     messages can be copied into a new run as they are (:attr:`RunFrame.perception_cdr`)."""
+    roles: dict[str, Any] = field(default_factory=dict)
+    """The run's ``roles`` metadata: each role's topic and how it was found, the world
+    frame and why, the grid and its source (empty for runs made before it existed)."""
 
     @property
     def grid(self) -> GridLayout:
@@ -154,6 +157,15 @@ def _kib(size: int) -> str:
     return f"{size / 1024:.1f} KiB" if size < 1 << 20 else f"{size / (1 << 20):.1f} MiB"
 
 
+def _roles(text: str | None) -> dict[str, Any]:
+    """The ``roles`` metadata record as a mapping; empty when absent or unreadable."""
+    try:
+        parsed = json.loads(text) if text else {}
+    except ValueError:
+        return {}
+    return parsed if isinstance(parsed, dict) else {}
+
+
 def read_run_info(path: Path) -> RunInfo:
     """The metadata, geometry and message counts of the run MCAP at ``path``."""
     with _open(path) as stream:
@@ -194,6 +206,7 @@ def read_run_info(path: Path) -> RunInfo:
         version=record.get("version", "?"),
         config=yaml.safe_load(record.get("config", "{}")) or {},
         inputs=json.loads(record.get("inputs", "[]")),
+        roles=_roles(record.get("roles")),
         geometry=geometry,
         frame_id=str(grid.frame_id),
         frames=counts.get(TOPICS["perception"], 0),

@@ -11,10 +11,10 @@ named for what it is instead of being read as a recording without a depth topic.
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Final
+from typing import TYPE_CHECKING, Any, Final
 
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
@@ -34,6 +34,7 @@ __all__ = [
     "format_run_summary",
     "format_summary",
     "run_origin",
+    "run_roles_lines",
     "summarize",
 ]
 
@@ -244,6 +245,25 @@ def _table(header: tuple[str, ...], rows: Sequence[tuple[str, ...]]) -> list[str
     ]
 
 
+def run_roles_lines(roles: Mapping[str, Any]) -> list[str]:
+    """``roles:``, one line per role, the world frame and the grid, from a run's metadata.
+
+    None for runs made before the ``roles`` metadata existed.
+    """
+    if not roles:
+        return []
+    chosen = roles.get("chosen")
+    lines = ["roles:"]
+    if isinstance(chosen, dict):
+        lines += [f"  {role}: {how}" for role, how in chosen.items()]
+    if roles.get("world_frame"):
+        lines.append(f"  world frame {roles['world_frame']!r}: {roles.get('world_why')}")
+    grid = roles.get("grid")
+    if isinstance(grid, dict) and grid.get("line"):
+        lines.append(f"  {grid['line']}")
+    return lines
+
+
 def format_run_summary(origin: RunOrigin, info: RunInfo) -> str:
     """What ``evlog info`` prints for an evlog run.
 
@@ -278,6 +298,7 @@ def format_run_summary(origin: RunOrigin, info: RunInfo) -> str:
         ),
         (f"frames:   {frames}, grids written: {info.grids} (output.every {every}){compact}"),
         f"tracked:  {', '.join(tracked) or 'no cell'}",
+        *run_roles_lines(info.roles),
         "",
     ]
     rows = [(t, kind, str(n)) for t, (kind, n) in origin.topics.items()]

@@ -26,8 +26,12 @@ detection uses the camera info with its own frame id (or the only one).
 from __future__ import annotations
 
 import enum
+import itertools
+from collections import Counter
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Final
+
+import numpy as np
 
 from evlog.errors import RecordingError
 from evlog.recording.scan_poses import SCAN_MATCH, matchable, sensor_motion
@@ -35,6 +39,7 @@ from evlog.recording.scan_poses import SCAN_MATCH, matchable, sensor_motion
 if TYPE_CHECKING:
     from evlog.recording.options import RecordingOptions
     from evlog.recording.reader import Recording, TopicInfo
+    from evlog.ros.messages import RosMessage
 
 __all__ = [
     "DEPTH_ENCODINGS",
@@ -159,6 +164,115 @@ def _candidates(recording: Recording, role: Role) -> list[str]:
     return topics
 
 
+DERIVED_NAMES: Final = ("filter", "stable", "project", "throttle", "relay", "downsampl", "merge")
+"""Parts of topic names that hint at a derived topic: weak evidence, used only where the
+messages themselves do not tell (:func:`_rank_depth`)."""
+TF_FRAMES_READ: Final = 500
+"""TF messages read, at most, for the frames at the root of the pose tree."""
+_KIND_RANK: Final = {LASER_SCAN: 0, IMAGE: 1, POINT_CLOUD: 2}
+_KIND_NAME: Final = {LASER_SCAN: "LaserScan", IMAGE: "depth image", POINT_CLOUD: "cloud"}
+
+
+def _has_messages(recording: Recording, topic: str) -> bool:
+    """Whether ``topic`` holds a message (its index's count, else its first message)."""
+    return recording.topics[topic].count > 0 or recording.first_message(topic) is not None
+
+
+def _frame(msg: RosMessage) -> str:
+    return str(msg.header.frame_id).strip("/")
+
+
+def _root_frames(recording: Recording) -> set[str]:
+    """Frames the pose sources place others in but never place.
+
+    The roots of the TF tree, and the frames of odometry and stamped poses (``odom``,
+    ``map``), from the first :data:`TF_FRAMES_READ` TF messages.
+    """
+    parents: set[str] = set()
+    children: set[str] = set()
+    tf_topics = recording.topics_of_type(*TF)
+    read = itertools.islice(recording.messages(tf_topics, undecodable=Counter()), TF_FRAMES_READ)
+    for recorded in read:
+        for link in recorded.message.transforms:
+            parents.add(_frame(link))
+            children.add(str(link.child_frame_id).strip("/"))
+    for topic in recording.topics_of_type(*POSE_TOPICS):
+        first = recording.first_message(topic)
+        if first is not None:
+            parents.add(_frame(first.message))
+    return parents - children
+
+
+def _same_readings(a: RosMessage, b: RosMessage, typename: str) -> bool:
+    """Whether two depth messages hold the same readings in the same frame."""
+    if _frame(a) != _frame(b):
+        return False
+    if typename == LASER_SCAN:
+        ra, rb = np.asarray(a.ranges), np.asarray(b.ranges)
+        return ra.shape == rb.shape and bool(np.array_equal(ra, rb, equal_nan=True))
+    return bytes(a.data) == bytes(b.data)
+
+
+def _derived(recording: Recording, found: list[str]) -> dict[str, str]:
+    """Topic -> why it is derived, told from its first message.
+
+    A topic in a root frame of the pose tree, such as ``odom``, is projected; a topic
+    whose first message repeats another's readings in the same frame, published after
+    it, is a copy.
+    """
+    roots = _root_frames(recording)
+    first = {t: m for t in found if (m := recording.first_message(t)) is not None}
+    derived: dict[str, str] = {}
+    for topic, mine in first.items():
+        frame = _frame(mine.message)
+        if frame in roots:
+            derived[topic] = f"in {frame!r}, a root frame of the pose tree: projected"
+            continue
+        kind = recording.topics[topic].typename
+        for other, theirs in first.items():
+            earlier = theirs.log_time_ns < mine.log_time_ns
+            same_kind = recording.topics[other].typename == kind
+            if earlier and same_kind and _same_readings(mine.message, theirs.message, kind):
+                derived[topic] = f"repeats {other}'s readings, published after it"
+                break
+    return derived
+
+
+def _rank_depth(recording: Recording, found: list[str]) -> tuple[list[str], list[str]]:
+    """The depth candidates best first, and why each other one ranks below the first.
+
+    The rule: a LaserScan over a depth image over a cloud; then the raw topic over a
+    derived one, told from the messages (:func:`_derived`) and, where they do not
+    tell, from the name (:data:`DERIVED_NAMES`); then the most messages; then the name.
+    """
+    derived = _derived(recording, found)
+    named = {t for t in found if any(part in t.lower() for part in DERIVED_NAMES)}
+    topics = recording.topics
+
+    def key(topic: str) -> tuple[int, bool, bool, int, str]:
+        info = topics[topic]
+        return (_KIND_RANK[info.typename], topic in derived, topic in named, -info.count, topic)
+
+    ranked = sorted(found, key=key)
+    best = topics[ranked[0]]
+    why = []
+    for topic in ranked[1:]:
+        info = topics[topic]
+        if info.typename != best.typename:
+            reason = f"a {_KIND_NAME[info.typename]}"
+            reason += f", {derived[topic]}" if topic in derived else ""
+        elif topic in derived:
+            reason = derived[topic]
+        elif topic in named:
+            reason = "derived, by its name"
+        elif info.count < best.count:
+            reason = f"fewer messages ({info.count})"
+        else:
+            reason = "after it by name"
+        why.append(f"{topic}: {reason}")
+    return ranked, why
+
+
 def _explicit(recording: Recording, role: Role, topic: str) -> str | None:
     """The problem with a configured topic, or None."""
     info = recording.topics.get(topic)
@@ -189,16 +303,33 @@ def _choose(
             return None
         out["chosen"][role.value] = f"{configured} (inputs.{role.value})"
         return configured
-    found = _candidates(recording, role)
+    every = _candidates(recording, role)
+    found = [topic for topic in every if _has_messages(recording, topic)]
+    empty = [topic for topic in every if topic not in found]
     if len(found) == 1:
         kind = recording.topics[found[0]].typename
-        out["chosen"][role.value] = f"{found[0]} (the only {kind} topic for {role.value})"
+        others = f"; {', '.join(empty)}: no messages" if empty else ""
+        out["chosen"][role.value] = f"{found[0]} (the only {kind} topic for {role.value}{others})"
         return found[0]
+    if len(found) > 1 and role is Role.DEPTH:
+        ranked, why = _rank_depth(recording, found)
+        why += [f"{topic}: no messages" for topic in empty]
+        out["chosen"][role.value] = (
+            f"{ranked[0]} (of {len(every)} depth topics, by the rule: a LaserScan over a depth "
+            "image over a cloud, the raw topic over a derived one, then the most messages; "
+            f"{'; '.join(why)}; name another with --set inputs.depth={ranked[1]})"
+        )
+        return ranked[0]
     if len(found) > 1:
         listed = ", ".join(found)
         out["problems"][role.value] = (
             f"several topics can be the {role.value} input: {listed}; name one with the "
             f"config key inputs.{role.value} (e.g. --set inputs.{role.value}={found[0]})"
+        )
+    elif empty and role is Role.DEPTH:
+        out["problems"][role.value] = (
+            f"no depth topic with messages: {', '.join(empty)} hold none; name one with "
+            "inputs.depth"
         )
     elif role not in _OPTIONAL and role is not Role.POSE:
         kinds = (

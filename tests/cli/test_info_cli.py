@@ -27,13 +27,13 @@ def test_every_sample_is_fine_and_exits_0() -> None:
 
 
 def test_a_problem_exits_1_after_the_whole_summary(tmp_path: Path) -> None:
-    """Two depth topics: which one is a PROBLEM until one is named."""
-    path = recording(tmp_path)
+    """Two people topics: which one is a PROBLEM until one is named."""
+    path = recording(tmp_path, two_people=True)
     code, out, err = invoke("info", path)
     assert code == 1
-    assert "  depth: PROBLEM: several topics can be the depth input: /scan, /scan2" in out
+    assert "  humans: PROBLEM: several topics can be the humans input: /people, /people2" in out
     assert "/chatter" in out  # the summary is printed whole
-    assert err == f"evlog: {path}: 1 PROBLEM (depth): evlog process would not run as is\n"
+    assert err == f"evlog: {path}: 1 PROBLEM (humans): evlog process would not run as is\n"
 
 
 def test_set_and_config_pick_the_topic_as_process_does(tmp_path: Path) -> None:

@@ -104,14 +104,19 @@ def write(
     name: str = "rec",
     chunk_size: int = 1024 * 1024,
     compression: str = "zstd",
+    empty: Sequence[tuple[str, str]] = (),
 ) -> Path:
     """Write ``specs`` as a recording of format ``fmt`` in ``directory``; its path.
+
+    ``empty``: ``(topic, typename)`` of topics declared with no message (bags only).
 
     ``embed=False`` writes MCAP schemas without their text (to test evlog's own);
     ``chunk_size`` and ``compression`` shape MCAP chunks (``zstd``, ``lz4``, ``none``) and
     ROS 1 bag chunks (``bz2``, ``lz4``; anything else: uncompressed).
     """
     specs = sorted(specs, key=lambda s: s.log_time_ns)
+    if empty and fmt not in {"ros1", "ros2-db3", "ros2-mcap"}:
+        raise ValueError(f"empty topics are written in bags only, not {fmt!r}")
     if fmt in {"mcap", "mcap-ros1"}:
         path = directory / f"{name}.{fmt}.mcap"
         _write_mcap(
@@ -125,37 +130,58 @@ def write(
     elif fmt in {"ros2-db3", "ros2-mcap"}:
         path = directory / f"{name}.{fmt}"
         plugin = StoragePlugin.SQLITE3 if fmt == "ros2-db3" else StoragePlugin.MCAP
-        typestore = ros2_typestore()
-        with Bag2Writer(path, version=9, storage_plugin=plugin) as writer:
-            connections: dict[str, Any] = {}
-            for spec in specs:
-                if spec.topic not in connections:
-                    connections[spec.topic] = writer.add_connection(
-                        spec.topic, spec.typename, typestore=typestore
-                    )
-                message = build(typestore, spec.typename, spec.fields)
-                data = typestore.serialize_cdr(message, spec.typename)
-                writer.write(connections[spec.topic], spec.log_time_ns, data)
+        _write_bag2(path, plugin, specs, empty)
     elif fmt == "ros1":
         path = directory / f"{name}.bag"
-        typestore = ros1_typestore()
-        bag1 = Bag1Writer(path)
-        if compression in {"bz2", "lz4"}:
-            bag1.set_compression(Bag1Writer.CompressionFormat[compression.upper()])
-        bag1.chunk_threshold = chunk_size
-        with bag1:
-            connections = {}
-            for spec in specs:
-                if spec.topic not in connections:
-                    connections[spec.topic] = bag1.add_connection(
-                        spec.topic, spec.typename, typestore=typestore
-                    )
-                message = build(typestore, spec.typename, spec.fields)
-                data = typestore.serialize_ros1(message, spec.typename)
-                bag1.write(connections[spec.topic], spec.log_time_ns, data)
+        _write_bag1(path, specs, empty, chunk_size=chunk_size, compression=compression)
     else:
         raise ValueError(fmt)
     return path
+
+
+def _write_bag2(
+    path: Path, plugin: StoragePlugin, specs: list[Spec], empty: Sequence[tuple[str, str]]
+) -> None:
+    typestore = ros2_typestore()
+    with Bag2Writer(path, version=9, storage_plugin=plugin) as writer:
+        connections: dict[str, Any] = {}
+        for topic, typename in empty:
+            writer.add_connection(topic, typename, typestore=typestore)
+        for spec in specs:
+            if spec.topic not in connections:
+                connections[spec.topic] = writer.add_connection(
+                    spec.topic, spec.typename, typestore=typestore
+                )
+            message = build(typestore, spec.typename, spec.fields)
+            data = typestore.serialize_cdr(message, spec.typename)
+            writer.write(connections[spec.topic], spec.log_time_ns, data)
+
+
+def _write_bag1(
+    path: Path,
+    specs: list[Spec],
+    empty: Sequence[tuple[str, str]],
+    *,
+    chunk_size: int,
+    compression: str,
+) -> None:
+    typestore = ros1_typestore()
+    bag1 = Bag1Writer(path)
+    if compression in {"bz2", "lz4"}:
+        bag1.set_compression(Bag1Writer.CompressionFormat[compression.upper()])
+    bag1.chunk_threshold = chunk_size
+    with bag1:
+        connections: dict[str, Any] = {}
+        for topic, typename in empty:
+            bag1.add_connection(topic, typename, typestore=typestore)
+        for spec in specs:
+            if spec.topic not in connections:
+                connections[spec.topic] = bag1.add_connection(
+                    spec.topic, spec.typename, typestore=typestore
+                )
+            message = build(typestore, spec.typename, spec.fields)
+            data = typestore.serialize_ros1(message, spec.typename)
+            bag1.write(connections[spec.topic], spec.log_time_ns, data)
 
 
 def _write_mcap(

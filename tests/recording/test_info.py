@@ -13,7 +13,8 @@ from tests.recording.recordings import SEC, Spec, detections_3d, scan, tf, trans
 TF = "tf2_msgs/msg/TFMessage"
 
 
-def recording(tmp_path: Path) -> Path:
+def recording(tmp_path: Path, *, two_people: bool = False) -> Path:
+    """Two scans (/scan, /scan2: evlog chooses by its rule), one people topic or two."""
     specs = [
         Spec("/tf", TF, t * SEC // 10, tf(transform(t * SEC // 10, "map", "laser", 0, 0, 0)))
         for t in range(5)
@@ -32,6 +33,10 @@ def recording(tmp_path: Path) -> Path:
             detections_3d(0, "laser", []),
         )
     ]
+    if two_people:
+        specs += [
+            Spec("/people2", "vision_msgs/msg/Detection3DArray", SEC, detections_3d(0, "laser", []))
+        ]
     specs += [Spec("/chatter", "std_msgs/msg/String", 2, {"data": "x"})]
     return write(tmp_path, "ros2-db3", specs)
 
@@ -48,10 +53,14 @@ def test_summary(tmp_path: Path) -> None:
     assert topics["/people"].role == "humans"
     assert topics["/chatter"].role is None
     assert "plays no role" in topics["/chatter"].note
-    assert "depth" in summary.roles.problems
+    assert summary.roles.problems == {}
     assert summary.duration_s == 0.4
     text = format_summary(summary)
-    assert "PROBLEM: several topics can be the depth input: /scan, /scan2" in text
+    assert "depth: /scan (of 2 depth topics, by the rule: " in text
+    assert "/scan2: after it by name; name another with --set inputs.depth=/scan2)" in text
+    ambiguous = summarize(recording(tmp_path / "two", two_people=True))
+    text = format_summary(ambiguous)
+    assert "PROBLEM: several topics can be the humans input: /people, /people2" in text
 
 
 def test_info_command(tmp_path: Path) -> None:

@@ -64,15 +64,26 @@ def test_auto_detection_says_what_it_chose(tmp_path: Path) -> None:
 
 
 def test_several_candidates_name_them_and_the_config_key(tmp_path: Path) -> None:
-    path = recording(tmp_path, *base(Spec("/scan2", SCAN, 2, scan(2, "laser2", [1.0]))))
+    people = "vision_msgs/msg/Detection3DArray"
+    path = recording(
+        tmp_path,
+        *base(
+            Spec("/scan2", SCAN, 2, scan(2, "laser2", [1.0])),
+            Spec("/people", people, 2, detections_3d(2, "laser", [])),
+            Spec("/people2", people, 3, detections_3d(3, "laser", [])),
+        ),
+    )
     with open_recording(path) as rec:
-        with pytest.raises(RecordingError, match=r"/scan, /scan2.*inputs\.depth") as err:
+        with pytest.raises(RecordingError, match=r"/people, /people2.*inputs\.humans") as err:
             assign_roles(rec, RecordingOptions())
         assert str(path) in str(err.value)
-        roles = assign_roles(rec, RecordingOptions(topics={"depth": "/scan2"}))
-    assert roles.depth == "/scan2"
-    assert roles.chosen["depth"] == "/scan2 (inputs.depth)"
-    assert "/scan" in roles.ignored
+        roles = assign_roles(rec, RecordingOptions(topics={"humans": "/people2"}))
+        named = assign_roles(rec, RecordingOptions(topics={"depth": "/scan2", "humans": ""}))
+    assert roles.depth == "/scan"  # several depth topics: chosen by the rule
+    assert roles.chosen["depth"].startswith("/scan (of 2 depth topics, by the rule")
+    assert named.depth == "/scan2"
+    assert named.chosen["depth"] == "/scan2 (inputs.depth)"
+    assert "/scan" in named.ignored
 
 
 def test_missing_depth_topic(tmp_path: Path) -> None:
