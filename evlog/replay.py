@@ -62,7 +62,7 @@ from evlog.pipeline import (
     run_metadata,
     timeline_cells,
 )
-from evlog.recording.info import run_roles_lines
+from evlog.recording.info import run_roles_line
 from evlog.ros.digest import file_digest
 
 __all__ = [
@@ -274,8 +274,8 @@ def _filter_only(
     old = load_config(base=info.config, base_name=f"{info.path} metadata")
     baseline = _RunEstimate(info, old, config)
     summary = RunSummary(info.path, target if target is not None else Path(os.devnull))
-    # the run's roles, world frame and grid: the frames replayed are the run's
-    summary.choices += [f"run's {line.strip()}" for line in run_roles_lines(info.roles)[1:]]
+    roles = run_roles_line(info.roles)  # the frames replayed are the run's, so its roles
+    summary.choices += [roles] if roles else []
     cells = timeline_cells(info.geometry, config, str(info.path))
     changes: list[FrameChange] = []
     with run_outputs(

@@ -210,5 +210,8 @@ def test_info_and_replay_show_the_runs_roles(tmp_path: Path) -> None:
     target = tmp_path / "again.mcap"
     result = CliRunner().invoke(cli, ["replay", str(tmp_path / "run.mcap"), "-o", str(target)])
     assert result.exit_code == 0, result.output
-    assert "run's depth: /scan (the only" in result.output
+    assert (
+        "  the run's roles: depth /scan, humans none, sound none, pose TF (/tf, /tf_static), "
+        "map none; world frame 'odom'; grid " in result.output
+    )
     assert read_run_info(target).roles == read_run_info(tmp_path / "run.mcap").roles

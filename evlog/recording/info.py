@@ -34,6 +34,7 @@ __all__ = [
     "format_run_summary",
     "format_summary",
     "run_origin",
+    "run_roles_line",
     "run_roles_lines",
     "summarize",
 ]
@@ -262,6 +263,24 @@ def run_roles_lines(roles: Mapping[str, Any]) -> list[str]:
     if isinstance(grid, dict) and grid.get("line"):
         lines.append(f"  {grid['line']}")
     return lines
+
+
+def run_roles_line(roles: Mapping[str, Any]) -> str | None:
+    """One line of a run's ``roles`` metadata: each role's topic, world frame and grid.
+
+    None for runs made before the ``roles`` metadata existed.
+    """
+    if not roles:
+        return None
+    tf = roles.get("tf") or []
+    pose = roles.get("pose") or (f"TF ({', '.join(tf)})" if tf else "none (a fixed sensor)")
+    topics = [f"{role} {roles.get(role) or 'none'}" for role in ("depth", "humans", "sound")]
+    topics += [f"pose {pose}", f"map {roles.get('map') or 'none'}"]
+    grid = roles.get("grid")
+    line = f"the run's roles: {', '.join(topics)}; world frame {roles.get('world_frame')!r}"
+    if isinstance(grid, dict) and grid.get("line"):
+        line += f"; {grid['line']}"
+    return line
 
 
 def format_run_summary(origin: RunOrigin, info: RunInfo) -> str:
