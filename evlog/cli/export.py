@@ -11,7 +11,7 @@ from evlog.cli._options import cell_pairs, point_pairs
 
 __all__ = ["FORMATS", "export"]
 
-FORMATS: Final = ("csv", "npz", "png", "gif")
+FORMATS: Final = ("csv", "npz", "png", "gif", "foxglove-layout")
 """The values of :class:`evlog.export.ExportFormat`, named here so that building the
 command line loads no matplotlib (a test checks that the two agree)."""
 
@@ -44,7 +44,8 @@ def _crop(value: str | None) -> tuple[float, float, float, float] | None:
     required=True,
     type=click.Choice(FORMATS),
     help="csv: timeline.csv of the cells; npz: grids.npz; png: label maps and cell "
-    "plots; gif: label_map.gif.",
+    "plots; gif: label_map.gif; foxglove-layout: foxglove_layout.json, a Foxglove layout "
+    "that colours the run's grids by decision and by label.",
 )
 @click.option(
     "--cell",
@@ -118,11 +119,17 @@ def export(
       evlog export out/check/corridor.run.mcap -o out/c --format png --frames 550 --crop 9,9,17,16
       evlog export out/paper.run.mcap -o out/export --format csv --point 0.6,2.2
       evlog export out/paper.run.mcap -o out/export --format npz --field m:Hs --field label
+      evlog export out/paper.run.mcap -o out/export --format foxglove-layout
     """
     from evlog.export import ExportFormat, ExportRequest, chosen_fields, export_run, parse_frames
 
     if fields and fmt != ExportFormat.NPZ.value:
         raise click.UsageError("--field applies to --format npz only")
+    if fmt == ExportFormat.FOXGLOVE_LAYOUT.value and (cells or points or frames or crop or full):
+        raise click.UsageError(
+            "--format foxglove-layout takes no --cell, --point, --frames, --crop or --full: "
+            "the layout is the whole run's"
+        )
     if full and crop is not None:
         raise click.UsageError("--full and --crop exclude each other: the whole grid, or a part")
     request = ExportRequest(
@@ -143,4 +150,7 @@ def export(
         click.echo(f"  {note}", err=True)
     for path in result.files:
         click.echo(str(path))
+    if request.fmt is ExportFormat.FOXGLOVE_LAYOUT:
+        click.echo(f"{run}: open it in Foxglove, then import this layout", err=True)
+        return
     click.echo(f"{run}: {result.frames} frame(s) exported as {fmt}", err=True)

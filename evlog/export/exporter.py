@@ -6,6 +6,7 @@ from collections.abc import Iterator
 
 from evlog.errors import ConfigError
 from evlog.export.arrays import write_npz
+from evlog.export.foxglove_layout import LAYOUT_FILE, write_foxglove_layout
 from evlog.export.framing import observed_extent
 from evlog.export.request import (
     ExportFormat,
@@ -46,6 +47,12 @@ def export_run(request: ExportRequest) -> ExportResult:
 
 def _export(request: ExportRequest, info: RunInfo, outputs: OutputSet) -> ExportResult:
     result = ExportResult()
+    if request.fmt is ExportFormat.FOXGLOVE_LAYOUT:
+        target = request.out_dir / LAYOUT_FILE
+        write_foxglove_layout(outputs.path(target), info)
+        result.files.append(target)
+        result.frames = info.frames
+        return result
     cells = _cells(request, info, result)
     frames = chosen_frames(info, request.frames)
     if request.fmt in (ExportFormat.CSV, ExportFormat.NPZ):

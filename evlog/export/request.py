@@ -40,6 +40,8 @@ class ExportFormat(enum.Enum):
     """``label_map_NNNN.png`` per frame and ``cell_rR_cC.png`` per chosen cell."""
     GIF = "gif"
     """``label_map.gif``: the label maps of the chosen frames as an animation."""
+    FOXGLOVE_LAYOUT = "foxglove-layout"
+    """``foxglove_layout.json``: a Foxglove layout that colours the run's grids."""
 
 
 @dataclass(frozen=True, slots=True)
