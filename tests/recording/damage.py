@@ -18,7 +18,10 @@ from typing import NamedTuple
 
 import lz4.frame
 import numpy as np
+import zstandard
+from mcap.data_stream import RecordBuilder
 from mcap.reader import make_reader
+from mcap.records import Channel, Chunk, DataEnd, Header, Message, Schema
 from mcap.writer import IndexType
 from mcap.writer import Writer as McapWriter
 
@@ -41,8 +44,13 @@ SSL = "odas_ros_msgs/msg/OdasSslArrayStamped"
 MAP = "nav_msgs/msg/OccupancyGrid"
 
 
-def drive(frames: int = 20, beams: int = 60) -> list[Spec]:
-    """A robot driving along x at 0.5 m/s in a 4 x 4 m room, a scan every 0.1 s."""
+def drive(frames: int = 20, beams: int = 60, *, noise: float = 0.0) -> list[Spec]:
+    """A robot driving along x at 0.5 m/s in a 4 x 4 m room, a scan every 0.1 s.
+
+    ``noise``: the ranges' uniform noise in metres (seeded), so that scans differ and
+    compress as real ones do, a chunk's blocks each holding some of them.
+    """
+    rng = np.random.default_rng(7)
     specs = [
         Spec("/tf_static", TF, 0, tf(transform(0, "base_link", "laser", 0.2, 0.0, 0.0))),
         Spec("/map", MAP, 0, occupancy_grid(0, "map", np.zeros((20, 20)), 0.2, (-2.0, -2.0))),
@@ -55,7 +63,7 @@ def drive(frames: int = 20, beams: int = 60) -> list[Spec]:
     angles = np.linspace(-math.pi / 2, math.pi / 2, beams)
     for i in range(1, frames + 1):
         t = i * 100 * MS + 5 * MS
-        ranges = (1.5 + 0.2 * np.cos(angles * 3)).tolist()
+        ranges = (1.5 + 0.2 * np.cos(angles * 3) + rng.uniform(0, noise, beams)).tolist()
         specs.append(
             Spec(
                 "/scan",
@@ -228,3 +236,52 @@ def bag_index_pos(path: Path) -> int:
     data = path.read_bytes()
     ((_, _, fields, _),) = _walk(data, 13, 13 + 4 + struct.unpack_from("<I", data, 13)[0] + 4)[:1]
     return int(struct.unpack("<Q", fields["index_pos"])[0])
+
+
+def inflating_mcap(
+    path: Path, size: int, *, declared: int, framed: bool, compression: str = "zstd"
+) -> Path:
+    """An MCAP file of one chunk whose records inflate to ``size`` bytes (a zip bomb).
+
+    The chunk holds a schema, a channel and a message, then zeros to ``size``; it
+    declares ``declared`` bytes uncompressed, and its compression frame gives ``size``
+    when ``framed``. The file has no summary (so nothing but the chunk tells its size).
+    Compressed a piece at a time: writing it costs no memory.
+    """
+    records = RecordBuilder()
+    Schema(id=1, name="std_msgs/msg/String", encoding="ros2msg", data=b"string data").write(records)
+    Channel(id=1, schema_id=1, topic="/chatter", message_encoding="cdr", metadata={}).write(records)
+    Message(channel_id=1, sequence=0, log_time=1, publish_time=1, data=bytes(12)).write(records)
+    head = records.end()  # type: ignore[no-untyped-call]  # mcap's RecordBuilder.end
+    piece = bytes(1 << 20)
+    if compression == "zstd":
+        compressor = zstandard.ZstdCompressor().compressobj(size=size if framed else -1)
+        out = [compressor.compress(head)]
+        out += [
+            compressor.compress(piece[: min(len(piece), size - at)])
+            for at in range(len(head), size, len(piece))
+        ]
+        out.append(compressor.flush())
+    else:
+        lz4_compressor = lz4.frame.LZ4FrameCompressor()
+        out = [lz4_compressor.begin(size if framed else 0), lz4_compressor.compress(head)]
+        out += [
+            lz4_compressor.compress(piece[: min(len(piece), size - at)])
+            for at in range(len(head), size, len(piece))
+        ]
+        out.append(lz4_compressor.flush())
+    data = b"".join(out)
+    builder = RecordBuilder()
+    Header(profile="ros2", library="evlog tests").write(builder)
+    Chunk(
+        compression=compression,
+        data=data,
+        message_end_time=1,
+        message_start_time=1,
+        uncompressed_crc=0,
+        uncompressed_size=declared,
+    ).write(builder)
+    DataEnd(data_section_crc=0).write(builder)
+    content = builder.end()  # type: ignore[no-untyped-call]  # mcap's RecordBuilder.end
+    path.write_bytes(b"\x89MCAP0\r\n" + content + b"\x89MCAP0\r\n")
+    return path

@@ -9,10 +9,14 @@ Files that hold nothing readable are a :class:`RecordingError` naming the file.
 from __future__ import annotations
 
 import shutil
+import subprocess
+import sys
 from collections import Counter
 from pathlib import Path
+from typing import Any
 
 import pytest
+from mcap.stream_reader import StreamReader
 
 from evlog.errors import RecordingError
 from evlog.measurements import Frame
@@ -24,6 +28,7 @@ from tests.recording.damage import (
     chunks,
     drive,
     flip,
+    inflating_mcap,
     rewrite,
     summary_start,
     zero,
@@ -31,6 +36,7 @@ from tests.recording.damage import (
 from tests.recording.recordings import write
 
 MCAP_FORMATS = ("mcap", "mcap-ros1")
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
 
 
 def read(path: Path) -> tuple[list[Frame], ReadingStats]:
@@ -97,13 +103,143 @@ def test_an_mcap_truncated_in_the_middle_of_a_chunk(chunked: Path) -> None:
     whole, _ = read(chunked)
     spans = chunks(chunked)
     offset, length = spans[len(spans) // 2]
-    found, stats = read(damaged(chunked, chunked.read_bytes()[: offset + length // 2]))
+    cut = offset + length // 2
+    found, stats = read(damaged(chunked, chunked.read_bytes()[:cut]))
     assert stats.damage is not None
     assert "no usable summary section or footer" in stats.damage
-    assert "the rest of the file is unreadable" in stats.damage
+    assert f"chunk at byte {offset} cut at byte {cut} (" in stats.damage
     assert 0 < len(found) < len(whole)
     assert stamps(found) == stamps(whole)[: len(found)]  # everything before the cut
     assert stats.lost == {}  # without the index, nobody knows how many were lost
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
+def test_a_cut_inside_the_only_chunk_keeps_the_messages_before_it(
+    tmp_path: Path, compression: str
+) -> None:
+    # one chunk holds every schema, channel and message: its compressed frame is read
+    # as a stream up to the cut (zstd and lz4 give out each block once it is whole)
+    path = write(
+        tmp_path, "mcap", drive(frames=60, beams=1000, noise=0.01), compression=compression
+    )
+    ((offset, length),) = chunks(path)
+    whole, _ = read(path)
+    cut = offset + length * 6 // 10
+    found, stats = read(damaged(path, path.read_bytes()[:cut]))
+    assert stats.damage is not None
+    assert f"chunk at byte {offset} cut at byte {cut} (its first " in stats.damage
+    assert 0 < len(found) < len(whole)
+    assert stamps(found) == stamps(whole)[: len(found)]
+    assert len(found) > len(whole) // 3
+
+
+def test_a_cut_chunk_followed_by_zeros_keeps_what_precedes_the_zeros(tmp_path: Path) -> None:
+    # a power cut with the file's size already grown: the last blocks read as zeros
+    path = write(tmp_path, "mcap", drive(frames=60, beams=1000, noise=0.01))
+    ((offset, length),) = chunks(path)
+    whole, _ = read(path)
+    cut = offset + length * 6 // 10
+    found, stats = read(damaged(path, path.read_bytes()[:cut] + bytes(1 << 20)))
+    assert stats.damage is not None
+    assert f"chunk at byte {offset} ends in " in stats.damage
+    assert "zero bytes (its first " in stats.damage
+    assert 0 < len(found) < len(whole)
+    assert stamps(found) == stamps(whole)[: len(found)]
+
+
+def test_zeros_after_a_cut_are_skipped_at_memory_speed(tmp_path: Path) -> None:
+    # 50 MB of zeros: read a record at a time, they cost minutes; found by scanning
+    # for the next record that fits, they cost what reading them does. Counted, not
+    # timed: the reader reads the zeros in windows, not one record per 9 bytes.
+    source = SAMPLES / "corridor.mcap"
+    cut = source.stat().st_size // 2
+    path = tmp_path / "zeros.mcap"
+    path.write_bytes(source.read_bytes()[:cut] + bytes(50_000_000))
+    calls = 0
+    original = StreamReader.__init__
+
+    def counting(self: StreamReader, *args: Any, **kwargs: Any) -> None:
+        nonlocal calls
+        calls += 1
+        original(self, *args, **kwargs)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(StreamReader, "__init__", counting)
+        with open_recording(path) as recording:
+            count = sum(1 for _ in recording.raw_messages())
+            damage = recording.damage
+    assert count > 0
+    assert damage is not None
+    assert "that hold no record" in damage
+    assert "to the end of the file" in damage
+    assert calls < 1000
+
+
+def test_a_sparse_10_gb_mcap_is_read_in_seconds(tmp_path: Path) -> None:
+    # holes read as zeros, and are jumped over (SEEK_DATA): no disk, no 10 GB read
+    source = SAMPLES / "corridor.mcap"
+    path = tmp_path / "sparse.mcap"
+    path.write_bytes(source.read_bytes()[: source.stat().st_size // 2])
+    subprocess.run(["truncate", "-s", "10G", str(path)], check=True)
+    assert path.stat().st_blocks * 512 < 10 << 20  # sparse
+    with open_recording(path) as recording:
+        count = sum(1 for _ in recording.raw_messages())
+        assert recording.damage is not None
+        assert "that hold no record" in recording.damage
+    assert count > 0
+
+
+_READ_ALL = """
+import sys
+from evlog.errors import RecordingError
+from evlog.recording import open_recording
+try:
+    with open_recording(sys.argv[1]) as recording:
+        count = sum(1 for _ in recording.raw_messages())
+    print("read", count, recording.damage)
+except RecordingError as err:
+    print("refused", err)
+"""
+
+_PEAK_OF_CHILD = """
+import resource, subprocess, sys
+done = subprocess.run(sys.argv[1:], capture_output=True, text=True, check=True)
+print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, done.stdout.strip())
+"""
+
+
+def peak_rss_reading(path: Path) -> tuple[int, str]:
+    """The peak RSS (bytes) of a fresh process reading every message of ``path``, and
+    what it said: measured by the one process that waits for it (getrusage of its
+    children), so that no other child of the test's process counts."""
+    command = [sys.executable, "-c", _PEAK_OF_CHILD, sys.executable, "-c", _READ_ALL, str(path)]
+    done = subprocess.run(command, capture_output=True, text=True, check=True)
+    peak, said = done.stdout.split(" ", 1)
+    return int(peak) * 1024, said
+
+
+@pytest.mark.parametrize(
+    ("compression", "size", "declared", "framed", "said"),
+    [
+        ("zstd", 1_500_000_000, 1000, True, "its zstd frame says 1500000000 bytes, the chunk 1000"),
+        ("zstd", 1_500_000_000, 1000, False, "it inflates to more than the 1000 bytes it declares"),
+        ("zstd", 1_500_000_000, 1_500_000_000, True, "more than a chunk may hold"),
+        ("lz4", 300_000_000, 1000, False, "it inflates to more than the 1000 bytes it declares"),
+    ],
+)  # fmt: skip
+def test_a_chunk_that_inflates_without_bound_costs_no_memory(
+    tmp_path: Path, compression: str, size: int, declared: int, framed: bool, said: str
+) -> None:
+    # a 46 KB file whose one zstd chunk inflates to 1.5 GB: sizes are checked before
+    # inflating, and inflating is streamed, never past the declared size
+    bomb = inflating_mcap(
+        tmp_path / "bomb.mcap", size, declared=declared, framed=framed, compression=compression
+    )
+    baseline, _ = peak_rss_reading(SAMPLES / "paper.mcap")
+    peak, what = peak_rss_reading(bomb)
+    assert said in what
+    assert "bomb.mcap" in what
+    assert peak < baseline + (64 << 20), (peak, baseline)
 
 
 def test_an_mcap_without_its_summary_section_is_read_whole(chunked: Path) -> None:
@@ -354,9 +490,6 @@ def test_an_undecodable_message_is_counted_and_skipped(tmp_path: Path, fmt: str)
     assert len(found) == 18
     assert stats.messages["/scan"] == 20
     assert stats.damage is None  # the file itself is intact
-
-
-SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
 
 
 @pytest.mark.parametrize(

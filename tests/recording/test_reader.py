@@ -220,7 +220,7 @@ def test_a_truncated_mcap_is_read_up_to_the_damage(tmp_path: Path, fmt: str) -> 
     cut.write_bytes(data[: len(data) // 2])
     with open_recording(cut) as recording:
         assert recording.damage is not None
-        assert "the rest of the file is unreadable" in recording.damage
+        assert " cut at byte " in recording.damage
     partial = read_all(cut)
     assert 0 < len(partial) < len(whole)
     assert partial == whole[: len(partial)]

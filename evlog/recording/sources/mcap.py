@@ -12,7 +12,10 @@ Damage is read around, never through, and each thing read around is noted in
   frame that does not decompress) is skipped and the next one read;
 - a file without a usable summary (a robot that lost power: truncated, no footer)
   is read from the start, record by record, in file order: a damaged chunk is
-  skipped; damage outside a chunk (a truncated record) ends the reading there.
+  skipped, bytes that hold no record are skipped to the next record that fits, and
+  the chunk a cut file ends in gives the records before the cut
+  (:mod:`~evlog.recording.sources._mcap_salvage`, which also bounds what a chunk
+  may inflate to).
 
 Chunk CRCs are checked, so that a flipped bit cannot turn into plausible values.
 """
@@ -21,7 +24,9 @@ from __future__ import annotations
 
 import heapq
 import io
+import os
 import struct
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, BinaryIO
 
@@ -30,13 +35,22 @@ from mcap.data_stream import ReadDataStream
 from mcap.exceptions import EndOfFile, InvalidMagic, McapError
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, DataEnd, Message, Schema
+from mcap.records import Channel, Chunk, DataEnd, Footer, McapRecord, Message, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.well_known import MessageEncoding, SchemaEncoding
 
 from evlog.errors import RecordingError
 from evlog.recording._common import describe_error, ros2_typename
 from evlog.recording.sources import RawMessage
+from evlog.recording.sources._mcap_salvage import (
+    UNWRITTEN,
+    ChunkError,
+    inflate,
+    plausible_header,
+    read_cut_chunk,
+    record_starts,
+    whole_records,
+)
 from evlog.ros.typestore import types_from_definition
 
 if TYPE_CHECKING:
@@ -64,6 +78,26 @@ a damaged length that asks for more memory than there is)."""
 
 Record = tuple["Schema | None", Channel, Message]
 
+_MAGIC = b"\x89MCAP0\r\n"
+_HEADER = struct.Struct("<BQ")
+"""A record's opcode and length."""
+_DATA_RECORDS = frozenset(
+    {
+        Opcode.SCHEMA,
+        Opcode.CHANNEL,
+        Opcode.MESSAGE,
+        Opcode.CHUNK,
+        Opcode.MESSAGE_INDEX,
+        Opcode.ATTACHMENT,
+        Opcode.METADATA,
+        Opcode.DATA_END,
+    }
+)
+"""The records a data section holds: what resynchronising looks for."""
+_RESYNC_PARSE = 1 << 24
+"""Records up to this length are parsed whole when resynchronising (longer ones: their
+header and the next record's)."""
+
 
 def mcap_profile(path: Path) -> str:
     """The profile an MCAP file's header declares (``ros2``, ``ros1``, ``""``...).
@@ -89,19 +123,30 @@ class _BoundedReader(io.BufferedReader):
     """A file whose reads never ask for more bytes than are left in it.
 
     A damaged length field can ask for exabytes; clamped, the read is short and the
-    record reader reports the damage instead of running out of memory.
+    record reader reports the damage instead of running out of memory. A read that
+    comes back shorter than the file had bytes for means the file was cut while it
+    was read: that is said, not taken for damage.
     """
 
     def __init__(self, path: Path) -> None:
         super().__init__(io.FileIO(path, "r"))
-        self.size = path.stat().st_size
+        self.path = path
+        self.size = os.fstat(self.fileno()).st_size
 
     def read(self, size: int | None = -1, /) -> bytes:
-        if size is not None and size > 0:
-            size = min(size, max(self.size - self.tell(), 0))
-            if size == 0:
-                return b""
-        return super().read(size)
+        if size is None or size < 0:
+            return super().read(size)
+        size = min(size, max(self.size - self.tell(), 0))
+        if size == 0:
+            return b""
+        data = super().read(size)
+        if len(data) < size:
+            now = os.fstat(self.fileno()).st_size
+            raise RecordingError(
+                f"{self.path}: the file changed while it was read (it had {self.size} "
+                f"bytes, it has {now}): read it again once it is written"
+            )
+        return data
 
 
 def _typename(schema: Schema | None) -> str:
@@ -121,7 +166,10 @@ class McapSource:
         self.path = path
         self._damage: dict[str, None] = {}
         self._stream: BinaryIO = _BoundedReader(path)
-        self._size = path.stat().st_size
+        self._stat = os.fstat(self._stream.fileno())
+        self._size = self._stat.st_size
+        self._regions: list[tuple[int, int, str, str]] = []
+        """``(offset, length, why, what then)`` of each run of bytes skipped."""
         self._schemas: dict[int, Schema] = {}
         self._channels: dict[int, Channel] = {}
         self._counts: dict[int, int] = {}
@@ -154,7 +202,24 @@ class McapSource:
     @property
     def damage(self) -> str | None:
         """What was read around, one note per damage, or None for an intact file."""
-        return "; ".join(self._damage) if self._damage else None
+        notes = list(self._damage)
+        if self._regions:
+            notes.append(self._regions_note())
+        return "; ".join(notes) if notes else None
+
+    def _regions_note(self) -> str:
+        """The runs of bytes that held no record, in one note: how many, where, why."""
+        total = sum(length for _, length, _, _ in self._regions)
+        if len(self._regions) == 1:
+            ((at, length, why, then),) = self._regions
+            return f"skipped {length} bytes from byte {at} that hold no record ({why}), {then}"
+        places = [f"{length} from byte {at}" for at, length, _, _ in self._regions[:5]]
+        if len(self._regions) > 5:
+            places.append(f"{len(self._regions) - 5} more places")
+        return (
+            f"skipped {total} bytes that hold no record ({', '.join(places)}), "
+            f"{self._regions[-1][3]}"
+        )
 
     def _note(self, text: str) -> None:
         self._damage[text] = None
@@ -282,28 +347,39 @@ class McapSource:
                 raise McapError("no chunk record there")
             if length > self._size - offset:
                 raise McapError("its length runs past the end of the file")
-            return self._unpack(Chunk.read(record))
+            return self._unpack(Chunk.read(record), offset)
         except MCAP_ERRORS as err:
             self._note(f"chunk at byte {offset} unreadable ({describe_error(err)}), skipped")
             return []
 
-    def _unpack(self, chunk: Chunk) -> list[Message]:
+    def _unpack(self, chunk: Chunk, position: int) -> list[Message]:
         """A chunk's messages (its schemas and channels are learnt on the way).
 
+        A chunk whose data ends in zeros (blocks never written: a power cut) gives the
+        messages before them, noted.
+
         Raises:
-            McapError: the chunk is damaged (its CRC, its compression, its records).
+            McapError: the chunk is damaged (its sizes, CRC, compression, records).
 
         """
-        # A damaged size field must not make the decompressor allocate without bound,
-        # but grids and depth images compress a thousandfold: allow that, up to 1 GiB.
-        limit = max(1024 * len(chunk.data), 1 << 30) if chunk.compression else len(chunk.data)
-        if chunk.uncompressed_size > limit or len(chunk.data) > self._size:
-            raise McapError(f"implausible sizes: {chunk.uncompressed_size} uncompressed bytes")
+        try:
+            content = inflate(chunk)
+        except ChunkError:
+            zeros = len(chunk.data) - len(chunk.data.rstrip(b"\0"))
+            if zeros < UNWRITTEN:
+                raise
+            cut = replace(chunk, data=chunk.data[: len(chunk.data) - zeros])
+            return self._cut_chunk(cut, position, f"ends in {zeros} zero bytes")
+        plain = replace(chunk, compression="", data=content, uncompressed_size=len(content))
+        return self._chunk_content(plain, validate_crc=True)
+
+    def _chunk_content(self, plain: Chunk, *, validate_crc: bool) -> list[Message]:
+        """The messages of an uncompressed chunk; schemas and channels learnt on the way."""
         messages = []
         # breakup_chunk is what mcap's own readers split a chunk with (it is not in
         # mcap.stream_reader.__all__): the one way to read, and CRC-check, one chunk
         # apart from the records around it
-        for record in breakup_chunk(chunk, validate_crc=True):
+        for record in breakup_chunk(plain, validate_crc=validate_crc):
             if isinstance(record, Message):
                 messages.append(record)
             elif isinstance(record, Schema):
@@ -312,16 +388,27 @@ class McapSource:
                 self._channels.setdefault(record.id, record)
         return messages
 
+    def _cut_chunk(self, chunk: Chunk, position: int, how: str) -> list[Message]:
+        """The messages before the cut of a chunk whose data stops short (noted)."""
+        content = inflate(chunk, cut=True)
+        whole = content[: whole_records(content)]
+        # no CRC to check: the bytes before a cut are as written, and zstd and lz4 give
+        # out a block only once they have all of it
+        messages = self._chunk_content(
+            replace(chunk, compression="", data=whole, uncompressed_crc=0), validate_crc=False
+        )
+        kept = f"its first {len(messages)} messages read" if messages else "no whole message"
+        self._note(f"chunk at byte {position} {how} ({kept})")
+        return messages
+
     def _linear(self, topics: set[str] | None) -> Iterator[Record]:
         """Messages in file order, from the start, skipping damaged chunks."""
-        read = 0
         lost = 0
         for message in self._linear_messages():
             channel = self._channels.get(message.channel_id)
             if channel is None:
                 lost += 1
                 continue
-            read += 1
             if topics is None or channel.topic in topics:
                 yield self._schemas.get(channel.schema_id), channel, message
         if lost:
@@ -330,37 +417,130 @@ class McapSource:
     def _linear_messages(self) -> Iterator[Message]:
         """The data section's messages, at the top level or in chunks.
 
-        Schemas and channels are learnt on the way; damage is noted where the reading
-        stops (outside a chunk) or skips (a chunk).
+        Schemas and channels are learnt on the way. A damaged chunk is skipped; bytes
+        that hold no record are skipped to the next record that fits (noted); a chunk
+        cut by the end of the file gives what it holds before the cut.
         """
-        self._stream.seek(0)
-        # chunks are emitted whole and split here, so that a damaged one is skipped
-        # instead of ending the reading (as StreamReader's own splitting would)
-        reader = StreamReader(self._stream, emit_chunks=True, record_size_limit=max(self._size, 1))
-        records = reader.records
-        while True:
-            position = self._stream.tell()
+        at = len(_MAGIC)
+        while at < self._size:
+            head = os.pread(self._stream.fileno(), _HEADER.size, at)
+            if len(head) < _HEADER.size:
+                self._changed_or(f"the file ends in a record header at byte {at}")
+                return
+            opcode, length = _HEADER.unpack(head)
+            if not plausible_header(opcode, length, self._size - at - _HEADER.size):
+                at = self._resync(at, "no record starts there")
+                continue
+            if opcode == Opcode.CHUNK and at + _HEADER.size + length > self._size:
+                yield from self._last_chunk(at)
+                return
             try:
-                record = next(records)
-            except StopIteration:
-                return
-            except MCAP_ERRORS as err:
-                self._note(
-                    f"damaged at byte {position} ({describe_error(err)}): the rest of the file "
-                    "is unreadable"
+                self._stream.seek(at)
+                # mcap reads the record (one StreamReader a record: its iterator ends at
+                # the first error, and evlog reads on)
+                reader = StreamReader(
+                    self._stream, skip_magic=True, emit_chunks=True, record_size_limit=None
                 )
-                return
-            if isinstance(record, DataEnd):
+                record = next(iter(reader.records), None)
+            except MCAP_ERRORS as err:
+                at = self._resync(at, describe_error(err))
+                continue
+            if isinstance(record, DataEnd | Footer):
                 return  # the summary section follows: nothing more to read
-            if isinstance(record, Schema):
-                self._schemas.setdefault(record.id, record)
-            elif isinstance(record, Channel):
-                self._channels.setdefault(record.id, record)
-            elif isinstance(record, Message):
-                yield record
-            elif isinstance(record, Chunk):
-                try:
-                    yield from self._unpack(record)
-                except MCAP_ERRORS as err:
-                    what = describe_error(err)
-                    self._note(f"chunk at byte {position} unreadable ({what}), skipped")
+            yield from self._learn(record, at)
+            at += _HEADER.size + length
+        self._note(f"the file ends at byte {at} with no data end record (cut there)")
+
+    def _learn(self, record: McapRecord | None, at: int) -> Iterator[Message]:
+        """The messages of a record of the data section; its schema or channel learnt."""
+        if isinstance(record, Schema):
+            self._schemas.setdefault(record.id, record)
+        elif isinstance(record, Channel):
+            self._channels.setdefault(record.id, record)
+        elif isinstance(record, Message):
+            yield record
+        elif isinstance(record, Chunk):
+            try:
+                yield from self._unpack(record, at)
+            except MCAP_ERRORS as err:
+                self._note(f"chunk at byte {at} unreadable ({describe_error(err)}), skipped")
+
+    def _last_chunk(self, at: int) -> list[Message]:
+        """The messages of the chunk at ``at``, cut by the end of the file."""
+        try:
+            chunk = read_cut_chunk(self._stream.fileno(), at, self._size)
+            return self._cut_chunk(chunk, at, f"cut at byte {self._size}")
+        except MCAP_ERRORS as err:
+            self._note(f"chunk at byte {at} cut and unreadable ({describe_error(err)})")
+            return []
+
+    def _resync(self, at: int, why: str) -> int:
+        """Where reading goes on after damage at byte ``at``: the next record that fits.
+
+        The places a record header fits are found at memory speed
+        (:func:`~evlog.recording._mcap_salvage.record_starts`); the first whose record
+        parses and is followed by another header that fits (or the end) is taken.
+        Noted: how many bytes were skipped, from where.
+        """
+        for place in record_starts(self.path, at + 1, self._size):
+            if self._fits(place):
+                self._skipped(at, place - at, why, to_end=False)
+                return place
+        self._skipped(at, self._size - at, why, to_end=True)
+        return self._size
+
+    def _fits(self, at: int) -> bool:
+        """Whether a record of the data section starts at ``at`` (resynchronising).
+
+        Its header fits, mcap parses it, and the next record's header fits too (or the
+        file ends there); a chunk cut by the end of the file has a chunk's fields.
+        """
+        fd = self._stream.fileno()
+        opcode, length = _HEADER.unpack(os.pread(fd, _HEADER.size, at))
+        end = at + _HEADER.size + length
+        cut = opcode == Opcode.CHUNK and end > self._size
+        if opcode not in _DATA_RECORDS or (
+            not cut and end < self._size and not self._header_fits(end)
+        ):
+            return False
+        try:
+            if cut:
+                read_cut_chunk(fd, at, self._size)
+            elif length <= _RESYNC_PARSE:
+                record = io.BytesIO(os.pread(fd, _HEADER.size + length, at))
+                next(iter(StreamReader(record, skip_magic=True, emit_chunks=True).records))
+        except (*MCAP_ERRORS, StopIteration):
+            return False
+        return True
+
+    def _header_fits(self, at: int) -> bool:
+        """Whether the bytes at ``at`` make a record header that fits in the file."""
+        head = os.pread(self._stream.fileno(), _HEADER.size, at)
+        if len(head) < _HEADER.size:
+            return False
+        opcode, length = _HEADER.unpack(head)
+        return plausible_header(opcode, length, self._size - at - _HEADER.size)
+
+    def _skipped(self, at: int, length: int, why: str, *, to_end: bool) -> None:
+        """Note ``length`` bytes skipped from byte ``at``, where ``why`` no record was read."""
+        self._changed_or("")
+        tail = "to the end of the file" if to_end else "read on from the next record"
+        self._regions.append((at, length, why, tail))
+
+    def _changed_or(self, note: str) -> None:
+        """Raise if the file changed while it was read, else note ``note`` (if any).
+
+        Raises:
+            RecordingError: the file's size or modification time changed since it was
+                opened (rewritten while read).
+
+        """
+        now = os.fstat(self._stream.fileno())
+        if (now.st_size, now.st_mtime_ns) != (self._stat.st_size, self._stat.st_mtime_ns):
+            raise RecordingError(
+                f"{self.path}: the file changed while it was read (it had "
+                f"{self._stat.st_size} bytes, it has {now.st_size}): read it again once it "
+                "is written"
+            )
+        if note:
+            self._note(note)
