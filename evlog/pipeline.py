@@ -44,6 +44,7 @@ from evlog.output.frame_record import (
 from evlog.output.run_outputs import run_outputs
 from evlog.output.scene import field_of_view
 from evlog.recording.depth import nan_report
+from evlog.recording.dropouts import dropout_report, readings_record
 from evlog.recording.extent import sensor_extent
 from evlog.recording.frames import ReadingStats, frames
 from evlog.recording.reader import Recording, open_recording
@@ -190,7 +191,12 @@ class RunSummary:
             nan_report(topic, beams, reading.nan_ranges[topic], reading.nan_is)
             for topic, beams in sorted(reading.beams.items())
         ]
-        return [*self.chosen, *(line for line in nan if line)]
+        inf = [
+            dropout_report(topic, beams, reading.dropouts[topic], reading.inf_is)
+            for topic, beams in sorted(reading.beams.items())
+            if topic in reading.dropouts
+        ]
+        return [*self.chosen, *(line for line in [*nan, *inf] if line)]
 
     def problems(self) -> list[str]:
         """Everything that was wrong, one line each; empty for a clean run."""
@@ -516,7 +522,8 @@ def process_recording(
             if strict and summary.problems():
                 summary.seconds = time.perf_counter() - started
                 raise StrictError(summary)
-            outputs.finish()  # a full disk shows here, before any output is put in place
+            readings = readings_record(stats.dropouts, stats.inf_is)
+            outputs.finish(readings)  # a full disk shows here, before any output is put in place
             run.watch.lap("write")
             summary.writer_busy = outputs.writer.busy_seconds
             summary.writer_cpu = outputs.writer.cpu_seconds

@@ -319,7 +319,9 @@ def _filter_only(
             summary.recording_seconds = (frame.stamp_ns - first) * 1e-9
             if progress is not None:
                 progress(run.frames, frame.stamp_ns * 1e-9)
-        outputs.finish()  # a full disk shows here, before any output is put in place
+        # the readings the processed run found, carried over (replay reads no recording)
+        readings = {key: json.dumps(value) for key, value in info.readings.items()}
+        outputs.finish(readings)  # a full disk shows here, before any output is put in place
         if outputs.writer is not None:
             summary.written = outputs.writer.grids_written
             summary.writer_busy = outputs.writer.busy_seconds

@@ -22,7 +22,8 @@ import numpy as np
 import pytest
 
 from evlog.config import load_config
-from evlog.evidence.frames import THETA_F
+from evlog.evidence.frames import THETA_F, THETA_MOBILE
+from evlog.measurements import GridGeometry, Pose2D
 from evlog.output.run_reader import RunFrame, RunInfo, read_run_info, run_frames
 from evlog.pipeline import RunSummary, process_recording
 from evlog.recording.depth import BeamReading, laser_scan_beams
@@ -39,6 +40,9 @@ NEATO = REAL / "neato_ros2_person"
 
 AGREEMENT = 0.9
 """Share of the last scan's valid returns the last grid must agree with."""
+
+WALL_SHARE = 0.8
+"""A cell holding a return's end point in this share of a fixed sensor's scans is a wall."""
 
 
 def needs(path: Path) -> None:
@@ -118,6 +122,34 @@ def agreement(recorded: Run) -> tuple[int, float]:
             near |= occupied[r, c]
     free = label[cells(0.6 * ranges)] == THETA_F
     return int(valid.sum()), float((near & free).mean())
+
+
+def wall_cells(
+    scans: list[BeamReading], pose: Pose2D, g: GridGeometry, share: float = WALL_SHARE
+) -> np.ndarray[Any, Any]:
+    """``(rows, cols)`` bool: the cells that hold a return's end point in ``share`` of
+    the scans of a sensor standing at ``pose``: what is there whenever it looks."""
+    hits = np.zeros(g.shape, dtype=np.int64)
+    for beams in scans:
+        with np.errstate(invalid="ignore"):
+            valid = (beams.ranges >= beams.range_min) & (beams.ranges <= beams.range_max)
+        bearings, ranges = pose.yaw + beams.angles[valid], beams.ranges[valid]
+        rows = np.floor((pose.y + ranges * np.sin(bearings) - g.origin_y) / g.resolution)
+        cols = np.floor((pose.x + ranges * np.cos(bearings) - g.origin_x) / g.resolution)
+        inside = (rows >= 0) & (rows < g.rows) & (cols >= 0) & (cols < g.cols)
+        seen = np.zeros(g.shape, dtype=bool)
+        seen[rows[inside].astype(np.intp), cols[inside].astype(np.intp)] = True
+        hits += seen
+    walls: np.ndarray[Any, Any] = hits >= share * len(scans)
+    return walls
+
+
+def wall_labels(frame: RunFrame, walls: np.ndarray[Any, Any]) -> tuple[float, int]:
+    """The share of the wall cells labelled mobile ({Hm, Om} or a part) and those free."""
+    assert frame.label is not None
+    labels = frame.label[walls]
+    mobile = ((labels | THETA_MOBILE) == THETA_MOBILE) & (labels != 0)
+    return float(mobile.mean()), int((labels == THETA_F).sum())
 
 
 def check_frames(recorded: Run) -> None:
@@ -201,3 +233,62 @@ def test_neato_last_grid_agrees_with_the_last_scan(neato: Run) -> None:
     valid, share = agreement(neato)
     assert valid > 100
     assert share >= AGREEMENT
+
+
+RPLIDAR = REAL / "rplidar_inf_dropouts.bag"
+RECENT_S = 10.0
+"""Wall cells are walls over the whole recording and over its last seconds as well:
+a surface whose returns have moved a cell away lately is no wall of the last grid."""
+
+
+@pytest.fixture(scope="module")
+def rplidar(tmp_path_factory: pytest.TempPathFactory) -> Run:
+    """A fixed RPLidar whose +inf are mostly dropouts, not open space.
+
+    Every 11th grid is written: the last frame's (index 484) among them.
+    """
+    return run(RPLIDAR, tmp_path_factory.mktemp("rplidar"), "output.every=11")
+
+
+def rplidar_walls(recorded: Run) -> np.ndarray[Any, Any]:
+    with open_recording(RPLIDAR) as recording:
+        scans = [laser_scan_beams(m.message) for m in recording.messages(["/scan"])]
+    frame = last_frame(recorded.info)
+    assert frame.sensor is not None
+    recent = [s for s in scans if s.stamp_ns > frame.stamp_ns - RECENT_S * 1e9]
+    g = recorded.info.geometry
+    walls: np.ndarray[Any, Any] = wall_cells(scans, frame.sensor, g)
+    walls &= wall_cells(recent, frame.sensor, g)
+    return walls
+
+
+def test_rplidar_every_scan_makes_a_frame(rplidar: Run) -> None:
+    check_frames(rplidar)
+
+
+def test_rplidar_last_grid_agrees_with_the_last_scan(rplidar: Run) -> None:
+    valid, share = agreement(rplidar)
+    assert valid > 100
+    assert share >= AGREEMENT
+
+
+def test_rplidar_walls_stay_static_and_no_ray_crosses_them(rplidar: Run) -> None:
+    walls = rplidar_walls(rplidar)
+    assert walls.sum() >= 20
+    mobile, free = wall_labels(last_frame(rplidar.info), walls)
+    assert mobile <= 0.3
+    assert free == 0
+
+
+def test_rplidar_reports_the_dropouts_it_found(rplidar: Run) -> None:
+    line = next(n for n in rplidar.summary.notes if "+inf or beyond range_max" in n)
+    assert "video.inf_is: auto took" in line
+    depth = rplidar.info.readings["depth"]["/scan"]
+    assert depth["dropouts"] > 0.5 * depth["no_return"]
+
+
+def test_legs_fixed_laser_keeps_its_open_space(legs: Run) -> None:
+    """Around a laser standing in a hall, nearly every no-return beam is open space."""
+    depth = legs.info.readings["depth"]["/scan"]
+    assert depth["no_return"] == 426_298
+    assert depth["dropouts"] < 0.05 * depth["no_return"]

@@ -83,10 +83,11 @@ class RunOutputs:
         self.sinks.append(writer)
         return writer
 
-    def finish(self) -> None:
+    def finish(self, readings: Mapping[str, str] | None = None) -> None:
         """Complete every output before any is put in place.
 
-        The run MCAP's summary and footer are written and every file is flushed, so
+        The run MCAP's summary and footer are written (after its ``readings``
+        metadata record, :meth:`RunWriter.finish`) and every file is flushed, so
         that a full disk shows here, while nothing has been renamed yet.
         """
         if self.finished:
@@ -94,7 +95,7 @@ class RunOutputs:
         raise_if_interrupted()  # nothing is put in place after a swallowed Ctrl-C
         if self._stream is not None:
             assert self.writer is not None, "finish() before start_run()"
-            self.writer.finish()
+            self.writer.finish(readings)
             self._stream.flush()
         for stream in self._streams:
             stream.flush()

@@ -34,7 +34,7 @@ from evlog.measurements import GridGeometry, Pose2D, StaticMap
 from evlog.output._pack import unpack_planes
 from evlog.output.grid_layout import GridLayout, grid_layout, layout_of
 from evlog.output.messages import PERCEPTION_CELL
-from evlog.output.run_writer import METADATA_NAME, TOPICS
+from evlog.output.run_writer import METADATA_NAME, READINGS_METADATA_NAME, TOPICS
 from evlog.output.scene import polygon_points, sensor_pose, static_map_of
 from evlog.ros.digest import file_digest
 from evlog.ros.messages import RosMessage
@@ -84,6 +84,10 @@ class RunInfo:
     roles: dict[str, Any] = field(default_factory=dict)
     """The run's ``roles`` metadata: each role's topic and how it was found, the world
     frame and why, the grid and its source (empty for runs made before it existed)."""
+    readings: dict[str, Any] = field(default_factory=dict)
+    """What the run's readings showed (the ``evlog.readings`` record, parsed from
+    JSON by key): ``depth``, per depth topic, the no-return readings and the dropouts
+    ``video.inf_is`` found. Empty for runs made before the record existed."""
 
     @property
     def grid(self) -> GridLayout:
@@ -213,6 +217,10 @@ def read_run_info(path: Path) -> RunInfo:
         grids=counts.get(TOPICS["grid"], 0),
         messages=counts,
         same_layouts=same_layouts,
+        readings={
+            key: json.loads(value)
+            for key, value in metadata.get(READINGS_METADATA_NAME, {}).items()
+        },
     )
 
 

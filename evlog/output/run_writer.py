@@ -54,9 +54,11 @@ from evlog.ros.messages import RosMessage
 from evlog.ros.qos import qos_metadata
 from evlog.ros.typestore import ros2_msgdef, ros2_typestore
 
-__all__ = ["LATCHED", "METADATA_NAME", "TOPICS", "RunWriter"]
+__all__ = ["LATCHED", "METADATA_NAME", "READINGS_METADATA_NAME", "TOPICS", "RunWriter"]
 
 METADATA_NAME: Final = "evlog"
+READINGS_METADATA_NAME: Final = "evlog.readings"
+"""The metadata record written at the end of a run: what its readings showed."""
 TOPICS: Final = {
     "grid": "/evlog/grid",
     "perception": "/evlog/perception",
@@ -313,15 +315,19 @@ class RunWriter:
         )
         self._write("timeline", message, stamp_ns)
 
-    def finish(self) -> None:
+    def finish(self, readings: Mapping[str, str] | None = None) -> None:
         """Wait for the writer thread, then write the summary section and the footer.
 
-        Once only: a second call does nothing.
+        ``readings``: what the whole run's readings showed, written as the
+        :data:`READINGS_METADATA_NAME` metadata record. Once only: a second call
+        does nothing.
         """
         if self._finished:
             return
         self._stop()
         self._check()
+        if readings:
+            self._writer.add_metadata(READINGS_METADATA_NAME, dict(readings))
         started = time.perf_counter()
         with chunk_codec.zstd_level(self.params.zstd_level), self._cpu_tally():
             self._writer.finish()  # type: ignore[no-untyped-call]

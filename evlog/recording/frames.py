@@ -27,6 +27,7 @@ from collections import Counter
 from typing import TYPE_CHECKING
 
 from evlog.recording.clocks import Clocks
+from evlog.recording.dropouts import log_dropouts
 from evlog.recording.options import RecordingOptions
 from evlog.recording.placer import Placer
 from evlog.recording.poses import frame_name
@@ -77,6 +78,7 @@ def frames(
     _log_roles(recording, roles)
     stats.roles = roles
     stats.nan_is = options.nan_is
+    stats.inf_is = options.inf_is
     clocks = Clocks(options, roles.depth)
     trajectory = None
     if roles.scan_match:
@@ -95,6 +97,7 @@ def frames(
         yield from synchronizer.finish()
     finally:
         stats.close()
+        log_dropouts(stats.dropouts)
         _damage_report(recording, topics, stats, undecodable)
 
 

@@ -15,6 +15,7 @@ from types import MappingProxyType
 from typing import Final, Literal, get_args
 
 from evlog.errors import ConfigError
+from evlog.recording.dropouts import InfIs
 from evlog.recording.point_cloud import CloudOptions
 from evlog.settings import check_record, setting
 
@@ -212,6 +213,18 @@ class RecordingOptions:
     vacuous) or ``no_return`` (as ``+inf``: free up to the range, for drivers such as
     Hokuyo's that write NaN when nothing echoes). Ranges below ``range_min`` (error
     codes) stay invalid either way."""
+
+    inf_is: InfIs = field(
+        default="auto",
+        metadata=setting(
+            "video.inf_is", "a +inf range: auto (dropout or open space), no_return or invalid"
+        ),
+    )
+    """Config ``video.inf_is``: a reading ``+inf`` or beyond ``range_max`` is, with
+    ``auto``, a dropout (unknown) when returns surround it within a few degrees or,
+    from a fixed sensor, when its bearing usually returns, else open space
+    (:class:`~evlog.recording.dropouts.DropoutRule`); ``no_return``: always open
+    space (REP 117, free up to the range); ``invalid``: always unknown."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "topics", _frozen(self.topics))

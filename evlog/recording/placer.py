@@ -53,6 +53,7 @@ from evlog.recording.depth import (
     laser_scan_beams,
     nan_as_no_return,
 )
+from evlog.recording.dropouts import DropoutRule
 from evlog.recording.point_cloud import point_cloud_beams
 from evlog.recording.poses import add_pose, add_tf, frame_name
 from evlog.recording.roles import LASER_SCAN, POINT_CLOUD
@@ -140,6 +141,7 @@ class Placer:
         self.cameras: dict[str, PinholeCamera] = {}
         self.world: str | None = None
         self.checks = MotionChecks(options)
+        self.dropouts = DropoutRule(options.inf_is, roles.fixed_sensor, stats.dropouts)
         self._borrowed: set[str] = set()
         """Frames whose camera info is another frame's (logged once each)."""
 
@@ -405,6 +407,8 @@ class Placer:
         _count_bad_ranges(stats, topic, beams, nan_is_invalid=nan_is_invalid)
         if not nan_is_invalid:
             beams = nan_as_no_return(beams)
+        if pairing.depth_type == LASER_SCAN:  # a cloud's empty bins are its adapter's
+            beams = self.dropouts.apply(topic, beams)
         pose = placed.planar(optical=beams.optical)
         motion = self.checks.motion(stamp, pose)
         if motion.time_gap:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from evlog.recording.dropouts import DropoutCounts
     from evlog.recording.roles import RoleAssignment
 
 __all__ = ["ReadingStats", "TimingRefusal"]
@@ -87,6 +88,10 @@ class ReadingStats:
     """Depth topic -> NaN ranges among :attr:`beams`, however ``video.nan_is`` takes them."""
     nan_is: str = "invalid"
     """How the NaN ranges were taken (``video.nan_is``), for the report."""
+    dropouts: dict[str, DropoutCounts] = field(default_factory=dict)
+    """Depth topic -> its no-return readings and those taken for dropouts."""
+    inf_is: str = "auto"
+    """How the no-return readings were taken (``video.inf_is``), for the report."""
     skipped_since: int = 0
     """Depth messages skipped since the last frame made (the next frame's
     ``skipped_before``)."""
