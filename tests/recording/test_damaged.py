@@ -242,6 +242,39 @@ def test_a_chunk_that_inflates_without_bound_costs_no_memory(
     assert peak < baseline + (64 << 20), (peak, baseline)
 
 
+_OPEN_THEN_READ = """
+import sys
+from evlog.errors import RecordingError
+from evlog.recording import open_recording
+with open_recording(sys.argv[1]) as recording:
+    print("open", flush=True)
+    sys.stdin.readline()
+    try:
+        print("read", sum(1 for _ in recording.raw_messages()))
+    except RecordingError as err:
+        print("refused", err)
+"""
+
+
+@pytest.mark.parametrize("fmt", ["ros1", "mcap"])
+def test_a_file_cut_while_it_is_read_is_a_clear_error(tmp_path: Path, fmt: str) -> None:
+    # another process cuts the file between its opening and its reading: the ROS 1
+    # salvage read it mapped into memory, and died of SIGBUS
+    source = write(tmp_path, fmt, drive(frames=200, noise=0.01), compression="lz4")
+    path = tmp_path / f"cut{source.suffix}"
+    path.write_bytes(source.read_bytes()[: source.stat().st_size * 9 // 10])  # no index
+    child = subprocess.Popen(
+        [sys.executable, "-c", _OPEN_THEN_READ, str(path)],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    assert child.stdout is not None
+    assert child.stdout.readline() == "open\n", child.communicate()
+    subprocess.run(["truncate", "-s", "1000", str(path)], check=True)
+    out, err = child.communicate("go\n", timeout=120)
+    assert child.returncode == 0, (child.returncode, err)
+    assert out.startswith(f"refused {path}: the file changed while it was read"), out
+
+
 def test_an_mcap_without_its_summary_section_is_read_whole(chunked: Path) -> None:
     whole, _ = read(chunked)
     found, stats = read(damaged(chunked, chunked.read_bytes()[: summary_start(chunked)]))

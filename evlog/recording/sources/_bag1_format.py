@@ -17,13 +17,14 @@ bytes are no record, rather than raising.
 from __future__ import annotations
 
 import bz2
-import mmap
+import os
 import struct
 from enum import IntEnum
 from typing import NamedTuple
 
 import lz4.frame
 
+from evlog.errors import RecordingError
 from evlog.recording._common import describe_error
 
 __all__ = [
@@ -31,6 +32,7 @@ __all__ = [
     "TIME",
     "U32",
     "Buffer",
+    "FileBytes",
     "Op",
     "Record",
     "decompress",
@@ -77,6 +79,8 @@ is a connection record's, with its topic name)."""
 
 _COMPRESSIONS = (b"none", b"bz2", b"lz4")
 _PIECE = 1 << 16
+_WINDOW = 1 << 20
+"""Bytes of the file :class:`FileBytes` reads at a time."""
 """Compressed bytes fed to a decompressor at a time, so that a break keeps what came
 before it."""
 
@@ -84,7 +88,70 @@ U32 = struct.Struct("<I")
 TIME = struct.Struct("<II")
 BAG_MAGIC = b"#ROSBAG V2.0\n"
 
-Buffer = bytes | mmap.mmap
+
+class FileBytes:
+    """A file's bytes, read on demand (``pread``) and never mapped into memory.
+
+    A mapped file that is cut or rewritten while it is read kills the process with
+    SIGBUS where a page is gone, and no handler can recover from that inside numpy or
+    struct; a read instead comes back short, and that is said. Reads go through a
+    window of :data:`_WINDOW` bytes, so that parsing record after record costs a
+    slice of memory, not a system call.
+    """
+
+    def __init__(self, path: os.PathLike[str], fd: int, size: int) -> None:
+        self.path = path
+        self._fd = fd
+        self._size = size
+        self._start = 0
+        self._window = b""
+
+    def __len__(self) -> int:
+        return self._size
+
+    def __getitem__(self, key: slice) -> bytes:
+        start, stop, _ = key.indices(self._size)
+        if stop <= start:
+            return b""
+        if self._start <= start and stop <= self._start + len(self._window):
+            return self._window[start - self._start : stop - self._start]
+        if stop - start > _WINDOW:
+            return self._read(start, stop - start)
+        self._start, self._window = start, self._read(start, min(_WINDOW, self._size - start))
+        return self._window[: stop - start]
+
+    def _read(self, start: int, length: int) -> bytes:
+        data = os.pread(self._fd, length, start)
+        if len(data) < length:
+            now = os.fstat(self._fd).st_size
+            raise FileChangedError(self.path, self._size, now)
+        return data
+
+    def find(self, sub: bytes, start: int, end: int) -> int:
+        """Where ``sub`` first occurs in ``[start, end)``, or -1 (like ``bytes.find``)."""
+        at = start
+        while at < end:
+            stop = min(end, at + _WINDOW)
+            found = self._read(at, stop - at).find(sub)
+            if found != -1 and at + found + len(sub) <= end:
+                return at + found
+            if stop == end:
+                return -1
+            at = stop - len(sub) + 1
+        return -1
+
+
+class FileChangedError(RecordingError):
+    """The file changed (was cut or rewritten) while it was read."""
+
+    def __init__(self, path: os.PathLike[str], size: int, now: int) -> None:
+        super().__init__(
+            f"{path}: the file changed while it was read (it had {size} bytes, it has "
+            f"{now}): read it again once it is written"
+        )
+
+
+Buffer = bytes | FileBytes
 
 
 class Record(NamedTuple):
@@ -105,18 +172,19 @@ class Record(NamedTuple):
         return self.data + self.size
 
 
-def header_fields(buf: Buffer, start: int, stop: int) -> dict[bytes, bytes] | None:
-    """The ``name=value`` fields filling ``buf[start:stop]`` exactly, or None."""
+def header_fields(data: bytes) -> dict[bytes, bytes] | None:
+    """The ``name=value`` fields filling ``data`` exactly, or None."""
     fields: dict[bytes, bytes] = {}
-    at = start
+    at = 0
+    stop = len(data)
     while at < stop:
         if stop - at < 4:
             return None
-        (length,) = U32.unpack_from(buf, at)
+        (length,) = U32.unpack_from(data, at)
         at += 4
         if length > stop - at:
             return None
-        name, sep, value = buf[at : at + length].partition(b"=")
+        name, sep, value = data[at : at + length].partition(b"=")
         if not sep:
             return None
         fields[name] = value
@@ -132,15 +200,16 @@ def parse_record(buf: Buffer, at: int, end: int, *, strict: bool = False) -> Rec
     """
     if end - at < 8:
         return None
-    (length,) = U32.unpack_from(buf, at)
+    (length,) = U32.unpack(buf[at : at + 4])
     stop = at + 4 + length
     if length <= len(_OP_FIELD) or stop + 4 > end or (strict and length > _MAX_HEADER):
         return None
-    fields = header_fields(buf, at + 4, stop)
+    head = buf[at + 4 : stop + 4]  # the fields and the data length: one read
+    fields = header_fields(head[:length])
     op = fields.get(b"op", b"") if fields is not None else b""
     if fields is None or len(op) != 1 or not _plausible(op[0], fields, strict=strict):
         return None
-    (size,) = U32.unpack_from(buf, stop)
+    (size,) = U32.unpack_from(head, length)
     return Record(op[0], fields, at, stop + 4, size)
 
 

@@ -27,7 +27,7 @@ The format's records are parsed by :mod:`evlog.recording.sources._bag1_format`.
 
 from __future__ import annotations
 
-import mmap
+import os
 import re
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -39,6 +39,8 @@ from evlog.recording.sources._bag1_format import (
     TIME,
     U32,
     Buffer,
+    FileBytes,
+    FileChangedError,
     Op,
     Record,
     decompress,
@@ -111,12 +113,12 @@ class Bag1Salvage:
         self._connections: dict[int, _Connection] = {}
         self._counts: dict[int, int] = {}
         self._file = path.open("rb")
-        self._size = path.stat().st_size
-        self._buf: Buffer = (
-            mmap.mmap(self._file.fileno(), 0, access=mmap.ACCESS_READ) if self._size else b""
-        )
+        self._stat = os.fstat(self._file.fileno())
+        self._size = self._stat.st_size
+        self._buf: Buffer = FileBytes(path, self._file.fileno(), self._size)
         for conn, _, _ in self._messages():
             self._counts[conn] = self._counts.get(conn, 0) + 1
+        self._check_unchanged()
         lost = sum(n for conn, n in self._counts.items() if conn not in self._connections)
         if lost:
             self._notes[f"{lost} messages of connections whose record was lost"] = None
@@ -134,8 +136,6 @@ class Bag1Salvage:
 
     def close(self) -> None:
         """Close the file."""
-        if isinstance(self._buf, mmap.mmap):
-            self._buf.close()
         self._file.close()
 
     def topics(self) -> dict[str, tuple[str, int, bool]]:
@@ -164,6 +164,18 @@ class Bag1Salvage:
             connection = self._connections.get(conn)
             if connection is not None and connection.topic in wanted:
                 yield RawMessage(connection.topic, connection.typename, log_time, data)
+        self._check_unchanged()
+
+    def _check_unchanged(self) -> None:
+        """Raise if the file was rewritten since it was opened (its size or time differ).
+
+        Raises:
+            FileChangedError: it was.
+
+        """
+        now = os.fstat(self._file.fileno())
+        if (now.st_size, now.st_mtime_ns) != (self._stat.st_size, self._stat.st_mtime_ns):
+            raise FileChangedError(self.path, self._stat.st_size, now.st_size)
 
     def _messages(self) -> Iterator[tuple[int, int, bytes]]:
         """``(connection id, log time, data)`` of every message record, from the start.
@@ -292,7 +304,7 @@ class Bag1Salvage:
 
     def _connection(self, buf: Buffer, record: Record) -> None:
         """Learn a connection record's topic, type and definition (noted if damaged)."""
-        data = header_fields(buf, record.data, record.end) or {}
+        data = header_fields(buf[record.data : record.end]) or {}
         try:
             connection = _Connection(
                 _topic_name(record.fields[b"topic"].decode()),

@@ -1,0 +1,43 @@
+"""Recordings damaged under evlog's feet: a real second process changes the file while
+a real evlog process reads it; exit codes, messages and what is left behind."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from tests.recording.damage import drive
+from tests.recording.recordings import write
+
+
+def _wait_for_output(folder: Path, child: subprocess.Popen[str]) -> None:
+    """Until the run has started writing (its first file in ``folder``), while it reads."""
+    deadline = time.monotonic() + 120
+    while not any(folder.iterdir()):
+        assert child.poll() is None, child.communicate()
+        assert time.monotonic() < deadline, "the run never started writing"
+        time.sleep(0.02)
+
+
+def test_a_bag_cut_while_it_is_read_exits_1_naming_it_and_leaves_nothing(tmp_path: Path) -> None:
+    # a bag whose index is lost is read from the start, twice (its topics, then its
+    # frames): mapped into memory, a cut while it was read killed evlog with SIGBUS
+    # (exit 135, no message, a temporary output left behind)
+    source = write(tmp_path, "ros1", drive(frames=3000, beams=360, noise=0.01), compression="lz4")
+    bag = tmp_path / "cut.bag"
+    bag.write_bytes(source.read_bytes()[: source.stat().st_size * 9 // 10])
+    out = tmp_path / "out"
+    out.mkdir()
+    child = subprocess.Popen(
+        [sys.executable, "-m", "evlog", "process", str(bag), "-o", str(out / "run.mcap")],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    _wait_for_output(out, child)
+    subprocess.run(["truncate", "-s", "100000", str(bag)], check=True)  # another process
+    _, err = child.communicate(timeout=300)
+    assert child.returncode == 1, err
+    assert f"{bag}: the file changed while it was read" in err
+    assert "Traceback" not in err
+    assert list(out.iterdir()) == []
