@@ -279,11 +279,39 @@ def _open_source(path: Path, source: RawSource, fmt: RecordingFormat) -> Recordi
     return Recording(path, fmt, topics, typestore, source)
 
 
-def _open_bag_without_metadata(path: Path) -> Recording:
-    """A ROS 2 bag folder that lost its ``metadata.yaml``: its storage file, read alone.
+def _open_bag_folder(path: Path) -> Recording:
+    """A ROS 2 bag folder through rosbags, else (noted) its storage file read alone.
+
+    rosbags refuses a folder whose ``metadata.yaml`` is damaged (a NUL byte, bad YAML,
+    a version it does not know) though the storage holds everything: then the folder
+    is read as if it had none, and the note gives rosbags' reason. Where the storage
+    is what fails, the fallback fails too, and rosbags' refusal is the error.
+
+    Raises:
+        RecordingError: neither way reads the folder (rosbags' reason).
+
+    """
+    try:
+        return _open_rosbags(path, RecordingFormat.ROS2_BAG)
+    except RosbagsRefusedError as refused:
+        try:
+            return _open_bag_without_metadata(
+                path, f"rosbags refused the folder ({_one_line(refused.reason)})"
+            )
+        except RecordingError:
+            raise refused from None
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+def _open_bag_without_metadata(path: Path, why: str = "no metadata.yaml") -> Recording:
+    """A ROS 2 bag folder without a usable ``metadata.yaml``: its storage file, read alone.
 
     A ``.db3`` holds its topics and types, an ``.mcap`` its summary, so one storage
-    file is readable on its own; the split bags of several files are not.
+    file is readable on its own; the split bags of several files are not. ``why``
+    starts the note.
 
     Raises:
         RecordingError: the folder holds no single ``.db3`` or ``.mcap`` file.
@@ -301,7 +329,7 @@ def _open_bag_without_metadata(path: Path) -> Recording:
     else:
         recording = _open_rosbags(storage[0], RecordingFormat.ROS2_BAG)
     recording.path = path
-    recording.note_damage(f"no metadata.yaml: read {storage[0].name} on its own")
+    recording.note_damage(f"{why}: read {storage[0].name} on its own")
     return recording
 
 
@@ -318,7 +346,7 @@ def open_recording(path: str | Path) -> Recording:
     if path.is_dir():
         if not (path / "metadata.yaml").is_file():
             return _open_bag_without_metadata(path)
-        return _open_rosbags(path, RecordingFormat.ROS2_BAG)
+        return _open_bag_folder(path)
     if path.suffix == ".bag":
         return _open_bag1(path)
     if path.suffix == ".mcap":

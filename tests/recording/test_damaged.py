@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -307,6 +308,32 @@ def test_a_bag_folder_without_metadata_yaml(tmp_path: Path, fmt: str) -> None:
     assert stamps(found) == stamps(whole)
     assert stats.damage is not None
     assert "no metadata.yaml: read rec." in stats.damage
+
+
+@pytest.mark.parametrize("fmt", ["ros2-db3", "ros2-mcap"])
+@pytest.mark.parametrize(
+    ("damage", "reason"),
+    [
+        (lambda text: text[:40] + "\0" + text[41:], "unacceptable character #x0000"),
+        (lambda text: text.replace("version: 9", "version: 9999"), "version 9999 not supported"),
+        (lambda text: "rosbag2_bagfile_information: [1, 2\n", "Could not load YAML"),
+    ],
+    ids=["nul-byte", "nonsense-version", "bad-yaml"],
+)
+def test_a_bag_folder_with_a_damaged_metadata_yaml_reads_its_storage(
+    tmp_path: Path, fmt: str, damage: Callable[[str], str], reason: str
+) -> None:
+    path = write(tmp_path, fmt, drive())
+    whole, _ = read(path)
+    metadata = path / "metadata.yaml"
+    metadata.write_text(damage(metadata.read_text()))
+    found, stats = read(path)
+    assert stamps(found) == stamps(whole)
+    assert stats.damage is not None
+    assert stats.damage.startswith("rosbags refused the folder (")
+    assert reason in stats.damage
+    assert f"): read rec.{fmt}." in stats.damage
+    assert "on its own" in stats.damage
 
 
 def test_a_bag_folder_of_several_storage_files_without_metadata(tmp_path: Path) -> None:
