@@ -46,8 +46,9 @@ from evlog.output.scene import field_of_view
 from evlog.recording.depth import nan_report
 from evlog.recording.dropouts import dropout_report, readings_record
 from evlog.recording.extent import sensor_extent
-from evlog.recording.frames import ReadingStats, frames
+from evlog.recording.frames import frames
 from evlog.recording.reader import Recording, open_recording
+from evlog.recording.reading_stats import ReadingStats
 from evlog.recording.roles import RoleAssignment, assign_roles
 from evlog.recording.static_map import load_map_yaml, recording_map
 from evlog.ros.digest import file_digest
@@ -446,10 +447,9 @@ def _frame_counts(
     )
 
 
-def _depth_count(recording: Recording, stats: ReadingStats) -> int | None:
+def _depth_count(recording: Recording, roles: RoleAssignment) -> int | None:
     """The depth topic's message count, from the recording's summary (index)."""
-    roles = stats.roles
-    if roles is None or roles.depth is None or roles.depth not in recording.topics:
+    if roles.depth is None or roles.depth not in recording.topics:
         return None
     return recording.topics[roles.depth].count or None
 
@@ -482,7 +482,6 @@ def process_recording(
     """
     started = time.perf_counter()
     summary = RunSummary(source, target)
-    stats = summary.reading
     read = (source, *inputs)
     with open_recording(source) as recording:
         scene = _Scene.of(recording, config, summary)
@@ -494,19 +493,22 @@ def process_recording(
             run: FilterRun | None = None
             first_stamp = 0
             refused = 0  # frames the sensor models refused since the last one made
-            for frame in frames(recording, config.recording, stats, scene.roles):
+            stream = frames(recording, config.recording, scene.roles)
+            summary.reading = stream.stats
+            for frame in stream:
                 if run is None:
-                    world = stats.world_frame  # named or chosen: every output's frame_id
-                    assert world is not None  # the placer names it before the first frame
-                    if stats.estimated_poses is not None:
-                        metadata["poses"] = stats.estimated_poses
-                    metadata["roles"] = roles_record(scene.roles, stats, scene.choice)
+                    world = stream.world_frame  # named or chosen: every output's frame_id
+                    if stream.stats.estimated_poses is not None:
+                        metadata["poses"] = stream.stats.estimated_poses
+                    metadata["roles"] = roles_record(scene.roles, stream.stats, scene.choice)
                     outputs.start_run(world, config.output, metadata, scene.static_map)
                     run = FilterRun(scene.geometry, config, outputs.sinks, scene.cells)
                     first_stamp = frame.stamp_ns
                     if on_start is not None:
                         on_start(
-                            RunStart(tuple(summary.chosen), world, _depth_count(recording, stats))
+                            RunStart(
+                                tuple(summary.chosen), world, _depth_count(recording, stream.roles)
+                            )
                         )
                 run.watch.lap("read")
                 refused = _process_frame(frame, run, scene, config, summary, refused)
@@ -522,7 +524,7 @@ def process_recording(
             if strict and summary.problems():
                 summary.seconds = time.perf_counter() - started
                 raise StrictError(summary)
-            readings = readings_record(stats.dropouts, stats.inf_is)
+            readings = readings_record(stream.stats.dropouts, stream.stats.inf_is)
             outputs.finish(readings)  # a full disk shows here, before any output is put in place
             run.watch.lap("write")
             summary.writer_busy = outputs.writer.busy_seconds

@@ -20,7 +20,7 @@ from evlog.cli import cli
 from evlog.config import load_config
 from evlog.errors import RecordingError
 from evlog.pipeline import RunSummary, process_recording
-from evlog.recording import ReadingStats, RecordingOptions, frames, open_recording
+from evlog.recording import RecordingOptions, frames, open_recording
 from tests.recording.recordings import SEC, Spec, scan, tf, transform, write
 
 MS = SEC // 1000
@@ -131,12 +131,13 @@ needs_real = pytest.mark.skipif(
     [("corridor_odom_hokuyo.bag", 611, "odom"), ("legs_fixed_laser.bag", 1265, "laser")],
 )
 def test_every_scan_of_the_real_bags_makes_a_frame(name: str, scans: int, world: str) -> None:
-    stats = ReadingStats()
     with open_recording(REAL / name) as recording:
-        made = sum(1 for _ in frames(recording, RecordingOptions(), stats))
+        stream = frames(recording, RecordingOptions())
+        made = sum(1 for _ in stream)
+    stats = stream.stats
     assert made == scans
     assert stats.skipped == {}
-    assert stats.world_frame == world
+    assert stream.world_frame == stats.world_frame == world
     assert {reason for _, reason in stats.invalid} <= {"NaN range", "range below range_min"}
 
 

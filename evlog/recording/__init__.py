@@ -7,10 +7,10 @@ message definitions it reads with are :mod:`evlog.ros`'s, shared with the output
 Typical use::
 
     with open_recording("run.mcap") as recording:
-        stats = ReadingStats()
-        for frame in frames(recording, RecordingOptions(), stats):
+        stream = frames(recording, RecordingOptions())
+        for frame in stream:
             ...
-        print(stats.lines())
+        print(stream.world_frame, stream.stats.lines())
 
 A message adapter (``depth``, ``detections``, ``people``, ``sound``, ``point_cloud``)
 refuses a message it cannot use with :class:`InvalidMessageError`, whose ``reason``
@@ -18,7 +18,7 @@ the reading statistics count it under.
 """
 
 from evlog.recording._common import InvalidMessageError
-from evlog.recording.frames import frames
+from evlog.recording.frames import FrameStream, frames
 from evlog.recording.info import RecordingSummary, format_summary, summarize
 from evlog.recording.options import RecordingOptions
 from evlog.recording.reader import (
@@ -33,6 +33,7 @@ from evlog.recording.roles import Role, RoleAssignment, assign_roles, detect_rol
 from evlog.recording.static_map import load_map_yaml, recording_map
 
 __all__ = [
+    "FrameStream",
     "InvalidMessageError",
     "ReadingStats",
     "RecordedMessage",

@@ -1,10 +1,12 @@
 """Placing a synchronized frame's readings in the world frame.
 
 The :class:`Placer` holds what placement needs: the TF tree
-(:class:`~evlog.recording.transforms.TransformBuffer`, fed by TF, odometry and
-stamped poses), the cameras' intrinsics, and the world frame. Given a
-:class:`~evlog.recording.synchronizer.Pairing` (a depth message and the detection
-and sound messages that joined it), it makes the frame's readings:
+(:class:`~evlog.recording.transforms.TransformBuffer`, fed by the pose sources: TF,
+odometry and stamped poses), the cameras' intrinsics, and the world frame. It takes
+the messages of those topics (:meth:`Placer.topics`, :meth:`Placer.add`), tells the
+synchronizer whether a pose is known yet (:meth:`Placer.pose_ready`), and, given a
+:class:`~evlog.recording.pairing.Pairing` (a depth message and the detection and
+sound messages that joined it), makes the frame's readings:
 
 - the depth message becomes beams (:mod:`evlog.recording.depth`), placed with the
   depth sensor's pose at the frame's stamp, interpolated, never extrapolated;
@@ -55,7 +57,7 @@ from evlog.recording.depth import (
 )
 from evlog.recording.dropouts import DropoutRule
 from evlog.recording.point_cloud import point_cloud_beams
-from evlog.recording.poses import add_pose, add_tf, frame_name
+from evlog.recording.poses import add_pose, add_tf, frame_name, timed_links
 from evlog.recording.roles import LASER_SCAN, POINT_CLOUD
 from evlog.recording.scan_poses import SCAN_MATCH
 from evlog.recording.transforms import Lookup, Transform, TransformBuffer
@@ -64,10 +66,10 @@ from evlog.ros.messages import RosMessage
 if TYPE_CHECKING:
     from evlog.recording.clocks import Clocks
     from evlog.recording.options import RecordingOptions
+    from evlog.recording.pairing import Pairing
     from evlog.recording.reading_stats import ReadingStats
     from evlog.recording.roles import RoleAssignment
     from evlog.recording.scan_poses import ScanTrajectory
-    from evlog.recording.synchronizer import Pairing
 
 __all__ = ["DEPTH_IMAGE_RANGE_M", "PlacedReadings", "Placer"]
 
@@ -86,7 +88,7 @@ class PlacedReadings:
     sound: SoundSources | None
     issues: FrameIssues
     """Detections and sources dropped, time gap and pose jump (``skipped_before`` is
-    the synchronizer's)."""
+    the composer's, :mod:`evlog.recording.frames`)."""
 
 
 class _Broken(NamedTuple):
@@ -147,46 +149,55 @@ class Placer:
 
     # -- what placement is built from -------------------------------------------------
 
-    def add_tf(self, topic: str, msg: RosMessage) -> None:
-        """Add a TFMessage's links (``.../tf_static``: constant ones)."""
-        bad = add_tf(self.buffer, msg, static=topic.rstrip("/").endswith("tf_static"))
-        if bad:
-            self.stats.bad(topic, "bad transform", bad)
+    def topics(self) -> list[str]:
+        """The topics it takes (the pose sources, then the cameras), in role order."""
+        roles = self.roles
+        return [t for t in (roles.pose, *roles.tf, *roles.camera_info) if t]
 
-    def add_pose(self, msg: RosMessage, typename: str) -> None:
-        """Add an odometry or stamped-pose message (the robot's pose by choice).
-
-        Raises:
-            InvalidMessageError: the pose is not a rigid transform.
-
-        """
-        add_pose(self.buffer, msg, typename, self.options.base_frame)
-
-    def add_camera(self, msg: RosMessage) -> None:
-        """Add a CameraInfo message's intrinsics, by its frame.
+    def add(self, topic: str, typename: str, log_time: int, msg: RosMessage) -> None:
+        """Take one message of :meth:`topics`: TF, a pose, a camera's intrinsics.
 
         Raises:
-            InvalidMessageError: the camera info has no focal length.
+            InvalidMessageError: the pose is not a rigid transform, or the camera info
+                has no focal length.
 
         """
-        camera = PinholeCamera.from_msg(msg)
-        self.cameras[frame_name(camera.frame_id)] = camera
+        roles = self.roles
+        if topic in roles.tf:
+            static = topic.rstrip("/").endswith("tf_static")
+            bad = add_tf(self.buffer, msg, static=static)
+            if bad:
+                self.stats.bad(topic, "bad transform", bad)
+            if not static:
+                self._observe_links(msg, typename, log_time)
+        elif topic == roles.pose:
+            add_pose(self.buffer, msg, typename, self.options.base_frame)
+            self._observe_links(msg, typename, log_time)
+        elif topic in roles.camera_info:
+            camera = PinholeCamera.from_msg(msg)
+            self.cameras[frame_name(camera.frame_id)] = camera
 
-    def forget_before(self, stamp_ns: int) -> None:
-        """Drop pose samples no frame from ``stamp_ns`` on needs."""
-        self.buffer.forget_before(stamp_ns)
+    def _observe_links(self, msg: RosMessage, typename: str, log_time: int) -> None:
+        """Measure the clock of each timed link of a pose or TF message.
 
-    def forget_older_than(self, span_ns: int) -> None:
-        """Drop each link's samples more than ``span_ns`` older than its newest."""
-        self.buffer.forget_older_than(span_ns)
+        A link on another clock than the depth's keeps only its newest sample: it
+        cannot be interpolated at the frames' stamps, and must not pile up.
+        """
+        for parent, child, stamp in timed_links(msg, typename, self.options.base_frame):
+            name = link_name(parent, child)
+            self.clocks.observe(name, stamp, log_time)
+            if self.clocks.apart(name) is not None:
+                self.buffer.keep_newest(child)
 
-    def keep_newest(self, child: str) -> None:
-        """Keep only the newest sample of ``child``'s link (one on another clock)."""
-        self.buffer.keep_newest(child)
+    def forget(self, keep_from: int | None, horizon_ns: int) -> None:
+        """Drop the pose samples no frame to come needs: memory stays bounded.
 
-    def held_samples(self) -> int:
-        """Pose samples held (for memory checks)."""
-        return self.buffer.sample_count()
+        Those before ``keep_from`` (None: not known yet), and each link's more than
+        ``horizon_ns`` older than its newest.
+        """
+        if keep_from is not None:
+            self.buffer.forget_before(keep_from)
+        self.buffer.forget_older_than(horizon_ns)
 
     # -- where things are ---------------------------------------------------------------
 
@@ -259,18 +270,19 @@ class Placer:
                 return _Broken(parent, child, apart, below)
         return None
 
-    def pose_status(self, frame_id: str, stamp_ns: int) -> Lookup:
-        """Whether the pose of ``frame_id`` at ``stamp_ns`` can be had now (``WAIT``: later).
+    def pose_ready(self, frame_id: str, stamp_ns: int) -> bool:
+        """Whether the pose of ``frame_id`` at ``stamp_ns`` is decided now (else: wait).
 
-        A pose through a link on another clock is decided now (it will not come).
+        A fixed sensor's always is, and a pose through a link on another clock is
+        decided now (it will not come).
         """
         if self.roles.fixed_sensor or self.trajectory is not None:
-            return Lookup.READY
+            return True
         frame = frame_name(frame_id)
         world = self._world(frame)
         if self._other_clock(world, frame) is not None:
-            return Lookup.READY
-        return self.buffer.status(world, frame, stamp_ns)
+            return True
+        return self.buffer.status(world, frame, stamp_ns) is not Lookup.WAIT
 
     def _place(self, frame: str, stamp: int) -> Transform | Lookup:
         if self.roles.fixed_sensor:

@@ -3,9 +3,10 @@
 Each depth message opens a frame at its header stamp. The human-detection and
 sound messages whose stamps lie within ``sync_tolerance_s`` of it join it (the
 nearest one of each; none: no detection, no sound). The :class:`Synchronizer`
-only pairs: placing the readings in the world frame is the
-:class:`~evlog.recording.placer.Placer`'s, which it hands every pose and camera
-message to and each ready :class:`Pairing`.
+only pairs: it yields each ready :class:`~evlog.recording.pairing.Pairing`, and
+asks two callables of its composer (:mod:`evlog.recording.frames`) about poses:
+``pose_ready`` (is the pose at a stamp known yet?) and ``forget`` (drop the pose
+samples no frame to come needs).
 
 Messages are read once, in log order, and paired in header time: the log time is
 turned into each topic's header time with the offset measured on it
@@ -19,43 +20,35 @@ recording: at most about ``reorder_window + tolerance + 2 pose_timeout`` of dept
 messages wait at any time. Frames come out in stamp order, numbered from 0.
 
 Streams on another clock than the depth's (further apart than the synchronizer can
-wait for) join no frame: detections and sound are counted and dropped, a TF link
-keeps only its newest sample, and the placer decides what that means for the world
-frame. Depth messages refused for a timing reason are counted with both time
-ranges and the setting that would change the outcome.
+wait for) join no frame: detections and sound are counted and dropped (a TF link on
+another clock is the placer's). Depth messages refused for a timing reason are
+counted with both time ranges and the setting that would change the outcome.
 """
 
 from __future__ import annotations
 
 import bisect
 import logging
-from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Generic, TypeVar
+from typing import TYPE_CHECKING, TypeVar
 
-from evlog.measurements import Frame
 from evlog.recording import detections as det
 from evlog.recording import people as ppl
 from evlog.recording import sound as snd
-from evlog.recording._common import InvalidMessageError, stamp_ns
+from evlog.recording._common import stamp_ns
 from evlog.recording.checks import StampChecks
-from evlog.recording.clocks import Clocks, describe_apart, link_name
-from evlog.recording.poses import timed_links
+from evlog.recording.clocks import Clocks, describe_apart
+from evlog.recording.pairing import Detections, Pairing, Stamped
 from evlog.recording.roles import HARK, ODAS_SSL
-from evlog.recording.transforms import Lookup
 from evlog.ros.messages import RosMessage
 
 if TYPE_CHECKING:
-    from collections.abc import Iterator, Mapping
+    from collections.abc import Callable, Iterator, Mapping
 
     from evlog.recording.options import RecordingOptions
-    from evlog.recording.placer import Placer
     from evlog.recording.reading_stats import ReadingStats
     from evlog.recording.roles import RoleAssignment
 
-__all__ = ["Detections", "Pairing", "Stamped", "Synchronizer"]
-
-Detections = det.SpatialDetections | det.CameraDetections
-"""What a detection message's adapter makes of it (3D points, or pixels of a camera)."""
+__all__ = ["Synchronizer"]
 
 _Item = TypeVar("_Item")
 
@@ -64,45 +57,9 @@ SEC = 1_000_000_000
 _log = logging.getLogger(__name__)
 
 
-def _at(stamp_ns: int) -> str:
+def at_stamp(stamp_ns: int) -> str:
     """``12.345678901 s``: a header stamp in a debug line, to the nanosecond."""
     return f"{stamp_ns // SEC}.{stamp_ns % SEC:09d} s"
-
-
-def _joined(near_ns: int | None, stamp_ns: int, topic: str | None, tolerance: int) -> str:
-    """``/people at 1.2 s (-3.0 ms)`` (the stamp that joined), or why none did: a debug line."""
-    if topic is None:
-        return "no topic"
-    if near_ns is None:
-        return f"{topic}: none within {tolerance * 1e-6:g} ms"
-    return f"{topic} at {_at(near_ns)} ({(near_ns - stamp_ns) * 1e-6:+.1f} ms)"
-
-
-@dataclass(frozen=True, slots=True)
-class Stamped(Generic[_Item]):
-    """A message (or what its adapter made of it) at its header stamp."""
-
-    stamp_ns: int
-    topic: str
-    item: _Item
-
-
-@dataclass(frozen=True, slots=True)
-class Pairing:
-    """A depth message and the detection and sound messages that joined its frame."""
-
-    stamp_ns: int
-    depth_topic: str
-    depth_type: str
-    depth: RosMessage
-    """The decoded depth message (LaserScan or depth Image)."""
-    humans: Stamped[Detections] | None
-    """Detections (:mod:`evlog.recording.detections`) within the tolerance, or None."""
-    sound: Stamped[snd.SoundReading] | None
-    """Sound sources (:class:`~evlog.recording.sound.SoundReading`) within it, or None."""
-    final: bool = False
-    """Emitted at the end of the recording (no later pose sample can come), not by the
-    stream having passed it."""
 
 
 def _insert(items: list[Stamped[_Item]], entry: Stamped[_Item]) -> None:
@@ -116,7 +73,13 @@ def _nearest(items: list[Stamped[_Item]], stamp: int, tolerance: int) -> Stamped
 
 
 class Synchronizer:
-    """The state of the frame stream between two messages: what waits to be paired."""
+    """The state of the frame stream between two messages: what waits to be paired.
+
+    ``pose_ready(frame_id, stamp_ns)``: whether the pose of the depth sensor's frame
+    at ``stamp_ns`` is known (or never will be); ``forget(keep_from, horizon_ns)``:
+    drop the pose samples before ``keep_from`` (None: not known yet), and those more
+    than ``horizon_ns`` older than their link's newest.
+    """
 
     def __init__(
         self,
@@ -124,14 +87,17 @@ class Synchronizer:
         roles: RoleAssignment,
         types: Mapping[str, str],
         stats: ReadingStats,
-        placer: Placer,
         clocks: Clocks,
+        *,
+        pose_ready: Callable[[str, int], bool],
+        forget: Callable[[int | None, int], None],
     ) -> None:
         self.options = options
         self.roles = roles
         self.types = types
         self.stats = stats
-        self.placer = placer
+        self.pose_ready = pose_ready
+        self.forget = forget
         self.tolerance = round(options.sync_tolerance_s * 1e9)
         self.window = round(options.reorder_window_s * 1e9)
         self.timeout = round(options.pose_timeout_s * 1e9)
@@ -140,7 +106,6 @@ class Synchronizer:
         self._sound: list[Stamped[snd.SoundReading]] = []
         self.first_emitted: int | None = None
         self.last_emitted = -1
-        self.index = 0
         self.checks = StampChecks()
         self.clocks = clocks
         self.newest_depth: int | None = None
@@ -154,28 +119,35 @@ class Synchronizer:
         stamps were found on another clock than the depth's."""
 
     def topics(self) -> list[str]:
-        """The topics to read, in role order."""
+        """The topics it pairs (depth, detections, sound), in role order."""
         roles = self.roles
-        wanted = [roles.depth, roles.humans, roles.sound, roles.pose, *roles.tf]
-        return [t for t in dict.fromkeys([*wanted, *roles.camera_info]) if t]
+        return [t for t in (roles.depth, roles.humans, roles.sound) if t]
 
     def waiting(self) -> int:
         """Depth messages waiting to become frames (the pending queue)."""
         return len(self._pending)
 
     def held(self) -> int:
-        """Messages and pose samples held (depth, detections, sound, TF): for memory checks."""
-        return (
-            len(self._pending) + len(self._humans) + len(self._sound) + self.placer.held_samples()
-        )
+        """Messages held (depth, detections, sound): for memory checks."""
+        return len(self._pending) + len(self._humans) + len(self._sound)
 
-    def feed(self, topic: str, typename: str, log_time: int, msg: RosMessage) -> Iterator[Frame]:
-        """Take one message; the frames it makes ready."""
-        self.stats.messages[topic] += 1
-        try:
-            self._add(topic, typename, log_time, msg)
-        except InvalidMessageError as err:
-            self.stats.bad(topic, err.reason)
+    def add(self, topic: str, typename: str, log_time: int, msg: RosMessage) -> None:
+        """Take one depth, detection or sound message.
+
+        Raises:
+            InvalidMessageError: an adapter cannot use the message.
+
+        """
+        roles = self.roles
+        if topic == roles.depth:
+            self._add_depth(topic, log_time, msg)
+        elif topic == roles.humans:
+            self._add_humans(topic, typename, log_time, msg)
+        elif topic == roles.sound:
+            self._add_sound(topic, typename, log_time, msg)
+
+    def ready(self, log_time: int) -> Iterator[Pairing]:
+        """The pairings ready once every stream is read up to ``log_time``."""
         yield from self._flush(self._watermark(log_time), final=False)
 
     def _watermark(self, log_time: int) -> int:
@@ -191,39 +163,9 @@ class Synchronizer:
                 mark = min(mark, log_time + offset)
         return mark - self.window
 
-    def finish(self) -> Iterator[Frame]:
-        """The frames still waiting at the end of the recording."""
+    def finish(self) -> Iterator[Pairing]:
+        """The pairings still waiting at the end of the recording."""
         yield from self._flush(None, final=True)
-
-    def _add(self, topic: str, typename: str, log_time: int, msg: RosMessage) -> None:
-        roles = self.roles
-        if topic in roles.tf:
-            self.placer.add_tf(topic, msg)
-            if not topic.rstrip("/").endswith("tf_static"):
-                self._observe_links(msg, typename, log_time)
-        elif topic == roles.pose:
-            self.placer.add_pose(msg, typename)
-            self._observe_links(msg, typename, log_time)
-        elif topic in roles.camera_info:
-            self.placer.add_camera(msg)
-        elif topic == roles.depth:
-            self._add_depth(topic, log_time, msg)
-        elif topic == roles.humans:
-            self._add_humans(topic, typename, log_time, msg)
-        elif topic == roles.sound:
-            self._add_sound(topic, typename, log_time, msg)
-
-    def _observe_links(self, msg: RosMessage, typename: str, log_time: int) -> None:
-        """Measure the clock of each timed link of a pose or TF message.
-
-        A link on another clock than the depth's keeps only its newest sample: it
-        cannot be paired, and must not pile up.
-        """
-        for parent, child, stamp in timed_links(msg, typename, self.options.base_frame):
-            name = link_name(parent, child)
-            self.clocks.observe(name, stamp, log_time)
-            if self.clocks.apart(name) is not None:
-                self.placer.keep_newest(child)
 
     def _on_other_clock(self, topic: str) -> str | None:
         """Why detections or sound of ``topic`` are dropped, when on another clock.
@@ -300,13 +242,13 @@ class Synchronizer:
             self.clocks.observe(topic, stamp, log_time)
         self.newest_depth = stamp if self.newest_depth is None else max(self.newest_depth, stamp)
         if not self._checked(topic, stamp):
-            _log.debug("%s: depth message at %s dropped: duplicate stamp", topic, _at(stamp))
+            _log.debug("%s: depth message at %s dropped: duplicate stamp", topic, at_stamp(stamp))
             self.stats.skip("duplicate depth stamp")
         elif stamp <= self.last_emitted:
             _log.debug(
                 "%s: depth message at %s dropped: the frame at %s is already out "
                 "(logged at %s, after sync.reorder_window %g s)",
-                topic, _at(stamp), _at(self.last_emitted), _at(log_time),
+                topic, at_stamp(stamp), at_stamp(self.last_emitted), at_stamp(log_time),
                 self.options.reorder_window_s,
             )  # fmt: skip
             self.stats.refuse(
@@ -323,22 +265,25 @@ class Synchronizer:
     def _ready(self, entry: Stamped[RosMessage], watermark: int) -> bool:
         if watermark < entry.stamp_ns + self.tolerance:
             return False
-        if self.roles.fixed_sensor or watermark >= entry.stamp_ns + self.tolerance + self.timeout:
+        if watermark >= entry.stamp_ns + self.tolerance + self.timeout:
             return True
-        status = self.placer.pose_status(
-            entry.item.header.frame_id, entry.stamp_ns + self.tolerance
-        )
-        return status is not Lookup.WAIT
+        return self.pose_ready(entry.item.header.frame_id, entry.stamp_ns + self.tolerance)
 
-    def _flush(self, watermark: int | None, *, final: bool) -> Iterator[Frame]:
+    def _flush(self, watermark: int | None, *, final: bool) -> Iterator[Pairing]:
         while self._pending and (final or self._ready(self._pending[0], watermark or 0)):
             entry = self._pending.pop(0)
             self.last_emitted = entry.stamp_ns
             if self.first_emitted is None:
                 self.first_emitted = entry.stamp_ns
-            frame = self._frame(entry, final=final)
-            if frame is not None:
-                yield frame
+            yield Pairing(
+                entry.stamp_ns,
+                entry.topic,
+                self.types[entry.topic],
+                entry.item,
+                _nearest(self._humans, entry.stamp_ns, self.tolerance),
+                _nearest(self._sound, entry.stamp_ns, self.tolerance),
+                final,
+            )
         self._forget(watermark)
 
     def _forget(self, watermark: int | None) -> None:
@@ -357,9 +302,7 @@ class Synchronizer:
         keep_from = None if horizon is None else horizon - 2 * self.tolerance
         self._humans = self._kept(self._humans, keep_from)
         self._sound = self._kept(self._sound, keep_from)
-        if keep_from is not None:
-            self.placer.forget_before(keep_from)
-        self.placer.forget_older_than(self.span)
+        self.forget(keep_from, self.span)
 
     def _kept(self, items: list[Stamped[_Item]], keep_from: int | None) -> list[Stamped[_Item]]:
         """``items`` from ``keep_from`` on, and less than :attr:`span` older than the newest.
@@ -380,33 +323,3 @@ class Synchronizer:
             elif item.stamp_ns >= floor:
                 kept.append(item)
         return kept
-
-    def _frame(self, entry: Stamped[RosMessage], *, final: bool) -> Frame | None:
-        pairing = Pairing(
-            entry.stamp_ns,
-            entry.topic,
-            self.types[entry.topic],
-            entry.item,
-            _nearest(self._humans, entry.stamp_ns, self.tolerance),
-            _nearest(self._sound, entry.stamp_ns, self.tolerance),
-            final,
-        )
-        placed = self.placer.place(pairing)
-        if _log.isEnabledFor(logging.DEBUG):
-            roles, at = self.roles, entry.stamp_ns
-            humans = None if pairing.humans is None else pairing.humans.stamp_ns
-            sound = None if pairing.sound is None else pairing.sound.stamp_ns
-            _log.debug(
-                "%s at %s: %s; humans %s; sound %s%s",
-                f"frame {self.index}" if placed is not None else "no frame",
-                _at(at), entry.topic,
-                _joined(humans, at, roles.humans, self.tolerance),
-                _joined(sound, at, roles.sound, self.tolerance),
-                " (at the end of the recording)" if final else "",
-            )  # fmt: skip
-        if placed is None:
-            return None
-        issues = replace(placed.issues, skipped_before=self.stats.frame_made())
-        frame = Frame(self.index, entry.stamp_ns, placed.depth, placed.humans, placed.sound, issues)
-        self.index += 1
-        return frame

@@ -8,8 +8,8 @@ chain between them, each timed link interpolated (linear in translation, slerp i
 rotation) between the samples around ``t``. There is no extrapolation: a time
 outside a link's samples is an answer of its own (:class:`Lookup`).
 
-Memory is bounded by :meth:`TransformBuffer.forget_before`, which the frame
-synchronizer has the placer call as the recording goes on.
+Memory is bounded by :meth:`TransformBuffer.forget_before`, which the placer calls
+as the synchronizer's horizon moves on.
 """
 
 from __future__ import annotations

@@ -81,10 +81,10 @@ def test_v_says_what_a_user_debugging_a_recording_needs(
     assert re.search(r"^evlog\.recording\.clocks: clock of /humans: header stamp - log time is "
                      r"[-+]\d+\.\d{3} s .*from /scan's: the same clock$", text, re.M)  # fmt: skip
     # every frame's pairing, with the stamps
-    pairings = [line for line in lines if line.startswith("evlog.recording.synchronizer: frame ")]
+    pairings = [line for line in lines if line.startswith("evlog.recording.frames: frame ")]
     assert len(pairings) == 26
     assert re.match(
-        r"evlog\.recording\.synchronizer: frame 0 at 1700000000\.\d{9} s: /scan; humans /humans "
+        r"evlog\.recording\.frames: frame 0 at 1700000000\.\d{9} s: /scan; humans /humans "
         r"at 1700000000\.\d{9} s \([-+]\d+\.\d ms\); sound /odas/ssl at ",
         pairings[0],
     )
@@ -97,7 +97,7 @@ def test_v_says_what_a_user_debugging_a_recording_needs(
 def test_v_on_the_command_is_v_on_the_group(recordings: dict[str, Path], tmp_path: Path) -> None:
     result = run("process", str(recordings["mcap"]), "-o", str(tmp_path / "r.mcap"), "-v")
     assert result.exit_code == 0, result.output
-    assert any("synchronizer: frame 25 at" in line for line in debug_lines(result.stderr))
+    assert any("frames: frame 25 at" in line for line in debug_lines(result.stderr))
     info = run("info", str(recordings["mcap"]), "-v")
     assert info.exit_code == 0, info.output
     assert debug_lines(info.stdout) == []

@@ -26,11 +26,11 @@ from tests.recording.recordings import SEC, Spec, detections_3d, ssl, tf, transf
 def read(
     tmp_path: Path, specs: list[Spec], fmt: str = "mcap", options: RecordingOptions | None = None
 ) -> tuple[list[Frame], ReadingStats]:
-    stats = ReadingStats()
     with open_recording(
         write(tmp_path, fmt, specs, name=f"rec{len(list(tmp_path.iterdir()))}")
     ) as rec:
-        return list(frames(rec, options, stats)), stats
+        stream = frames(rec, options)
+        return list(stream), stream.stats
 
 
 def nth(specs: list[Spec], topic: str, index: int) -> int:

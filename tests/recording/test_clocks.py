@@ -20,9 +20,7 @@ import pytest
 from evlog.errors import RecordingError
 from evlog.measurements import Frame
 from evlog.recording import ReadingStats, RecordingOptions, assign_roles, frames, open_recording
-from evlog.recording.clocks import Clocks
-from evlog.recording.placer import Placer
-from evlog.recording.synchronizer import Synchronizer
+from evlog.recording.frames import FrameAssembler
 from tests.recording.damage import drive
 from tests.recording.recordings import SEC, Spec, detections_3d, scan, tf, transform, write
 
@@ -62,9 +60,9 @@ def restamped(specs: list[Spec], offset: int, *, link: tuple[str, str] | None = 
 
 
 def read(path: Path, options: RecordingOptions | None = None) -> tuple[list[Frame], ReadingStats]:
-    stats = ReadingStats()
     with open_recording(path) as recording:
-        return list(frames(recording, options, stats)), stats
+        stream = frames(recording, options)
+        return list(stream), stream.stats
 
 
 def odom_robot(count: int = 40) -> list[Spec]:
@@ -129,7 +127,7 @@ def test_memory_stays_bounded_with_stamps_hours_from_log_times(tmp_path: Path, o
 
 
 def stream(path: Path, options: RecordingOptions) -> tuple[int, int, int, int]:
-    """Feed a recording to a synchronizer, as :func:`frames` does.
+    """Feed a recording to a frame assembler, as :func:`frames` does.
 
     Returns the frames emitted during and after the messages, and the most depth
     messages waiting and messages held at any time.
@@ -138,15 +136,13 @@ def stream(path: Path, options: RecordingOptions) -> tuple[int, int, int, int]:
     during = waiting = held = 0
     with open_recording(path) as recording:
         roles = assign_roles(recording, options)
-        clocks = Clocks(options, roles.depth)
-        placer = Placer(options, roles, stats, None, clocks)
         types = {name: info.typename for name, info in recording.topics.items()}
-        synchronizer = Synchronizer(options, roles, types, stats, placer, clocks)
-        for message in recording.messages(synchronizer.topics()):
-            during += len(list(synchronizer.feed(*message)))
-            waiting = max(waiting, synchronizer.waiting())
-            held = max(held, synchronizer.held())
-        after = len(list(synchronizer.finish()))
+        assembler = FrameAssembler(options, roles, types, stats, None)
+        for message in recording.messages(assembler.topics()):
+            during += len(list(assembler.feed(*message)))
+            waiting = max(waiting, assembler.waiting())
+            held = max(held, assembler.held())
+        after = len(list(assembler.finish()))
     return during, after, waiting, held
 
 

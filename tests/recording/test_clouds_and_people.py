@@ -77,10 +77,10 @@ def rec_stamp(fields: dict[str, Any]) -> int:
 def read(
     tmp_path: Path, specs: list[Spec], fmt: str = "mcap", options: RecordingOptions | None = None
 ) -> tuple[list[Frame], ReadingStats]:
-    stats = ReadingStats()
     name = f"rec{len(list(tmp_path.iterdir()))}"
     with open_recording(write(tmp_path, fmt, specs, name=name)) as recording:
-        return list(frames(recording, options, stats)), stats
+        stream = frames(recording, options)
+        return list(stream), stream.stats
 
 
 @pytest.mark.parametrize("fmt", FORMATS)

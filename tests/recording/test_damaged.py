@@ -41,9 +41,9 @@ SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
 
 
 def read(path: Path) -> tuple[list[Frame], ReadingStats]:
-    stats = ReadingStats()
     with open_recording(path) as recording:
-        return list(frames(recording, None, stats)), stats
+        stream = frames(recording)
+        return list(stream), stream.stats
 
 
 def stamps(found: list[Frame]) -> list[int]:

@@ -19,10 +19,8 @@ from evlog.recording import (
     open_recording,
     recording_map,
 )
-from evlog.recording.clocks import Clocks
-from evlog.recording.placer import Placer
+from evlog.recording.frames import FrameAssembler
 from evlog.recording.roles import RoleAssignment
-from evlog.recording.synchronizer import Synchronizer
 from tests.recording.recordings import (
     FORMATS,
     SEC,
@@ -82,9 +80,9 @@ def robot() -> list[Spec]:
 
 
 def read(path: Path, options: RecordingOptions | None = None) -> tuple[list[Frame], ReadingStats]:
-    stats = ReadingStats()
     with open_recording(path) as recording:
-        return list(frames(recording, options, stats)), stats
+        stream = frames(recording, options)
+        return list(stream), stream.stats
 
 
 def base_pose(t: float) -> tuple[float, float, float]:
@@ -274,9 +272,7 @@ def test_memory_does_not_grow_with_the_recording() -> None:
     types = {"/scan": SCAN, "/people": PEOPLE, "/tf": TF}
     stats = ReadingStats()
     options = RecordingOptions()
-    clocks = Clocks(options, "/scan")
-    placer = Placer(options, roles, stats, None, clocks)
-    synchronizer = Synchronizer(options, roles, types, stats, placer, clocks)
+    assembler = FrameAssembler(options, roles, types, stats, None)
 
     def stamp(t: int) -> _Msg:
         return _Msg(sec=t // SEC, nanosec=t % SEC)
@@ -291,7 +287,7 @@ def test_memory_does_not_grow_with_the_recording() -> None:
             child_frame_id="laser",
             transform=_Msg(translation=_Msg(x=i * 0.01, y=0.0, z=0.0), rotation=q),
         )
-        emitted += len(list(synchronizer.feed("/tf", TF, t, _Msg(transforms=[link]))))
+        emitted += len(list(assembler.feed("/tf", TF, t, _Msg(transforms=[link]))))
         laser = _Msg(
             header=_Msg(frame_id="laser", stamp=stamp(t)),
             ranges=[1.0],
@@ -300,10 +296,10 @@ def test_memory_does_not_grow_with_the_recording() -> None:
             range_min=0.1,
             range_max=5.0,
         )
-        emitted += len(list(synchronizer.feed("/scan", SCAN, t + MS, laser)))
+        emitted += len(list(assembler.feed("/scan", SCAN, t + MS, laser)))
         people = _Msg(header=_Msg(frame_id="laser", stamp=stamp(t)), detections=[])
-        emitted += len(list(synchronizer.feed("/people", PEOPLE, t + 2 * MS, people)))
-        biggest = max(biggest, synchronizer.held())
+        emitted += len(list(assembler.feed("/people", PEOPLE, t + 2 * MS, people)))
+        biggest = max(biggest, assembler.held())
     assert emitted > 2900
     assert biggest < 40
 

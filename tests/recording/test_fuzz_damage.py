@@ -22,7 +22,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from evlog.errors import EvlogError
-from evlog.recording import ReadingStats, frames, open_recording, summarize
+from evlog.recording import frames, open_recording, summarize
 from tests.fuzzing import LONG, budget
 from tests.recording.damage import drive
 from tests.recording.recordings import write
@@ -105,8 +105,9 @@ def read_everything(path: Path) -> int:
     """What evlog does with a recording: open, summarize, read all frames; how many."""
     summarize(path)
     with open_recording(path) as recording:
-        stats = ReadingStats()
-        found = list(frames(recording, None, stats))
+        stream = frames(recording)
+        found = list(stream)
+        stats = stream.stats
     # frames come in stamp order, damage or not, and the statistics count them all
     assert all(a.stamp_ns <= b.stamp_ns for a, b in itertools.pairwise(found))
     assert stats.frames == len(found)

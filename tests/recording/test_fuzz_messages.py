@@ -149,9 +149,9 @@ def test_every_type_evlog_reads_has_a_strategy() -> None:
 def read_frames(specs: list[Spec], fmt: str) -> tuple[list[Frame], ReadingStats]:
     with tempfile.TemporaryDirectory() as folder:
         path = write(Path(folder), fmt, specs)
-        stats = ReadingStats()
         with open_recording(path) as recording:
-            return list(frames(recording, None, stats)), stats
+            stream = frames(recording)
+            return list(stream), stream.stats
 
 
 def test_random_recordings_give_frames_or_evlogs_errors() -> None:

@@ -28,7 +28,7 @@ from mcap_ros2.decoder import DecoderFactory
 from evlog.cli import cli
 from evlog.config import load_config
 from evlog.output.run_reader import read_run_info, run_frames
-from evlog.recording.frames import ReadingStats, frames
+from evlog.recording.frames import frames
 from evlog.recording.reader import open_recording
 from tests.sensors.spec_reading import LaserBeams, spec_perception
 
@@ -63,14 +63,13 @@ def test_every_perception_grid_is_the_spec_s(name: str, tmp_path: Path) -> None:
 
     options = load_config(base=config).recording
     checked = edge_cells = 0
-    stats = ReadingStats()
     with open_recording(recording) as source:
         scans: dict[int, LaserBeams] | None = None
-        for frame in frames(source, options, stats):
+        stream = frames(source, options)
+        for frame in stream:
             if scans is None:
-                assert stats.roles is not None
-                assert stats.roles.depth is not None
-                scans = _scans(recording, stats.roles.depth)
+                assert stream.roles.depth is not None
+                scans = _scans(recording, stream.roles.depth)
             if frame.index % every:
                 continue
             perception = stored[frame.stamp_ns]

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from evlog.config import load_config
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, Pose2D
-from evlog.recording.frames import ReadingStats, frames
+from evlog.recording.frames import frames
 from evlog.recording.reader import open_recording
 from evlog.sensors import VideoDepthModel, VideoParams
 from evlog.sensors._even_beams import ANGLE_BAND, RANGE_BAND, depth_window_even
@@ -302,10 +302,9 @@ def test_every_frame_of_the_recordings_decides_as_the_per_cell_kernel(recording:
     every = RECORDINGS[recording]
     wide = recording.suffix == ".bag"
     options = load_config().recording
-    stats = ReadingStats()
     deferred = cells = checked = 0
     with open_recording(recording) as source:
-        for frame in frames(source, options, stats):
+        for frame in frames(source, options):
             if frame.index % every:
                 continue
             scan = frame.depth

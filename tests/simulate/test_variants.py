@@ -19,7 +19,7 @@ from click.testing import CliRunner
 from evlog.cli import cli
 from evlog.config import load_config
 from evlog.pipeline import process_recording
-from evlog.recording import ReadingStats, frames, open_recording
+from evlog.recording import frames, open_recording
 from evlog.simulate.sensing import SensorSimulator
 from tests.simulate.recordings import any_reader_messages, mcap_messages, topic_types
 from tests.simulate.variants import HUMANS_TOPICS, PAPER_VARIANTS, paper_variant
@@ -95,10 +95,10 @@ def test_the_virtual_scan_is_the_simulated_lidar(
     """Floor and upper layers out of the band, one beam per bin: the hits come back."""
     scenario = paper_variant("cloud+people")
     simulator = SensorSimulator(scenario)
-    stats = ReadingStats()
     with open_recording(paper_variants["cloud+people"][fmt]) as recording:
-        found = list(frames(recording, stats=stats))
-    assert stats.problems == 0
+        stream = frames(recording)
+        found = list(stream)
+    assert stream.stats.problems == 0
     assert len(found) == 26
     for frame in found:
         truth = simulator.frame(frame.index)
