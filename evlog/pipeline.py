@@ -223,7 +223,7 @@ def input_records(paths: Sequence[Path]) -> list[dict[str, str]]:
 
     ``path`` is the path as given (relative to the folder evlog ran in), ``absolute``
     the same made absolute: where replay and check look for the recording again
-    (:func:`~evlog.output.run_reader.find_run_input`), before looking beside the run.
+    (:func:`~evlog.runs.run_reader.find_run_input`), before looking beside the run.
     """
     return [
         {

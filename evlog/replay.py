@@ -45,14 +45,6 @@ from evlog.output.csv_tables import float64_text, seconds_text
 from evlog.output.frame_record import FrameCounts, SensorView
 from evlog.output.messages import frame_counts
 from evlog.output.run_outputs import run_outputs
-from evlog.output.run_reader import (
-    RunFrame,
-    RunInfo,
-    find_run_input,
-    read_run_info,
-    run_frames,
-    run_static_map,
-)
 from evlog.pipeline import (
     FilterRun,
     Progress,
@@ -64,6 +56,14 @@ from evlog.pipeline import (
 )
 from evlog.recording.info import run_roles_line
 from evlog.ros.digest import file_digest
+from evlog.runs.run_reader import (
+    RunFrame,
+    RunInfo,
+    find_run_input,
+    read_run_info,
+    run_frames,
+    run_static_map,
+)
 
 __all__ = [
     "COMPARISON_COLUMNS",

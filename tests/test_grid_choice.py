@@ -23,11 +23,11 @@ from evlog.config import load_config, to_yaml
 from evlog.errors import ConfigError, RecordingError
 from evlog.grid_choice import describe_grid, grid_over, resolution_that_fits
 from evlog.measurements import GridGeometry
-from evlog.output.run_reader import read_run_info
 from evlog.pipeline import process_recording
 from evlog.recording.extent import FIRST_DEPTH_MESSAGES, Bounds, sensor_extent
 from evlog.recording.reader import Recording, open_recording
 from evlog.replay import replay
+from evlog.runs.run_reader import read_run_info
 from tests.recording.recordings import (
     SEC,
     Spec,

@@ -24,10 +24,10 @@ import pytest
 from evlog.config import load_config
 from evlog.evidence.frames import THETA_F, THETA_MOBILE
 from evlog.measurements import GridGeometry, Pose2D
-from evlog.output.run_reader import RunFrame, RunInfo, read_run_info, run_frames
 from evlog.pipeline import RunSummary, process_recording
 from evlog.recording.depth import BeamReading, laser_scan_beams
 from evlog.recording.reader import open_recording
+from evlog.runs.run_reader import RunFrame, RunInfo, read_run_info, run_frames
 
 REAL = Path(
     os.environ.get(

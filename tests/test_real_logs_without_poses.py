@@ -24,11 +24,11 @@ from rosbags.typesys import Stores, get_typestore
 
 from evlog.config import load_config
 from evlog.evidence.frames import THETA_F
-from evlog.output.run_reader import read_run_info, run_frames
 from evlog.pipeline import RunSummary, process_recording
 from evlog.recording import RecordingOptions, assign_roles, open_recording
 from evlog.recording.depth import laser_scan_beams
 from evlog.recording.scan_poses import scan_trajectory
+from evlog.runs.run_reader import read_run_info, run_frames
 from tests.test_real_logs import CORRIDOR, LEGS, REAL, needs
 
 RPLIDAR = REAL / "rplidar_inf_dropouts.bag"

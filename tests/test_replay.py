@@ -13,9 +13,9 @@ from mcap.reader import make_reader
 from evlog.cli import cli
 from evlog.config import load_config
 from evlog.errors import ConfigError, RecordingError
-from evlog.output.run_reader import read_run_info, run_frames, run_static_map
 from evlog.pipeline import process_recording
 from evlog.replay import replay
+from evlog.runs.run_reader import read_run_info, run_frames, run_static_map
 from tests.output.runs import copy_run
 
 

@@ -17,8 +17,8 @@ from click.testing import CliRunner
 
 from evlog.cli import cli
 from evlog.errors import RecordingError
-from evlog.output.run_reader import find_run_input, read_run_info
 from evlog.ros.digest import file_digest
+from evlog.runs.run_reader import find_run_input, read_run_info
 
 CONE = ["--set", "audio.cone=30"]
 

@@ -19,8 +19,8 @@ from click.testing import CliRunner
 from evlog.cli import cli
 from evlog.config import load_config
 from evlog.errors import RecordingError
-from evlog.output.run_reader import read_run_info, run_static_map
 from evlog.pipeline import RunSummary, process_recording
+from evlog.runs.run_reader import read_run_info, run_static_map
 from tests.recording.recordings import (
     SEC,
     Spec,

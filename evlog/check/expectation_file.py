@@ -53,8 +53,8 @@ from evlog.check.expectations import (
 )
 from evlog.check.people_truth import PeopleSource
 from evlog.errors import ConfigError
-from evlog.export.selection import FrameRange, parse_frames
 from evlog.output.grid_fields import SET_NAMES, check_field
+from evlog.runs.selection import FrameRange, parse_frames
 from evlog.settings import Bounds, ValueType, describe_choices, problem, shown
 from evlog.yaml_file import load_yaml_file
 

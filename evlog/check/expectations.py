@@ -14,7 +14,7 @@ from typing import Final
 
 from evlog.check.people_truth import PeopleSource
 from evlog.evidence import Decision
-from evlog.export.selection import FrameRange
+from evlog.runs.selection import FrameRange
 
 __all__ = [
     "CELL_SCOPES",

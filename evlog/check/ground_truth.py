@@ -24,10 +24,10 @@ from numpy.typing import NDArray
 from evlog.errors import RecordingError
 from evlog.ground_truth import decode_runs
 from evlog.measurements import GridGeometry
-from evlog.output.run_reader import RunInfo, find_run_input
 from evlog.recording import open_recording
 from evlog.ros.digest import file_digest
 from evlog.ros.messages import RosMessage
+from evlog.runs.run_reader import RunInfo, find_run_input
 
 __all__ = [
     "GROUND_TRUTH_TYPE",

@@ -10,8 +10,8 @@ from numpy.typing import NDArray
 
 from evlog.check.ground_truth import TruthFrame
 from evlog.check.people_truth import AnnotatedInstant
-from evlog.export.request import GridFrame
 from evlog.measurements import GridGeometry
+from evlog.runs.grid_frames import GridFrame
 
 __all__ = ["Check", "FrameView", "Outcome", "polygon_mask"]
 

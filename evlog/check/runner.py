@@ -18,10 +18,10 @@ from evlog.check.outcome import Check, FrameView
 from evlog.check.people_metrics import PeopleScore
 from evlog.check.people_truth import AnnotatedPeople, load_people
 from evlog.check.report import CheckReport
-from evlog.export.request import chosen_frames
-from evlog.export.selection import FrameRange
 from evlog.measurements import GridGeometry
-from evlog.output.run_reader import read_run_info
+from evlog.runs.grid_frames import chosen_frames
+from evlog.runs.run_reader import read_run_info
+from evlog.runs.selection import FrameRange
 
 __all__ = ["check_run"]
 

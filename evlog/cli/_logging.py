@@ -87,7 +87,7 @@ def log_run(summary: RunSummary) -> None:
     """Debug lines at the end of a run: where its time went, how its output packed."""
     if not _log.isEnabledFor(logging.DEBUG):
         return
-    from evlog.output.run_reader import chunk_figures
+    from evlog.runs.run_reader import chunk_figures
 
     stages = ", ".join(f"{stage} {seconds:.2f} s" for stage, seconds in summary.stages.items())
     _log.debug(

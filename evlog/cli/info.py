@@ -46,7 +46,7 @@ def info(file: Path, config_file: Path | None, settings: tuple[str, ...]) -> Non
     config = load_config(config_file, settings)  # checked as process checks it
     origin = run_origin(file)
     if origin is not None:  # a run, not a recording: what it is and where it came from
-        from evlog.output.run_reader import read_run_info
+        from evlog.runs.run_reader import read_run_info
 
         click.echo(format_run_summary(origin, read_run_info(file)))
         return

@@ -1,6 +1,6 @@
 """Exporting a run for plotting: timelines as CSV, grids as arrays, pictures.
 
-``evlog export`` reads a run MCAP (:mod:`evlog.output.run_reader`) and writes one
+``evlog export`` reads a run MCAP (:mod:`evlog.runs.run_reader`) and writes one
 format into a folder: ``timeline.csv`` (:mod:`~evlog.export.tables`), ``grids.npz``
 (:mod:`~evlog.export.arrays`), max-mass label maps and per-cell mass plots as PNG,
 or the label maps as a GIF animation (:mod:`~evlog.export.pictures`, drawn by
@@ -14,8 +14,8 @@ or the label maps as a GIF animation (:mod:`~evlog.export.pictures`, drawn by
 
 from evlog.export.exporter import export_run
 from evlog.export.palette import SET_STYLES, SetStyle, style_of
-from evlog.export.request import ExportFormat, ExportRequest, ExportResult
-from evlog.export.selection import DEFAULT_FIELDS, FrameRange, chosen_fields, parse_frames
+from evlog.runs.grid_frames import ExportFormat, ExportRequest, ExportResult
+from evlog.runs.selection import DEFAULT_FIELDS, FrameRange, chosen_fields, parse_frames
 
 __all__ = [
     "DEFAULT_FIELDS",

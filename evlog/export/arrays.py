@@ -35,9 +35,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.evidence import FILTER_SETS, theta_name
-from evlog.export.request import GridFrame
 from evlog.output.grid_fields import field_values
-from evlog.output.run_reader import RunInfo
+from evlog.runs.grid_frames import GridFrame
+from evlog.runs.run_reader import RunInfo
 
 __all__ = ["write_npz"]
 

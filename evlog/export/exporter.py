@@ -8,7 +8,9 @@ from evlog.errors import ConfigError
 from evlog.export.arrays import write_npz
 from evlog.export.foxglove_layout import LAYOUT_FILE, write_foxglove_layout
 from evlog.export.framing import observed_extent
-from evlog.export.request import (
+from evlog.export.tables import write_timeline_csv
+from evlog.output.atomic import OutputSet, atomic_outputs
+from evlog.runs.grid_frames import (
     ExportFormat,
     ExportRequest,
     ExportResult,
@@ -18,10 +20,8 @@ from evlog.export.request import (
     run_name,
     tracked_cells,
 )
-from evlog.export.selection import FrameRange, chosen_cells
-from evlog.export.tables import write_timeline_csv
-from evlog.output.atomic import OutputSet, atomic_outputs
-from evlog.output.run_reader import RunInfo, read_run_info, run_static_map
+from evlog.runs.run_reader import RunInfo, read_run_info, run_static_map
+from evlog.runs.selection import FrameRange, chosen_cells
 
 __all__ = ["export_run"]
 

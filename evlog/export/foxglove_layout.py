@@ -11,8 +11,8 @@ import json
 from pathlib import Path
 from typing import Final
 
-from evlog.output.run_reader import RunInfo
 from evlog.output.run_writer import TOPICS
+from evlog.runs.run_reader import RunInfo
 
 __all__ = ["FIELD_RANGES", "LAYOUT_FILE", "foxglove_layout", "write_foxglove_layout"]
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from typing import Final
 
-from evlog.output.run_reader import RunInfo, run_frames
+from evlog.runs.run_reader import RunInfo, run_frames
 
 __all__ = ["MARGIN_M", "observed_extent"]
 

@@ -22,10 +22,10 @@ from numpy.typing import NDArray
 
 from evlog.export.cell_plot import cell_plot
 from evlog.export.label_map import DPI, LabelMapFigure
-from evlog.export.request import GridFrame
-from evlog.export.selection import FrameRange
 from evlog.measurements import GridGeometry, StaticMap
 from evlog.output.atomic import OutputSet
+from evlog.runs.grid_frames import GridFrame
+from evlog.runs.selection import FrameRange
 
 __all__ = ["write_animation", "write_pictures"]
 

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from evlog.export.request import GridFrame
 from evlog.measurements import GridGeometry
 from evlog.output.csv_tables import TimelineTable
+from evlog.runs.grid_frames import GridFrame
 
 __all__ = ["write_timeline_csv"]
 

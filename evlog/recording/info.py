@@ -24,7 +24,7 @@ from evlog.recording.reader import RecordingFormat, open_recording
 from evlog.recording.roles import RoleAssignment, detect_roles
 
 if TYPE_CHECKING:
-    from evlog.output.run_reader import RunInfo
+    from evlog.runs.run_reader import RunInfo
 
 __all__ = [
     "RUN_METADATA",

@@ -13,7 +13,7 @@ from evlog.check.outcome import polygon_mask
 from evlog.errors import RecordingError
 from evlog.ground_truth import CellClass
 from evlog.measurements import GridGeometry
-from evlog.output.run_reader import read_run_info, run_frames
+from evlog.runs.run_reader import read_run_info, run_frames
 
 
 def test_the_paper_ground_truth(run_dir: Path) -> None:

@@ -13,11 +13,11 @@ from evlog.check.ground_truth import AgentTruth, TruthFrame
 from evlog.check.metrics import ClassScore, DelayCheck, StaticCheck
 from evlog.check.outcome import FrameView
 from evlog.evidence import Decision, theta_set
-from evlog.export.request import GridFrame
-from evlog.export.selection import FrameRange
 from evlog.ground_truth import CellClass, encode_runs
 from evlog.measurements import GridGeometry
-from evlog.output.run_reader import RunFrame
+from evlog.runs.grid_frames import GridFrame
+from evlog.runs.run_reader import RunFrame
+from evlog.runs.selection import FrameRange
 
 GEOMETRY = GridGeometry(5, 5, 1.0)
 CELL = (2, 2)

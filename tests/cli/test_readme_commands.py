@@ -34,7 +34,7 @@ import pytest
 from click.testing import CliRunner
 
 from evlog.cli import cli
-from evlog.output.run_reader import read_run_info
+from evlog.runs.run_reader import read_run_info
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGES = (ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")))

@@ -17,7 +17,7 @@ from evlog.evidence import FILTER_SETS, theta_name
 from evlog.export.cell_plot import CELL_PLOT_PIXELS
 from evlog.export.label_map import FIGURE_PIXELS
 from evlog.output.csv_tables import MAIN_SETS
-from evlog.output.run_reader import read_run_info, run_frames
+from evlog.runs.run_reader import read_run_info, run_frames
 from tests.export.conftest import TRACKED
 
 

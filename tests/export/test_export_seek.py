@@ -15,15 +15,15 @@ from PIL import Image
 
 from evlog.cli import cli
 from evlog.errors import ConfigError
-from evlog.export.frame_index import frame_stamps
 from evlog.export.framing import observed_extent
 from evlog.export.label_map import DPI, LabelMapFigure
-from evlog.export.request import chosen_frames
-from evlog.export.selection import FrameRange, parse_frames
 from evlog.measurements import GridGeometry
 from evlog.output import grid_layout
-from evlog.output.run_reader import read_run_info, run_frames
 from evlog.output.run_writer import TOPICS
+from evlog.runs.frame_index import frame_stamps
+from evlog.runs.grid_frames import chosen_frames
+from evlog.runs.run_reader import read_run_info, run_frames
+from evlog.runs.selection import FrameRange, parse_frames
 
 
 def test_frames_take_lists_and_ranges() -> None:

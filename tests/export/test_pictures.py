@@ -14,7 +14,7 @@ from evlog.export.cell_plot import cell_plot
 from evlog.export.label_map import LabelMapFigure, wall_outline
 from evlog.export.palette import SET_STYLES, style_of
 from evlog.measurements import GridGeometry, Pose2D
-from evlog.output.run_reader import read_run_info, run_frames, run_static_map
+from evlog.runs.run_reader import read_run_info, run_frames, run_static_map
 
 GEOMETRY = GridGeometry(10, 20, 0.5, -1.0, 2.0)
 

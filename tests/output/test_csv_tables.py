@@ -27,9 +27,9 @@ from evlog.output.csv_tables import (
     float64_text,
     seconds_text,
 )
-from evlog.output.run_reader import read_run_info, run_frames
 from evlog.replay import COMPARISON_COLUMNS
 from evlog.ros import ros2_typestore
+from evlog.runs.run_reader import read_run_info, run_frames
 
 CELL = (36, 28)
 

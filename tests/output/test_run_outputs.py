@@ -14,8 +14,8 @@ from evlog.errors import OutputError
 from evlog.measurements import StaticMap
 from evlog.output.params import OutputParams
 from evlog.output.run_outputs import run_outputs
-from evlog.output.run_reader import read_run_info, run_frames
 from evlog.output.run_writer import TOPICS
+from evlog.runs.run_reader import read_run_info, run_frames
 from tests.output.records import CELLS, GEOMETRY, records
 
 METADATA = {"version": "test", "config": "{}", "inputs": "[]"}

@@ -23,11 +23,11 @@ from evlog.cli import cli
 from evlog.output.messages import TIMELINE_TYPE
 from evlog.output.params import OutputParams
 from evlog.output.run_outputs import run_outputs
-from evlog.output.run_reader import read_run_info, run_frames
 from evlog.output.run_writer import TOPICS
 from evlog.replay import replay
 from evlog.ros.qos import QOS_KEY
 from evlog.ros.typestore import ros2_msgdef, ros2_typestore
+from evlog.runs.run_reader import read_run_info, run_frames
 from tests.output.records import CELLS, GEOMETRY, records
 from tests.output.runs import copy_run
 

@@ -19,10 +19,10 @@ from numpy.typing import NDArray
 from evlog.config import load_config
 from evlog.evidence.frames import THETA_F
 from evlog.measurements import GridGeometry, Pose2D
-from evlog.output.run_reader import RunFrame, read_run_info, run_frames
 from evlog.pipeline import process_recording
 from evlog.recording.depth import BeamReading
 from evlog.recording.dropouts import DropoutRule, InfIs
+from evlog.runs.run_reader import RunFrame, read_run_info, run_frames
 from tests.recording.recordings import Spec, scan, write
 from tests.test_real_logs import wall_cells, wall_labels
 

@@ -15,10 +15,10 @@ from mcap.reader import make_reader
 
 from evlog.config import load_config
 from evlog.errors import RecordingError
-from evlog.output.run_reader import read_run_info, run_frames
 from evlog.pipeline import RunSummary, process_recording
 from evlog.recording import RecordingOptions, assign_roles, open_recording
 from evlog.recording.options import InputTopics
+from evlog.runs.run_reader import read_run_info, run_frames
 from tests.odometry.rooms import Laser, cast, trajectory
 from tests.recording.recordings import SEC, Spec, depth_image, scan, write
 

@@ -27,9 +27,9 @@ from mcap_ros2.decoder import DecoderFactory
 
 from evlog.cli import cli
 from evlog.config import load_config
-from evlog.output.run_reader import read_run_info, run_frames
 from evlog.recording.frames import frames
 from evlog.recording.reader import open_recording
+from evlog.runs.run_reader import read_run_info, run_frames
 from tests.sensors.spec_reading import LaserBeams, spec_perception
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"

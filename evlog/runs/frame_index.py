@@ -4,7 +4,7 @@ A run MCAP (written by :mod:`evlog.output.run_writer`) keeps, after each chunk, 
 message index per channel: the log time and offset of each of its messages. Reading
 those records, and not the chunks, gives the log time of every frame of the run
 without decompressing or decoding a grid, so that an export of frame 550 reads the
-chunks of frame 550 only (:func:`~evlog.output.run_reader.run_frames` with a time
+chunks of frame 550 only (:func:`~evlog.runs.run_reader.run_frames` with a time
 window, which mcap's seeking reader serves from the chunk index).
 
 A frame is a stamp at which the run wrote its layers; a layer written twice at one

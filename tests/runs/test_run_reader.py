@@ -1,7 +1,7 @@
 """Reading a run back: what it says about itself, and every frame as it was written.
 
 Runs are written by the real run writer (:func:`~evlog.output.run_outputs.run_outputs`)
-from a real filter's records, then read with :mod:`evlog.output.run_reader` only.
+from a real filter's records, then read with :mod:`evlog.runs.run_reader` only.
 """
 
 from __future__ import annotations
@@ -17,13 +17,13 @@ from evlog.errors import RecordingError
 from evlog.measurements import Pose2D, StaticMap
 from evlog.output.params import OutputParams
 from evlog.output.run_outputs import run_outputs
-from evlog.output.run_reader import (
+from evlog.output.run_writer import TOPICS
+from evlog.runs.run_reader import (
     chunk_figures,
     read_run_info,
     run_frames,
     run_static_map,
 )
-from evlog.output.run_writer import TOPICS
 from tests.output.records import CELLS, GEOMETRY, records
 
 WALLS = StaticMap(GEOMETRY, np.eye(*GEOMETRY.shape, dtype=bool))

@@ -12,10 +12,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.errors import ConfigError
-from evlog.export.frame_index import frame_stamps
-from evlog.export.selection import DEFAULT_FIELDS, FrameRange
-from evlog.output.run_reader import RunFrame, RunInfo, run_frames
 from evlog.output.run_writer import TOPICS
+from evlog.runs.frame_index import frame_stamps
+from evlog.runs.run_reader import RunFrame, RunInfo, run_frames
+from evlog.runs.selection import DEFAULT_FIELDS, FrameRange
 
 __all__ = [
     "ExportFormat",
@@ -106,7 +106,7 @@ def run_name(info: RunInfo) -> str:
 
 
 _FRAME_LAYERS: Final = ("perception", "grid", "timeline", "frame_stats", "robot", "field_of_view")
-"""The layers a frame of a run consists of (:func:`~evlog.output.run_reader.run_frames`)."""
+"""The layers a frame of a run consists of (:func:`~evlog.runs.run_reader.run_frames`)."""
 
 
 def chosen_frames(
@@ -114,9 +114,9 @@ def chosen_frames(
 ) -> Iterator[GridFrame]:
     """The run's frames in ``frames`` that have a grid, streamed in order.
 
-    ``skip``: layers of the run not to read (see :func:`~evlog.output.run_reader.
+    ``skip``: layers of the run not to read (see :func:`~evlog.runs.run_reader.
     run_frames`). A selection short of every frame seeks: the frames' stamps come
-    from the file's message indexes (:func:`~evlog.export.frame_index.frame_stamps`)
+    from the file's message indexes (:func:`~evlog.runs.frame_index.frame_stamps`)
     and only the chunks of the chosen frames are read. Raises
     :class:`~evlog.errors.ConfigError` at the end when no frame was chosen.
     """
