@@ -276,6 +276,45 @@ def test_a_file_cut_while_it_is_read_is_a_clear_error(tmp_path: Path, fmt: str) 
     assert out.startswith(f"refused {path}: the file changed while it was read"), out
 
 
+@pytest.mark.parametrize("where", ["definition", "name"])
+def test_one_damaged_byte_in_the_summarys_copy_of_a_schema_reads_the_data_section(
+    chunked: Path, where: str
+) -> None:
+    # the summary repeats every schema of the data section: its copy is damaged, the
+    # data section's is whole (the footer's CRC of the summary says which)
+    whole, _ = read(chunked)
+    data = chunked.read_bytes()
+    name = data.find(b"sensor_msgs/", summary_start(chunked))  # a schema's name, or a type
+    assert name > 0
+    at = name + 5 if where == "name" else data.find(b"\n", name + 40) + 3
+    changed = bytearray(data)
+    changed[at] ^= 0x20  # a letter's case: the text stays UTF-8, mcap reads it
+    found, stats = read(damaged(chunked, bytes(changed)))
+    assert stats.damage is not None
+    assert "the summary section is damaged (its CRC does not match)" in stats.damage
+    assert stamps(found) == stamps(whole)
+
+
+@pytest.mark.parametrize("compression", ["none", "lz4"])
+def test_a_ros1_bag_whose_index_copy_of_a_connection_record_is_damaged(
+    tmp_path: Path, compression: str
+) -> None:
+    # each connection record is in its chunk and again in the index at the end; one
+    # damaged byte of the index's copy (its conn field) made rosbags give no message
+    # of the topic: the chunk infos still count them, and the chunks' copies are read
+    path = write(tmp_path, "ros1", drive(), chunk_size=2048, compression=compression)
+    whole, _ = read(path)
+    data = path.read_bytes()
+    index = bag_index_pos(path)
+    copy = data.index(b"topic=/scan", index)
+    conn = data.rindex(b"conn=", index, copy) + len(b"conn=")
+    found, stats = read(damaged(path, flip(data, conn)))
+    assert stamps(found) == stamps(whole)
+    assert stats.damage is not None
+    assert stats.damage.startswith("no usable index (its chunk infos count messages of connection")
+    assert "read from the start" in stats.damage
+
+
 def test_an_mcap_without_its_summary_section_is_read_whole(chunked: Path) -> None:
     whole, _ = read(chunked)
     found, stats = read(damaged(chunked, chunked.read_bytes()[: summary_start(chunked)]))

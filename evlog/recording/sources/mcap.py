@@ -26,6 +26,7 @@ import heapq
 import io
 import os
 import struct
+import zlib
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, BinaryIO
@@ -81,6 +82,9 @@ Record = tuple["Schema | None", Channel, Message]
 _MAGIC = b"\x89MCAP0\r\n"
 _HEADER = struct.Struct("<BQ")
 """A record's opcode and length."""
+_FOOTER = struct.Struct("<BQQQI8s")
+"""The footer record (opcode, length, summary start, summary offsets' start, summary
+CRC) and the closing magic."""
 _DATA_RECORDS = frozenset(
     {
         Opcode.SCHEMA,
@@ -236,6 +240,12 @@ class McapSource:
             return None
         if summary is None:
             return None  # a valid file may have no summary: read from the start
+        if not self._summary_crc_matches():
+            self._note(
+                "the summary section is damaged (its CRC does not match), read from the "
+                "data section"
+            )
+            return None
         known = set(summary.channels)
         if any(
             not set(chunk.message_index_offsets) <= known
@@ -247,6 +257,24 @@ class McapSource:
             )
             return None
         return summary
+
+    def _summary_crc_matches(self) -> bool:
+        """Whether the summary section's bytes match the CRC its footer holds (0: none).
+
+        The footer's CRC covers the summary section and the footer's first two fields;
+        a summary's copy of a schema or channel that one flipped byte changed would
+        otherwise shadow the data section's intact one.
+        """
+        footer = os.pread(self._stream.fileno(), _FOOTER.size, self._size - _FOOTER.size)
+        opcode, _, start, _, crc, _ = _FOOTER.unpack_from(footer)
+        end = self._size - len(_MAGIC) - 4  # up to the footer's CRC field
+        if opcode != Opcode.FOOTER or crc == 0 or not 0 < start < end:
+            return True
+        computed = 0
+        for at in range(start, end, 1 << 20):
+            piece = os.pread(self._stream.fileno(), min(1 << 20, end - at), at)
+            computed = zlib.crc32(piece, computed)
+        return bool(computed == crc)
 
     def _scan(self) -> None:
         """Learn channels and counts from the data section (no summary to tell)."""

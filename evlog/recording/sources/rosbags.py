@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 import apsw
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.interfaces import MessageDefinitionFormat
+from rosbags.rosbag1 import Reader as Rosbag1Reader
 from rosbags.rosbag1 import ReaderError as Rosbag1Error
 from rosbags.rosbag2 import ReaderError as Rosbag2Error
 from rosbags.typesys import TypesysError
@@ -126,6 +127,18 @@ class RosbagsSource:
         lists give: a damaged list would silently lose messages that the bag still
         holds, so such a bag is read from the start instead.
         """
+        for bag in self._reader.readers:
+            if not isinstance(bag, Rosbag1Reader):
+                continue
+            # a damaged copy of a connection record in the index (its conn id): the
+            # chunk infos count messages of a connection that the index lost
+            defined = {connection.id for connection in bag.connections}
+            for chunk in bag.chunk_infos:
+                if lost := sorted(set(chunk.connection_counts) - defined):
+                    return (
+                        f"its chunk infos count messages of connection {lost[0]}, which its "
+                        "connection records do not define"
+                    )
         listed = Counter[str]()
         for connection in self._reader.connections:
             listed[connection.topic] += connection.msgcount
