@@ -6,7 +6,30 @@ The package is layered: :mod:`evlog.evidence` holds the mathematics of the paper
 and :mod:`evlog.cli` is the command line.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+import os
+import signal
+import sys
+from types import FrameType
+
+
+def _is_the_evlog_program() -> bool:
+    """Whether this process is the ``evlog`` script or ``python -m evlog``."""
+    given = getattr(sys, "orig_argv", sys.argv)
+    script = os.path.basename(sys.argv[0]) if sys.argv else ""
+    return script == "evlog" or given[1:3] == ["-m", "evlog"]
+
+
+def _exit_quietly(signum: int, frame: FrameType | None) -> None:
+    raise SystemExit(128 + signum)
+
+
+# The evlog program: a Ctrl-C while Python imports the command line leaves nothing to
+# clean up; exit 130 without a KeyboardInterrupt traceback. The command's own handlers
+# take over when it runs (evlog.interrupts.terminate_as_interrupt).
+if _is_the_evlog_program():
+    signal.signal(signal.SIGINT, _exit_quietly)
+
+from importlib.metadata import PackageNotFoundError, version  # noqa: E402  (it is slow)
 
 try:
     __version__ = version("evlog")

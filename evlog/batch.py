@@ -92,7 +92,10 @@ def _in_processes(jobs: Sequence[Job], config: Config, workers: int) -> Iterator
     # child would inherit their locks
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(
-        max_workers=workers, mp_context=context, initializer=install_worker_handlers
+        max_workers=workers,
+        mp_context=context,
+        initializer=install_worker_handlers,
+        initargs=(os.getpid(),),  # a worker stops when this process dies
     ) as pool:
         futures = {pool.submit(_worker_job, job, _plain(config)): job for job in jobs}
         finished = False

@@ -9,7 +9,8 @@ with the shell's code for the signal: :func:`exit_code`.
 
 Worker processes (``evlog process --jobs N``) install :func:`install_worker_handlers`:
 a signal during a job (:func:`busy`) interrupts it the same way, so its unfinished
-outputs go too, and ends an idle worker at once.
+outputs go too, and ends an idle worker at once. A worker whose parent dies gets
+SIGTERM (:func:`stop_with_parent`).
 
 An interrupt can be swallowed by the code it lands in: numba's compiler, compiling a
 kernel on its first call, catches it, prints "Exception ignored" and goes on, and the
@@ -17,17 +18,21 @@ run would then complete as if nothing had happened. So the handlers also remembe
 signal, and the per-frame loop and the outputs' completion call
 :func:`raise_if_interrupted`, which raises it again; and a kernel's first call, which
 compiles it or loads it (:mod:`evlog._compile`), runs :func:`deferred`: a signal then
-only marks the process interrupted, and is raised when the call is done.
+only marks the process interrupted, and is raised when the call is done. Outputs are
+put in place under :func:`deferred` too.
 """
 
 from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from types import FrameType
+from typing import Final
 
 __all__ = [
     "Terminated",
@@ -37,6 +42,7 @@ __all__ = [
     "install_sigterm_handler",
     "install_worker_handlers",
     "raise_if_interrupted",
+    "stop_with_parent",
     "terminate_as_interrupt",
 ]
 
@@ -44,6 +50,8 @@ _busy = False
 """Whether this (worker) process is running a job."""
 _received: int | None = None
 """The signal that interrupted the process, if one did (it may have been swallowed)."""
+_DEFERRED: Final = (signal.SIGINT, signal.SIGTERM)
+"""The signals :func:`deferred` holds back."""
 
 
 class Terminated(KeyboardInterrupt):
@@ -68,30 +76,41 @@ def raise_if_interrupted() -> None:
         raise _interrupt(_received)
 
 
-def _remember(signum: int, frame: FrameType | None) -> None:
-    global _received  # noqa: PLW0603  (what the handler saw, for raise_if_interrupted)
-    _received = signum
-
-
 @contextmanager
-def deferred() -> Iterator[None]:
-    """Within the block, SIGINT and SIGTERM only mark the process; raised after it.
+def deferred() -> Iterator[Callable[[], bool]]:
+    """Within the block SIGINT and SIGTERM are only noted; after it, the first is handled.
 
-    For code that would swallow an interrupt (numba compiling a kernel). Outside the
-    main thread, or where evlog's own handlers are not installed, nothing changes.
+    For code that must not be cut short: numba compiling a kernel (it would swallow
+    the interrupt), outputs being put in place (:mod:`evlog.output.atomic`). The
+    function yielded says whether a signal came meanwhile, so that such a block can
+    undo what it did. When the block ends the handlers come back and the one of the
+    signal that came runs (evlog's raise ``KeyboardInterrupt`` or :class:`Terminated`);
+    a signal whose disposition is the default is raised again, to the same effect.
+    Python runs signal handlers in the main thread only, so there swapping the
+    handlers defers them all; in another thread nothing changes.
     """
-    if threading.current_thread() is not threading.main_thread() or (
-        signal.getsignal(signal.SIGINT) not in (_raise_interrupt, _worker_handler)
-    ):
-        yield
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: False
         return
-    previous = {s: signal.signal(s, _remember) for s in (signal.SIGTERM, signal.SIGINT)}
+    came: list[signal.Signals] = []
+
+    def note(signum: int, frame: FrameType | None) -> None:
+        came.append(signal.Signals(signum))
+
+    previous = {  # an ignored signal stays ignored (a background job's SIGINT)
+        s: signal.signal(s, note) for s in _DEFERRED if signal.getsignal(s) != signal.SIG_IGN
+    }
     try:
-        yield
+        yield lambda: bool(came)
     finally:
         for signum, handler in previous.items():
-            signal.signal(signum, handler)
-    raise_if_interrupted()
+            signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
+    if came:
+        handler = previous[came[0]]
+        if callable(handler):
+            handler(came[0], None)
+        elif handler == signal.SIG_DFL:
+            signal.raise_signal(came[0])
 
 
 def install_sigterm_handler() -> None:
@@ -121,9 +140,26 @@ def terminate_as_interrupt() -> Iterator[None]:
 
 
 def exit_code(interrupt: KeyboardInterrupt) -> int:
-    """128 + the signal's number: 143 for SIGTERM, 130 for SIGINT (Ctrl-C)."""
+    """128 + the signal's number: 143 for SIGTERM, 130 for SIGINT (Ctrl-C).
+
+    It also makes sure the process ends with it (:func:`_forget_unhandled_interrupt`).
+    """
+    _forget_unhandled_interrupt()
     signum = signal.SIGTERM if isinstance(interrupt, Terminated) else signal.SIGINT
     return 128 + int(signum)
+
+
+def _forget_unhandled_interrupt() -> None:
+    """Clear CPython's note of an interrupt that left a string ``exec``, caught since.
+
+    When a ``KeyboardInterrupt`` ends code run by ``exec`` or ``eval`` of a string
+    (dataclasses, namedtuple and numba make code that way), CPython notes it as
+    unhandled even when a caller catches it; under ``python -m`` the interpreter
+    then ends by killing itself with SIGINT (exit -2) instead of with the exit code
+    given. A string ``exec`` starts by clearing that note, so one that does nothing
+    clears it.
+    """
+    exec("pass")
 
 
 def _worker_handler(signum: int, frame: FrameType | None) -> None:
@@ -132,10 +168,53 @@ def _worker_handler(signum: int, frame: FrameType | None) -> None:
     _raise_interrupt(signum, frame)
 
 
-def install_worker_handlers() -> None:
-    """For a worker process: SIGINT and SIGTERM interrupt a job, end an idle worker."""
+def install_worker_handlers(parent: int | None = None) -> None:
+    """For a worker process: SIGINT and SIGTERM interrupt a job, end an idle worker.
+
+    ``parent``: the pid of the process that started the worker. When it dies (a
+    SIGKILL gives it no time to stop its workers), the worker gets SIGTERM: its job
+    stops and writes nothing, an idle worker ends (:func:`stop_with_parent`).
+    """
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, _worker_handler)
+    if parent is not None:
+        stop_with_parent(parent)
+
+
+_PR_SET_PDEATHSIG: Final = 1
+_PARENT_POLL: Final = 0.5
+"""Seconds between looks at the parent where the kernel cannot tell (not Linux)."""
+
+
+def stop_with_parent(parent: int) -> None:
+    """SIGTERM to this process when the process ``parent`` is gone.
+
+    On Linux the kernel sends it (prctl PR_SET_PDEATHSIG; when the parent is gone
+    already, it is sent at once); elsewhere a thread looks at the parent pid twice a
+    second.
+    """
+    if sys.platform.startswith("linux") and _parent_death_signal():
+        if os.getppid() != parent:  # died before the request was made
+            os.kill(os.getpid(), signal.SIGTERM)
+        return
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(_PARENT_POLL)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, name="evlog-parent-watch", daemon=True).start()
+
+
+def _parent_death_signal() -> bool:
+    """Ask Linux for SIGTERM when the parent dies; whether it was granted."""
+    import ctypes  # noqa: PLC0415  (only workers need it: start-up stays light)
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return int(libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)) == 0
+    except (AttributeError, OSError):
+        return False
 
 
 @contextmanager

@@ -89,6 +89,83 @@ def test_sigterm_stops_every_worker_of_a_batch(tmp_path: Path) -> None:
     assert not runs.exists() or everything(runs) == []
 
 
+def test_ctrl_c_while_evlog_starts_is_a_quiet_130(tmp_path: Path) -> None:
+    """At any instant from the start of evlog's import: exit 130, no traceback.
+
+    (Before that, Python itself starts up: a Ctrl-C then is out of evlog's reach, and
+    kills the process or shows as a traceback with no frame of evlog's.)
+    """
+    reached = 0
+    for step in range(12):
+        child = subprocess.Popen(
+            [sys.executable, "-m", "evlog", "process", str(SAMPLES / "paper.mcap"),
+             "-o", str(tmp_path / f"{step}.mcap")],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        time.sleep(0.1 + 0.04 * step)
+        child.send_signal(signal.SIGINT)
+        _, err = child.communicate(timeout=60)
+        before_python = child.returncode == -signal.SIGINT and not err  # no handler yet
+        if before_python or ("Traceback" in err and "/evlog/" not in err):
+            continue  # still in Python's own start-up
+        reached += 1
+        assert child.returncode == 130, err
+        assert "Traceback" not in err
+        assert "KeyboardInterrupt" not in err
+    assert reached > 0
+    assert everything(tmp_path) == []
+
+
+def test_an_interrupt_inside_code_a_string_exec_runs_still_exits_130(tmp_path: Path) -> None:
+    """CPython notes such an interrupt as unhandled, and under ``python -m`` would end
+    the process by SIGINT (-2) instead of 130, even though evlog handled it."""
+    done = subprocess.run(
+        [sys.executable, "-m", "tests.cli._exec_interrupt", "process",
+         str(SAMPLES / "paper.mcap"), "-o", str(tmp_path / "run.mcap")],
+        capture_output=True, text=True, check=False, timeout=120,
+        cwd=Path(__file__).resolve().parents[2],
+    )  # fmt: skip
+    assert done.returncode == 130, done.stderr
+    assert "evlog: interrupted by SIGINT" in done.stderr
+
+
+def _children(pid: int) -> list[int]:
+    found = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(c) for c in found.read_text().split()] if found.exists() else []
+
+
+def _running(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state not in ("Z", "X")  # a zombie is dead, waiting to be reaped
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs /proc")
+def test_the_workers_of_a_killed_batch_stop_without_writing(tmp_path: Path) -> None:
+    inputs = []
+    for name in ("a", "b", "c"):
+        inputs.append(tmp_path / f"{name}.mcap")
+        inputs[-1].write_bytes((SAMPLES / "corridor.mcap").read_bytes())
+    runs = tmp_path / "runs"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "evlog", "process", *map(str, inputs), "-o", str(runs),
+         "--jobs", "2", "-q"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    _wait_for_scratch(runs.parent, child)
+    workers = _children(child.pid)
+    assert len(workers) >= 2, workers
+    child.send_signal(signal.SIGKILL)  # no time to stop its workers
+    child.communicate(timeout=60)
+    deadline = time.monotonic() + 60
+    while any(_running(w) for w in workers):
+        assert time.monotonic() < deadline, "the workers outlive their parent"
+        time.sleep(0.1)
+    assert everything(runs) == []  # no run written, no temporary folder left
+
+
 # a full disk
 
 
