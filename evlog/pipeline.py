@@ -34,6 +34,7 @@ from evlog.evidence import Decay, EvidentialFilter, PerceptionGrid, fuse_sensor_
 from evlog.grid_choice import GridChoice, choose_grid, needs_extent, place_map, with_grid
 from evlog.interrupts import raise_if_interrupted
 from evlog.measurements import Frame, FrameIssues, GridGeometry, StaticMap
+from evlog.output.atomic import Input
 from evlog.output.frame_record import (
     FrameCounts,
     FrameRecord,
@@ -151,6 +152,8 @@ class RunSummary:
     """Skip reason -> the first error behind it, where the reason is a class of errors."""
     totals: FrameCounts = field(default_factory=FrameCounts)
     """The per-frame counts (``frames.csv``'s) summed over the run."""
+    output_notes: list[str] = field(default_factory=list)
+    """What was found beside the outputs: temporary folders earlier runs left."""
 
     @property
     def skipped(self) -> Counter[str]:
@@ -197,7 +200,7 @@ class RunSummary:
             for topic, beams in sorted(reading.beams.items())
             if topic in reading.dropouts
         ]
-        return [*self.chosen, *(line for line in [*nan, *inf] if line)]
+        return [*self.chosen, *(line for line in [*nan, *inf] if line), *self.output_notes]
 
     def problems(self) -> list[str]:
         """Everything that was wrong, one line each; empty for a clean run."""
@@ -464,7 +467,7 @@ def process_recording(
     strict: bool = False,
     progress: Progress | None = None,
     on_start: Callable[[RunStart], None] | None = None,
-    inputs: Sequence[Path] = (),
+    inputs: Sequence[Path | Input] = (),
 ) -> RunSummary:
     """Process the recording at ``source`` into the run MCAP ``target`` (and CSVs).
 
@@ -490,6 +493,7 @@ def process_recording(
         with run_outputs(
             target, csv_dir, force=force, geometry=scene.geometry, cells=scene.cells, inputs=read
         ) as outputs:
+            summary.output_notes.extend(outputs.notes)
             run: FilterRun | None = None
             first_stamp = 0
             refused = 0  # frames the sensor models refused since the last one made

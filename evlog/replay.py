@@ -40,7 +40,7 @@ from evlog import __version__
 from evlog.config import Config, changed_keys, load_config
 from evlog.errors import ConfigError, RecordingError
 from evlog.evidence import CellReadings, EvidentialFilter, estimate_difference
-from evlog.output.atomic import atomic_output
+from evlog.output.atomic import Input, atomic_output
 from evlog.output.csv_tables import float64_text, seconds_text
 from evlog.output.frame_record import FrameCounts, SensorView
 from evlog.output.messages import frame_counts
@@ -261,7 +261,7 @@ def _filter_only(
     *,
     force: bool,
     progress: Progress | None,
-    inputs: Sequence[Path] = (),
+    inputs: Sequence[Path | Input] = (),
 ) -> tuple[RunSummary, list[FrameChange], str, int | None]:
     """Re-run the filter from the stored perception grids (into ``target``, if given).
 
@@ -281,6 +281,7 @@ def _filter_only(
     with run_outputs(
         target, csv_dir, force=force, geometry=info.geometry, cells=cells, inputs=inputs
     ) as outputs:
+        summary.output_notes.extend(outputs.notes)
         if target is not None:
             metadata = run_metadata(config, info.inputs)
             if info.roles:  # the frames, and so the roles, are the run's
@@ -332,13 +333,33 @@ def _filter_only(
 
 
 def replay_inputs(
-    run: Path, config_file: Path | None = None, recording: Path | None = None
-) -> tuple[Path, ...]:
-    """The files a replay reads: none of its outputs may replace them.
+    run: Path,
+    config_file: Path | None = None,
+    recording: Path | None = None,
+    info: RunInfo | None = None,
+) -> tuple[Path | Input, ...]:
+    """The files a replay reads or its run was made from: no output may replace them.
 
-    (A recording found beside the run is protected as the source it processes.)
+    The recording the run was made from is one, whether the replay reads it or not
+    (a filter-only replay does not): at the paths the run's metadata gives, and
+    beside the run by its name when it is that file (its SHA-256). ``info``: the
+    run's, when read already.
     """
-    return tuple(p for p in (run, config_file, recording) if p is not None)
+    info = read_run_info(run) if info is None else info
+    made_from = f"the recording {run} was made from"
+    sources: list[Path | Input] = [p for p in (run, config_file, recording) if p is not None]
+    if config_file is not None:
+        sources[1] = Input(config_file, "the config file")
+    for recorded in info.inputs:
+        stored = [Path(recorded[key]) for key in ("path", "absolute") if recorded.get(key)]
+        sources += [Input(path, made_from) for path in stored if path.exists()]
+        beside = info.path.parent / recorded["name"]
+        elsewhere = beside.is_file() and not any(
+            os.path.samefile(beside, p) for p in stored if p.exists()
+        )
+        if elsewhere and file_digest(beside) == recorded["sha256"]:
+            sources.append(Input(beside, made_from))
+    return tuple(sources)
 
 
 def replay(
@@ -362,7 +383,7 @@ def replay(
     config = load_config(config_file, overrides, base=info.config, base_name=f"{run} metadata")
     changes = changed_keys(info.config, config.tree)
     sections = {key.split(".")[0] for key in changes}
-    read = replay_inputs(run, config_file, recording)
+    read = replay_inputs(run, config_file, recording, info)
     if recording is None and sections <= FILTER_ONLY_SECTIONS:
         summary, frames, compared_with, first = _filter_only(
             info, target, config, csv_dir, force=force, progress=progress, inputs=read
@@ -439,7 +460,7 @@ COMPARISON_COLUMNS: Final = ("frame", "stamp_ns", "t", "labels_changed", "max_ma
 
 
 def write_comparison(
-    path: Path, result: ReplayResult, *, force: bool, inputs: Sequence[Path] = ()
+    path: Path, result: ReplayResult, *, force: bool, inputs: Sequence[Path | Input] = ()
 ) -> None:
     """``comparison.csv`` under ``path`` (atomically): one row per compared frame.
 

@@ -6,6 +6,7 @@ command line is built: ``evlog --help`` and ``--version`` stay fast.
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Collection, Sequence
 from pathlib import Path
@@ -21,6 +22,7 @@ from evlog.errors import ConfigError
 if TYPE_CHECKING:
     from evlog.batch import JobResult
     from evlog.config import Config
+    from evlog.output.atomic import Input
     from evlog.pipeline import RunStart, RunSummary
 
 __all__ = ["process"]
@@ -45,10 +47,19 @@ def _config(
     return load_config(config_file, settings, extra=extra) if extra else base
 
 
-def _targets(inputs: tuple[Path, ...], output: Path) -> list[Path]:
-    if len(inputs) == 1 and output.suffix == ".mcap":
-        return [output]
-    if output.suffix == ".mcap":
+def _targets(inputs: tuple[Path, ...], output: str) -> list[Path]:
+    """Each input's run MCAP: ``output`` itself for one input, unless it is a folder.
+
+    A folder is one that exists, or a path ending in ``/``; any other ``-o`` of a
+    single input is the run file, whatever its suffix (a suffix other than ``.mcap``
+    gets a warning: :func:`_warn_suffix`). Several inputs write one run each into the
+    folder ``output``.
+    """
+    path = Path(output)
+    folder = output.endswith(("/", os.sep)) or path.is_dir()
+    if len(inputs) == 1 and not folder:
+        return [path]
+    if not folder and path.suffix.lower() == ".mcap":
         raise ConfigError(
             f"-o {output}: several inputs write one run each into a folder; give a folder"
         )
@@ -56,7 +67,17 @@ def _targets(inputs: tuple[Path, ...], output: Path) -> list[Path]:
     names = [p.resolve().name.removesuffix(".mcap") for p in inputs]
     if len(set(names)) != len(names):
         raise ConfigError("several inputs have the same file name; their runs would collide")
-    return [output / f"{name}.run.mcap" for name in names]
+    return [path / f"{name}.run.mcap" for name in names]
+
+
+def _warn_suffix(targets: Sequence[Path], output: str) -> None:
+    """A run file named other than ``*.mcap`` is written, with a warning."""
+    if len(targets) == 1 and targets[0] == Path(output) and targets[0].suffix.lower() != ".mcap":
+        click.echo(
+            f"evlog: warning: -o {output}: the run is written there as one MCAP file, "
+            "though the name does not end in .mcap (for a folder, end it with /)",
+            err=True,
+        )
 
 
 def _report_problems(summary: RunSummary, told: Collection[str] = ()) -> None:
@@ -110,9 +131,9 @@ def _report(summary: RunSummary, *, quiet: bool, told: RunStart | None = None) -
     "-o",
     "--output",
     required=False,
-    type=click.Path(path_type=Path),
-    help="The run MCAP to write (one input), or a folder (several inputs); with "
-    "--print-config, the YAML file to write.",
+    type=click.Path(path_type=str),
+    help="The run MCAP to write (one input; a folder if it exists or ends in /), or a "
+    "folder (several inputs); with --print-config, the YAML file to write.",
 )
 @config_options()
 @click.option(
@@ -152,7 +173,7 @@ def _report(summary: RunSummary, *, quiet: bool, told: RunStart | None = None) -
               metavar="SECONDS", help="How long to try reaching the Dask scheduler.")  # fmt: skip
 def process(
     inputs: tuple[Path, ...],
-    output: Path | None,
+    output: str | None,
     config_file: Path | None,
     settings: tuple[str, ...],
     csv_dir: Path | None,
@@ -189,20 +210,25 @@ def process(
       evlog process --print-config -o evlog.yaml   # the defaults, documented
       evlog process field.mcap -o run.mcap --strict   # CI: any damage fails
     """
+    from evlog.output.atomic import Input
+
     refuse_quiet(quiet=quiet)
     if not inputs and not print_config:
         raise click.UsageError("missing argument 'INPUTS...' (or use --print-config)")
     _refuse_runs(inputs)
     config = _config(config_file, settings, cells, points)
-    read = [*inputs, *([config_file] if config_file is not None else [])]
+    read: list[Path | Input] = [*inputs]
+    if config_file is not None:
+        read.append(Input(config_file, "the config file"))
     if print_config:
-        _print_config(config, output, read, force=force)
+        _print_config(config, None if output is None else Path(output), read, force=force)
         return
     if output is None:
         raise click.UsageError("missing option -o/--output (or use --print-config)")
     targets = _targets(inputs, output)
     csv_targets = _csv_targets(inputs, targets, csv_dir)
     _refuse_replacing(targets, csv_targets, read)
+    _warn_suffix(targets, output)
     if len(inputs) == 1 and dask_address is None:
         _process_one(
             inputs[0], targets[0], config, csv_targets[0], read,
@@ -216,7 +242,7 @@ def process(
 
 
 def _print_config(
-    config: Config, output: Path | None, read: Sequence[Path], *, force: bool
+    config: Config, output: Path | None, read: Sequence[Path | Input], *, force: bool
 ) -> None:
     """The effective config as YAML: on stdout, or written atomically to ``output``.
 
@@ -258,18 +284,17 @@ def _csv_targets(
 
 
 def _refuse_replacing(
-    targets: Sequence[Path], csv_targets: Sequence[Path | None], read: Sequence[Path]
+    targets: Sequence[Path], csv_targets: Sequence[Path | None], read: Sequence[Path | Input]
 ) -> None:
     """Every output against every file read, before any work.
 
     A batch's run may not replace another of its inputs either.
     """
     from evlog.output.atomic import refuse_replacing_inputs
+    from evlog.output.run_outputs import RUN_TABLES
 
     for target, csv_target in zip(targets, csv_targets, strict=True):
-        tables = (
-            [] if csv_target is None else [csv_target / "frames.csv", csv_target / "timeline.csv"]
-        )
+        tables = [] if csv_target is None else [csv_target / name for name in RUN_TABLES]
         for path in (target, *tables):
             refuse_replacing_inputs(path, read)
 
@@ -279,7 +304,7 @@ def _process_one(
     target: Path,
     config: Config,
     csv_target: Path | None,
-    read: Sequence[Path],
+    read: Sequence[Path | Input],
     *,
     force: bool,
     strict: bool,

@@ -11,6 +11,9 @@ inputs, every target is checked by :func:`refuse_replacing_inputs`, which compar
 files by identity (device and inode, after following symbolic links), so a link to
 an input, a hard link or a folder holding an input count too.
 
+The commit survives a SIGKILL at any instant, and two runs to one new output cannot
+both write it (:mod:`evlog.output._commit`; docs/robustness.md, "Outputs").
+
 Write failures (a full disk, a quota, a file size limit, a read-only file system)
 become an :class:`~evlog.errors.OutputError` that names the output: exactly, for
 streams opened with :func:`open_output` (whichever thread writes), else as the
@@ -20,21 +23,20 @@ target last handed out by the :func:`atomic_outputs` around the failing writer.
 from __future__ import annotations
 
 import io
+import logging
 import os
-import shutil
-import signal
-import tempfile
-import threading
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
 from pathlib import Path
-from types import FrameType
-from typing import IO, Final, Literal, overload
+from typing import IO, Final, Literal, NamedTuple, overload
 
 from evlog.errors import ConfigError, OutputError
+from evlog.interrupts import deferred
+from evlog.output import _commit
+from evlog.output._commit import Scratch, exists_already
 
 __all__ = [
+    "Input",
     "OutputFile",
     "OutputSet",
     "ReplacesInputError",
@@ -45,8 +47,18 @@ __all__ = [
 ]
 
 _EVEN_WITH_FORCE: Final = "no output replaces an input, even with --force"
-_DEFERRED: Final = (signal.SIGINT, signal.SIGTERM)
-"""The signals that wait while outputs are put in place."""
+_log = logging.getLogger(__name__)
+
+
+class Input(NamedTuple):
+    """A file the command reads or was made from, and what it is to the command.
+
+    ``role`` names it in the error of an output that would replace it: ``the config
+    file``, ``the recording out/run.mcap was made from``.
+    """
+
+    path: Path
+    role: str
 
 
 class ReplacesInputError(ConfigError, OutputError):
@@ -75,55 +87,50 @@ def _folders_holding(path: Path) -> set[tuple[int, int]]:
     return {identity for identity in found if identity is not None}
 
 
-def refuse_replacing_inputs(target: Path, inputs: Iterable[Path]) -> None:
+def refuse_replacing_inputs(target: Path, inputs: Iterable[Path | Input]) -> None:
     """Raise :class:`ReplacesInputError` when writing ``target`` would harm an input.
 
     ``target`` is refused when it is one of ``inputs`` (the same path, a symbolic
     link to it, or a hard link: the same device and inode), lies inside an input (a
     bag folder), or is a folder holding an input (replacing it deletes the input).
+    An :class:`Input` is named by its role.
     """
     target = Path(target)
     own = _identity(target)
     around = _folders_holding(target)
-    for source in map(Path, inputs):
+    for given in inputs:
+        source, role = (given.path, given.role) if isinstance(given, Input) else (given, None)
+        source = Path(source)
         identity = _identity(source)
         if identity is None:
             continue
+        what = f"the input {source}" if role is None else f"{role} ({source})"
         if own == identity:
-            raise ReplacesInputError(f"{target} is {_how_same(target, source)}: {_EVEN_WITH_FORCE}")
+            raise ReplacesInputError(
+                f"{target} is {_how_same(target, source, role)}: {_EVEN_WITH_FORCE}"
+            )
         if identity in around:
             raise ReplacesInputError(
-                f"{target} lies inside the input {source}: no output is written into an "
-                "input, even with --force"
+                f"{target} lies inside {what}: no output is written into an input, even "
+                "with --force"
             )
         holders = _folders_holding(source) | _folders_holding(Path(os.path.realpath(source)))
         if own is not None and own in holders:
-            raise ReplacesInputError(f"{target} holds the input {source}: {_EVEN_WITH_FORCE}")
+            raise ReplacesInputError(f"{target} holds {what}: {_EVEN_WITH_FORCE}")
 
 
-def _how_same(target: Path, source: Path) -> str:
+def _how_same(target: Path, source: Path, role: str | None) -> str:
     """How ``target`` is the file ``source``: literally, through a link, or a hard link."""
     if os.path.abspath(target) == os.path.abspath(source):
-        return "an input of this command"
+        return "an input of this command" if role is None else role
+    what = f"the input {source}" if role is None else f"{role} ({source})"
     if os.path.realpath(target) == os.path.realpath(source):
-        return f"the input {source} (through a symbolic link)"
-    return f"the input {source} (a hard link to the same file)"
+        return f"{what} (through a symbolic link)"
+    return f"{what} (a hard link to the same file)"
 
 
 def _cannot_write(name: Path, err: OSError) -> OutputError:
     return OutputError(f"{name}: cannot write: {err.strerror or err}")
-
-
-@dataclass(slots=True)
-class _Folder:
-    """Where the outputs of one folder are written before they are put in place."""
-
-    scratch: Path
-    """A hidden temporary folder beside the targets."""
-    made: list[Path] = field(default_factory=list)
-    """The folders made for the outputs, deepest first: they go if nothing is put in place."""
-    aside: Path | None = None
-    """Inside ``scratch``: where the old versions of the targets wait during the commit."""
 
 
 class OutputSet:
@@ -133,27 +140,33 @@ class OutputSet:
     together when the ``with`` block ends without an error.
     """
 
-    def __init__(self, *, force: bool, inputs: Iterable[Path]) -> None:
+    def __init__(self, *, force: bool, inputs: Iterable[Path | Input]) -> None:
         self._force = force
-        self._inputs = tuple(Path(p) for p in inputs)
-        self._folders: dict[str, _Folder] = {}
-        self._targets: dict[Path, Path] = {}
-        """Target -> its temporary path, in the order given."""
+        self._inputs = tuple(inputs)
+        self._scratch: dict[str, Scratch] = {}
+        """A target's folder (absolute) -> its scratch folder, in the order made."""
+        self._made: list[list[Path]] = []
+        """The folders made for each scratch folder, deepest first."""
+        self._targets: dict[Path, Path | None] = {}
+        """Target -> its temporary path (None: it goes), in the order given."""
         self._committed = False
         self._discarded = False
         self.current: Path | None = None
         """The target handed out last: the one an ``OSError`` in the block is blamed on."""
+        self.notes: list[str] = []
+        """What was found beside the targets: temporary folders earlier runs left."""
 
     @property
     def targets(self) -> list[Path]:
         """The targets handed out so far, in order."""
-        return list(self._targets)
+        return [t for t, scratch in self._targets.items() if scratch is not None]
 
     def path(self, target: Path) -> Path:
         """A temporary path to write ``target`` at; it becomes ``target`` on success.
 
         The temporary path has ``target``'s name, inside a hidden folder beside it (so
-        a bag folder's files are named after ``target``).
+        a bag folder's files are named after ``target``). What an earlier run killed
+        there left is cleared first (:meth:`notes` say what).
 
         Raises:
             ReplacesInputError: ``target`` is, holds or lies inside one of the inputs.
@@ -162,110 +175,101 @@ class OutputSet:
 
         """
         target = Path(target)
-        refuse_replacing_inputs(target, self._inputs)
-        if (target.exists() or target.is_symlink()) and not self._force:
-            raise OutputError(f"{target} exists already (use --force to replace it)")
+        self._check(target)
         assert target not in self._targets, f"{target} handed out twice"
-        scratch = self._folder(target).scratch / target.name
+        scratch = self._folder(target).path / target.name
         self._targets[target] = scratch
         self.current = target
         return scratch
 
-    def _folder(self, target: Path) -> _Folder:
+    def remove(self, target: Path) -> None:
+        """Remove ``target``, if it exists, when the outputs are put in place.
+
+        For a file an earlier run left among this one's (a table this run does not
+        write): it needs ``force`` as a replaced output does, and comes back if the
+        outputs are not put in place.
+        """
+        target = Path(target)
+        if not os.path.lexists(target) and not any(_commit.leftovers(target)):
+            return
+        self._check(target)
+        if os.path.lexists(target):
+            self._folder(target)
+            self._targets.setdefault(target, None)
+
+    def _check(self, target: Path) -> None:
+        refuse_replacing_inputs(target, self._inputs)
+        self._clear_leftovers(target)
+        if os.path.lexists(target) and not self._force:
+            raise exists_already(target)
+
+    def _clear_leftovers(self, target: Path) -> None:
+        """Deal with the scratch folders earlier runs left for ``target`` (:func:`recover`)."""
+        ours = {os.path.abspath(s.path) for s in self._scratch.values()}
+        for leftover in _commit.leftovers(target):
+            if os.path.abspath(leftover.path) in ours:
+                continue
+            note = _commit.recover(leftover)
+            if note is not None and note not in self.notes:
+                _log.debug("%s", note)
+                self.notes.append(note)
+
+    def _folder(self, target: Path) -> Scratch:
         key = os.path.abspath(target.parent)
-        found = self._folders.get(key)
+        found = self._scratch.get(key)
         if found is not None:
             return found
         made = _missing_folders(target.parent)
         try:
             target.parent.mkdir(parents=True, exist_ok=True)
-            scratch = Path(
-                tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-            )
+            found = Scratch(target.parent, target.name)
         except OSError as err:
             _remove_folders(made)
             blocker = next((p for p in target.parents if p.exists() and not p.is_dir()), None)
             why = f"{blocker} is a file, not a folder" if blocker is not None else err.strerror
             raise OutputError(f"{target}: cannot write here: {why}") from err
-        self._folders[key] = found = _Folder(scratch, made)
+        self._made.append(made)
+        self._scratch[key] = found
         return found
 
-    def _commit(self, interrupted: Callable[[], bool]) -> None:
-        """Put every target in place, or none: the old files come back on a failure.
+    def _commit(self) -> None:
+        """Put every target in place, or none (:func:`evlog.output._commit.commit`).
 
-        ``interrupted``: whether SIGINT or SIGTERM came meanwhile (they are deferred
-        by :func:`_signals_deferred`); then the old files are put back, so that an
-        interrupt never leaves some of the outputs in place. Each move is noted
-        before it is made, and undoing looks at what is where, so that an exception
-        between any two steps is undone too.
+        SIGINT and SIGTERM wait meanwhile (:func:`~evlog.interrupts.deferred`); if one
+        came, the commit is undone, so that an interrupt never leaves some of the
+        outputs in place, then it is raised.
         """
-        if interrupted():
+        planned = list(self._targets.items())
+        if not planned:
+            self._committed = True
             return
-        moves: list[_Move] = []
-        try:
-            for target, scratch in self._targets.items():
-                self.current = target
-                move = _Move(target, scratch, None)
-                if os.path.lexists(target):
-                    move = _Move(target, scratch, self._aside(target) / target.name)
-                moves.append(move)
-                if move.old is not None:
-                    os.replace(target, move.old)
-                os.replace(scratch, target)
-        except BaseException:
-            _put_back(moves)
-            raise
-        if interrupted():
-            _put_back(moves)
-            return
-        self._committed = True
-
-    def _aside(self, target: Path) -> Path:
-        """The folder the old version of ``target`` waits in (inside its scratch folder)."""
-        folder = self._folders[os.path.abspath(target.parent)]
-        if folder.aside is None:
-            folder.aside = Path(tempfile.mkdtemp(prefix=".old.", dir=folder.scratch))
-        return folder.aside
+        scratch_of = {t: self._scratch[os.path.abspath(t.parent)].path for t, _ in planned}
+        folders = list(dict.fromkeys(scratch_of.values()))
+        undone = False
+        with _commit.folder_locks([t.parent for t, _ in planned]), deferred() as interrupted:
+            if interrupted():
+                undone = True
+            else:
+                moves = _commit.commit(planned, scratch_of, force=self._force)
+                if interrupted():
+                    _commit.abandon(moves, folders)
+                    undone = True
+                else:
+                    _commit.committed(folders)
+                    self._committed = True
+        if undone:  # the signal's handler did not raise: stop all the same
+            raise KeyboardInterrupt
 
     def _discard(self) -> None:
         """Remove the scratch folders; without a commit, the folders made for them too."""
         if self._discarded:
             return
         self._discarded = True
-        for folder in self._folders.values():
-            shutil.rmtree(folder.scratch, ignore_errors=True)
+        for scratch in self._scratch.values():
+            scratch.close()
         if not self._committed:  # the folders made last first: they may lie in earlier ones
-            for folder in reversed(self._folders.values()):
-                _remove_folders(folder.made)
-
-
-@dataclass(frozen=True, slots=True)
-class _Move:
-    """One target put in place: its new version's temporary path, where the old one goes."""
-
-    target: Path
-    scratch: Path
-    old: Path | None
-
-
-def _put_back(moves: list[_Move]) -> None:
-    """Undo a partial commit: remove the new outputs, return the old ones."""
-    for move in reversed(moves):
-        try:
-            # the new one is in place once it left its temporary path
-            if not os.path.lexists(move.scratch) and os.path.lexists(move.target):
-                _remove(move.target)
-            if move.old is not None and os.path.lexists(move.old):
-                os.replace(move.old, move.target)
-        except OSError:
-            continue
-
-
-def _remove(path: Path) -> None:
-    if path.is_dir() and not path.is_symlink():
-        shutil.rmtree(path)
-    else:
-        path.unlink()
+            for made in reversed(self._made):
+                _remove_folders(made)
 
 
 def _remove_folders(made: list[Path]) -> None:
@@ -277,38 +281,7 @@ def _remove_folders(made: list[Path]) -> None:
 
 
 @contextmanager
-def _signals_deferred() -> Iterator[Callable[[], bool]]:
-    """Within the block SIGINT and SIGTERM only are noted; the function says whether one came.
-
-    Python runs signal handlers in the main thread, whichever thread the signal was
-    delivered to, so swapping the handlers there defers them all. When the block
-    ends the handlers come back and the one of the signal that came runs (raising
-    ``KeyboardInterrupt`` or :class:`~evlog.interrupts.Terminated`). Outside the main
-    thread nothing is deferred.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield lambda: False
-        return
-    came: list[signal.Signals] = []
-
-    def note(signum: int, frame: FrameType | None) -> None:
-        came.append(signal.Signals(signum))
-
-    previous = {signum: signal.signal(signum, note) for signum in _DEFERRED}
-    try:
-        yield lambda: bool(came)
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
-    if came:
-        handler = previous[came[0]]
-        if callable(handler):
-            handler(came[0], None)
-        raise KeyboardInterrupt  # the handler did not raise: stop all the same
-
-
-@contextmanager
-def atomic_outputs(*, force: bool, inputs: Iterable[Path] = ()) -> Iterator[OutputSet]:
+def atomic_outputs(*, force: bool, inputs: Iterable[Path | Input] = ()) -> Iterator[OutputSet]:
     """Several outputs written under temporary names, put in place together.
 
     Within the block, :meth:`OutputSet.path` gives the temporary path of each target.
@@ -327,19 +300,15 @@ def atomic_outputs(*, force: bool, inputs: Iterable[Path] = ()) -> Iterator[Outp
             if outputs.current is None:
                 raise
             raise _cannot_write(outputs.current, err) from err
-        with _signals_deferred() as interrupted:
-            try:
-                outputs._commit(interrupted)
-            except OSError as err:
-                raise _cannot_write(outputs.current or Path(), err) from err
-            finally:
-                outputs._discard()
+        outputs._commit()
     finally:
         outputs._discard()
 
 
 @contextmanager
-def atomic_output(target: Path, *, force: bool, inputs: Iterable[Path] = ()) -> Iterator[Path]:
+def atomic_output(
+    target: Path, *, force: bool, inputs: Iterable[Path | Input] = ()
+) -> Iterator[Path]:
     """A temporary path to write ``target`` at; it becomes ``target`` on success.
 
     :func:`atomic_outputs` with one output: an existing ``target`` is an error unless

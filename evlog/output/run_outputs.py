@@ -20,17 +20,22 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import IO
+from typing import IO, Final
 
 from evlog.interrupts import raise_if_interrupted
 from evlog.measurements import GridGeometry, StaticMap
-from evlog.output.atomic import atomic_outputs, open_output
+from evlog.output.atomic import Input, atomic_outputs, open_output
 from evlog.output.csv_tables import FramesTable, TimelineTable
 from evlog.output.frame_record import FrameSink
 from evlog.output.params import OutputParams
 from evlog.output.run_writer import RunWriter
 
-__all__ = ["RunOutputs", "run_outputs"]
+__all__ = ["RUN_TABLES", "RunOutputs", "run_outputs"]
+
+RUN_TABLES: Final = ("frames.csv", "timeline.csv", "comparison.csv")
+"""The tables a run's CSV folder may hold (``comparison.csv``: a replay's). Those a
+run does not write go when its tables are put in place: none of an earlier run
+stays beside them."""
 
 
 class RunOutputs:
@@ -49,6 +54,7 @@ class RunOutputs:
         cells: Sequence[tuple[int, int]],
         tables: Sequence[FramesTable | TimelineTable],
         streams: Sequence[IO[str]],
+        notes: list[str],
     ) -> None:
         self.geometry = geometry
         self.cells = tuple(cells)
@@ -56,6 +62,8 @@ class RunOutputs:
         """Where each frame's record goes: the CSV tables, then the run writer."""
         self.writer: RunWriter | None = None
         self.finished = False
+        self.notes = notes
+        """What was found beside the outputs (temporary folders earlier runs left)."""
         self._stack = stack
         self._stream = stream
         self._streams = streams
@@ -110,12 +118,13 @@ def run_outputs(
     force: bool,
     geometry: GridGeometry,
     cells: Sequence[tuple[int, int]] = (),
-    inputs: Sequence[Path] = (),
+    inputs: Sequence[Path | Input] = (),
 ) -> Iterator[RunOutputs]:
     """Open a run's outputs: the run MCAP ``target`` and the tables under ``csv_dir``.
 
     ``target`` None: no run MCAP (a replay that only compares); ``csv_dir`` None: no
-    tables. ``frames.csv``, and ``timeline.csv`` when ``cells`` are tracked. An
+    tables. ``frames.csv``, and ``timeline.csv`` when ``cells`` are tracked; the
+    other :data:`RUN_TABLES` an earlier run left there go with the commit. An
     existing output is an error unless ``force``; none may replace one of ``inputs``
     (the files the command reads: :func:`~evlog.output.atomic.refuse_replacing_inputs`).
     The files are one :func:`~evlog.output.atomic.atomic_outputs` group, put in place
@@ -137,12 +146,16 @@ def run_outputs(
         tables: list[FramesTable | TimelineTable] = []
         streams: list[IO[str]] = []
         if csv_dir is not None:
-            for name in ("frames.csv", "timeline.csv") if cells else ("frames.csv",):
+            written = ("frames.csv", "timeline.csv") if cells else ("frames.csv",)
+            for name in written:
                 path = files.path(csv_dir / name)
                 streams.append(stack.enter_context(open_output(path, csv_dir / name, text=True)))
+            for name in RUN_TABLES:  # a CSV folder is one run's, whole
+                if name not in written:
+                    files.remove(csv_dir / name)
             tables.append(FramesTable(streams[0]))
             if cells:
                 tables.append(TimelineTable(streams[1], geometry, cells))
-        outputs = RunOutputs(stack, stream, geometry, cells, tables, streams)
+        outputs = RunOutputs(stack, stream, geometry, cells, tables, streams, files.notes)
         yield outputs
         outputs.finish()

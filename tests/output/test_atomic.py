@@ -61,11 +61,9 @@ def test_a_failure_in_the_middle_of_the_commit_puts_the_old_files_back(
         (tmp_path / name).write_text(f"old {name}")
     before = everything(tmp_path)
     real = os.replace
-    calls = {"n": 0}
 
     def replace(source: Any, target: Any) -> None:
-        calls["n"] += 1
-        if calls["n"] == 4:  # a aside, a in, b aside: then putting b in fails
+        if Path(target) == tmp_path / "b":  # a in place, b's old one kept: b fails
             raise OSError(28, "No space left on device")
         real(source, target)
 
