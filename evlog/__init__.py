@@ -6,28 +6,28 @@ The package is layered: :mod:`evlog.evidence` holds the mathematics of the paper
 and :mod:`evlog.cli` is the command line.
 """
 
+# First of all, the evlog program: a Ctrl-C while Python imports the command line
+# leaves nothing to clean up; exit 130 without a KeyboardInterrupt traceback. _signal,
+# os and sys are loaded already (signal.py would import enum first); the command's own
+# handlers take over when it runs (evlog.interrupts.terminate_as_interrupt).
+import _signal  # type: ignore[import-not-found]  # built in, without stubs
 import os
-import signal
 import sys
-from types import FrameType
 
 
 def _is_the_evlog_program() -> bool:
     """Whether this process is the ``evlog`` script or ``python -m evlog``."""
     given = getattr(sys, "orig_argv", sys.argv)
-    script = os.path.basename(sys.argv[0]) if sys.argv else ""
+    script = sys.argv[0].replace("\\", "/").rsplit("/", 1)[-1] if sys.argv else ""
     return script == "evlog" or given[1:3] == ["-m", "evlog"]
 
 
-def _exit_quietly(signum: int, frame: FrameType | None) -> None:
-    raise SystemExit(128 + signum)
+def _exit_quietly(signum: int, frame: object) -> None:
+    os._exit(128 + signum)  # an exception would surface where it lands
 
 
-# The evlog program: a Ctrl-C while Python imports the command line leaves nothing to
-# clean up; exit 130 without a KeyboardInterrupt traceback. The command's own handlers
-# take over when it runs (evlog.interrupts.terminate_as_interrupt).
 if _is_the_evlog_program():
-    signal.signal(signal.SIGINT, _exit_quietly)
+    _signal.signal(_signal.SIGINT, _exit_quietly)
 
 from importlib.metadata import PackageNotFoundError, version  # noqa: E402  (it is slow)
 
