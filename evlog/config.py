@@ -158,6 +158,8 @@ in the order of the records' fields."""
 
 KEYS: Final = collect(RECORDS)
 """Every configuration key, derived from the records' fields."""
+_MOST: Final = {key.name: key.most for key in KEYS if key.most is not None}
+"""The lists that may hold so many items only: refused as a config file is read."""
 
 _BY_NAME: Final = {key.name: key for key in KEYS}
 _log = logging.getLogger(__name__)
@@ -247,7 +249,7 @@ def _apply(tree: Tree, flat: Mapping[str, object], where: str, sources: dict[str
 
 
 def _read_file(path: Path) -> Mapping[str, object]:
-    loaded = load_yaml_file(path, "config file")
+    loaded = load_yaml_file(path, "config file", _MOST)
     if loaded is None:
         return {}
     if not isinstance(loaded, Mapping):

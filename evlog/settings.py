@@ -50,6 +50,7 @@ __all__ = [
     "setting",
     "settings_of",
     "shown",
+    "too_many",
 ]
 
 _METADATA: Final = "evlog.setting"
@@ -254,6 +255,13 @@ class ValueType:
         return value
 
 
+def too_many(key: str, most: int, count: int | None = None) -> str:
+    """The problem of a list setting over its ``most`` items (``count``: how many, if known)."""
+    if count is None:
+        return f"{key} holds more than the {most:,} items it may hold"
+    return f"{key} holds {count:,} items, more than the {most:,} it may hold"
+
+
 def describe_choices(choices: Iterable[str]) -> str:
     """``'a'``, ``'a' or 'b'``, ``one of 'a', 'b', 'c'``."""
     quoted = [repr(choice) for choice in choices]
@@ -317,6 +325,7 @@ class _Declared:
     key: str
     doc: str
     bounds: Bounds | None
+    most: int | None = None
 
 
 def setting(
@@ -331,15 +340,18 @@ def setting(
     what: str = "",
     unit: str = "",
     note: str = "",
+    most: int | None = None,
 ) -> Mapping[str, object]:
     """The metadata of a field that holds the setting ``key``: ``field(metadata=...)``.
 
     ``doc``: one line, shown by ``--print-config`` and in the JSON schema. The other
     arguments are the :class:`Bounds` of a number setting (or of the numbers of a
-    list or pair setting).
+    list or pair setting); ``most``: the most items a list setting may hold (checked
+    before its items, and before a config file is parsed whole).
     """
     limits = Bounds(low, high, low_open, high_open, finite, what, unit, note)
-    return {_METADATA: _Declared(key, doc, None if limits == _ANY_NUMBER else limits)}
+    bounds = None if limits == _ANY_NUMBER else limits
+    return {_METADATA: _Declared(key, doc, bounds, most)}
 
 
 @dataclass(frozen=True, slots=True)
@@ -355,6 +367,8 @@ class Setting:
     """The default as plain YAML data (lists, not tuples)."""
     doc: str
     bounds: Bounds | None
+    most: int | None = None
+    """The most items a list setting may hold (None: no limit)."""
 
     @property
     def section(self) -> str:
@@ -362,7 +376,9 @@ class Setting:
         return self.name.split(".", 1)[0]
 
     def type_problem(self, value: object) -> str | None:
-        """What is wrong with the type of ``value``, or None."""
+        """What is wrong with the type of ``value`` (or its length), or None."""
+        if self.most is not None and isinstance(value, list | tuple) and len(value) > self.most:
+            return too_many(self.name, self.most, len(value))
         if self.value_type.accepts(value):
             return None
         return problem(self.name, value, self.value_type)
@@ -373,7 +389,7 @@ class Setting:
 
     def problem(self, value: object) -> str | None:
         """What is wrong with ``value`` (type, then range), or None."""
-        return problem(self.name, value, self.value_type, self.bounds)
+        return self.type_problem(value) or self.range_problem(value)
 
 
 _DERIVED: Final[dict[type, tuple[Setting, ...]]] = {}
@@ -419,6 +435,7 @@ def settings_of(record: type) -> tuple[Setting, ...]:
             value_type.plain(default),
             declared.doc,
             declared.bounds,
+            declared.most,
         )
         wrong = made.problem(default)
         if wrong is not None:

@@ -7,12 +7,17 @@ the records check their values when built and raise :class:`~evlog.errors.Config
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Final, Literal
 
 from evlog.errors import ConfigError
 from evlog.settings import check_record, setting
 
-__all__ = ["Compression", "GridMasses", "OutputParams", "TimelineParams"]
+__all__ = ["MOST_TRACKED", "Compression", "GridMasses", "OutputParams", "TimelineParams"]
+
+MOST_TRACKED: Final = 10_000
+"""The most cells (and points) a run tracks: each is a row of ``timeline.csv`` and an
+entry of ``/evlog/timeline`` at every frame. More is refused before the config file
+is parsed whole (250,000 cells took minutes of YAML parsing to no use)."""
 
 Compression = Literal["zstd", "lz4", "none"]
 GridMasses = Literal["float32", "uint16"]
@@ -101,13 +106,17 @@ class TimelineParams:
             "cells [[row, col], ...] to track every frame",
             low=0,
             what="a cell index",
+            most=MOST_TRACKED,
         ),
     )
     """``(row, col)`` of grid cells (checked against the grid when it is known)."""
     points: tuple[tuple[float, float], ...] = field(
         default=(),
         metadata=setting(
-            "timeline.points", "world points [[x, y], ...] to track", what="a finite number"
+            "timeline.points",
+            "world points [[x, y], ...] to track",
+            what="a finite number",
+            most=MOST_TRACKED,
         ),
     )
     """World ``(x, y)`` points, each tracked in the cell that holds it."""

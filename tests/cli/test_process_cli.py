@@ -87,7 +87,7 @@ def test_print_config_does_not_replace_its_own_config_file(tmp_path: Path) -> No
         "process", "--config", str(config), "--print-config", "-o", str(config), "--force"
     )
     assert code == 2
-    assert "is an input of this command" in err
+    assert f"{config} is the config file: no output replaces an input" in err
     assert config.read_text() == "filter:\n  gamma: 0.2\n"
 
 
