@@ -17,10 +17,12 @@ then no output is written and an existing one is left as it was.
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 from collections import Counter
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TypedDict
@@ -486,8 +488,8 @@ def process_recording(
     started = time.perf_counter()
     summary = RunSummary(source, target)
     read = (source, *inputs)
-    with open_recording(source) as recording:
-        scene = _Scene.of(recording, config, summary)
+    with open_recording(source) as recording, _grid_memory(config) as grid:
+        scene = _Scene.of(recording, config, summary, grid)
         config = scene.config
         metadata = run_metadata(config, input_records([source]))
         with run_outputs(
@@ -538,6 +540,37 @@ def process_recording(
     return summary
 
 
+@contextmanager
+def _grid_memory(config: Config) -> Iterator[list[GridGeometry]]:
+    """Turn running out of memory for the grid into a ConfigError naming its settings.
+
+    The block puts the grid in the list once it is chosen; numpy's
+    ``_ArrayMemoryError`` (a ``MemoryError``) says what one array needed.
+    """
+    grid: list[GridGeometry] = []
+    try:
+        yield grid
+    except MemoryError as err:
+        if not grid:
+            raise
+        raise ConfigError(_no_memory(grid[0], config, err)) from err
+
+
+def _no_memory(geometry: GridGeometry, config: Config, err: MemoryError) -> str:
+    shape, dtype = getattr(err, "shape", None), getattr(err, "dtype", None)
+    needed = ""
+    if isinstance(shape, tuple) and isinstance(dtype, np.dtype):
+        size = math.prod(shape) * dtype.itemsize
+        needed = f": one of its arrays alone needs {size / 2**30:,.1f} GiB"
+    return (
+        f"not enough memory for the grid of {geometry.rows:,} rows x {geometry.cols:,} "
+        f"columns of {geometry.resolution:g} m ({geometry.rows * geometry.cols:,} cells)"
+        f"{needed}; its size comes from grid.size and grid.resolution (or the map or "
+        f"trajectory it is chosen from), and grid.max_cells = {config.grid.max_cells:,} "
+        "bounds it"
+    )
+
+
 @dataclass(frozen=True, slots=True)
 class _Scene:
     """What a recording's frames are turned into grids with."""
@@ -556,9 +589,13 @@ class _Scene:
     """The grid and where it came from."""
 
     @classmethod
-    def of(cls, recording: Recording, config: Config, summary: RunSummary) -> _Scene:
+    def of(
+        cls, recording: Recording, config: Config, summary: RunSummary, grid: list[GridGeometry]
+    ) -> _Scene:
+        """The scene of ``recording``; its grid is put in ``grid`` once chosen."""
         choice, static_map, roles = _grid_source(recording, config)
         geometry = choice.geometry
+        grid.append(geometry)
         summary.choices.append(choice.line)
         if config.video.depth_model != "spec":
             summary.choices.append(

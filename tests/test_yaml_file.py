@@ -1,12 +1,19 @@
-"""The one YAML loader of config, scenario and expectation files: one-line errors."""
+"""The one YAML loader of config, scenario and expectation files: one-line errors, and
+lists over their limit refused as they are read."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
+import yaml
+from click.testing import CliRunner
 
+from evlog import yaml_file
+from evlog.cli import cli
+from evlog.config import load_config
 from evlog.errors import ConfigError
+from evlog.output.params import MOST_TRACKED
 from evlog.yaml_file import load_yaml_file, parse_yaml
 
 BAD = [
@@ -111,3 +118,43 @@ def test_set_values_are_parsed_by_the_same_loader() -> None:
     assert parse_yaml("[[1, 2]]", "--set x") == [[1, 2]]
     with pytest.raises(ConfigError, match=r"^--set x: not valid YAML: key 'a' appears twice"):
         parse_yaml("{a: 1, a: 2}", "--set x")
+
+
+def test_libyaml_parses_where_pyyaml_has_it() -> None:
+    if not yaml.__with_libyaml__:
+        pytest.skip("this PyYAML has no libyaml")
+    assert issubclass(yaml_file._Loader, yaml.CSafeLoader)
+    assert parse_yaml("a: [1, 2]\nb: {c: x}\n", "text") == {"a": [1, 2], "b": {"c": "x"}}
+
+
+def _cells_file(tmp_path: Path, count: int, *, flow: bool) -> Path:
+    if flow:
+        body = "  cells: [" + ", ".join(f"[{i // 500}, {i % 500}]" for i in range(count)) + "]\n"
+    else:
+        body = "  cells:\n" + "".join(f"    - [{i // 500}, {i % 500}]\n" for i in range(count))
+    path = tmp_path / "many.yaml"
+    path.write_text("timeline:\n" + body)
+    return path
+
+
+@pytest.mark.parametrize("flow", [False, True])
+@pytest.mark.parametrize("command", [["--print-config"], ["sample_data/paper.mcap", "-o", "{out}"]])
+def test_a_config_of_too_many_timeline_cells_is_refused_as_it_is_read(
+    tmp_path: Path, flow: bool, command: list[str]
+) -> None:
+    config = _cells_file(tmp_path, 250_000, flow=flow)
+    args = [part.format(out=tmp_path / "run.mcap") for part in command]
+    result = CliRunner().invoke(cli, ["process", *args, "--config", str(config)])
+    assert result.exit_code == 2, result.output
+    # refused while reading: the items past the limit were never counted
+    assert result.stderr == (
+        f"evlog: error: {config}: timeline.cells holds more than the 10,000 items it may hold\n"
+    )
+    assert not (tmp_path / "run.mcap").exists()
+
+
+def test_a_list_over_its_limit_is_refused_from_anywhere_with_its_count() -> None:
+    cells = [[0, i] for i in range(MOST_TRACKED + 1)]
+    with pytest.raises(ConfigError, match=r"timeline\.cells holds 10,001 items, more than the "):
+        load_config(overrides=[f"timeline.cells={cells}"])
+    assert len(load_config(overrides=[f"timeline.cells={cells[:-1]}"]).timeline.cells) == 10_000

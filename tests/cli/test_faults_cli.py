@@ -356,6 +356,23 @@ def test_an_existing_output_is_kept_without_force(
     assert (tmp_path / existing).read_bytes() != b"precious"
 
 
+def test_a_grid_too_large_for_memory_names_its_size_and_settings(tmp_path: Path) -> None:
+    code, _, err = invoke(
+        "process", str(SAMPLES / "paper.mcap"), "-o", str(tmp_path / "run.mcap"),
+        "--set", "grid.size=[5000.0,5000.0]", "--set", "grid.resolution=0.05",
+        "--set", "grid.origin=[0.0,0.0]", "--set", "grid.max_cells=20000000000",
+    )  # fmt: skip
+    assert code == 2, err
+    assert "Traceback" not in err
+    assert err.startswith(
+        "evlog: error: not enough memory for the grid of 100,000 rows x 100,000 columns of "
+        "0.05 m (10,000,000,000 cells): one of its arrays alone needs "
+    )
+    assert "grid.size and grid.resolution" in err
+    assert "grid.max_cells = 20,000,000,000" in err
+    assert everything(tmp_path) == []
+
+
 # damaged input, --strict, nothing usable
 
 
