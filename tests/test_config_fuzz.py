@@ -17,8 +17,9 @@ import yaml
 from hypothesis import given
 from hypothesis import strategies as st
 
+from evlog import yaml_file
 from evlog.config import KEYS, Config, defaults, load_config, to_yaml
-from evlog.errors import EvlogError
+from evlog.errors import ConfigError, EvlogError
 from tests.fuzzing import budget
 from tests.trees import at
 from tests.yaml_strategies import RAW_YAML, fuzz_loader, yaml_values
@@ -81,3 +82,38 @@ def test_set_values_load_or_raise_evlogs_errors() -> None:
     load()
     assert outcomes["loaded"] > 0, outcomes
     assert outcomes["refused"] > 0, outcomes
+
+
+def test_lists_over_their_limit_are_refused_exactly_as_they_are_read(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The early count (for long config files) refuses a list just when it is too long,
+    whatever the values around it and the style it is written in."""
+    monkeypatch.setattr(yaml_file, "_LONG_TEXT", 0)  # count every text, however short
+    most = 4
+    outcomes: Counter[str] = Counter()
+
+    @budget(100)
+    @given(
+        cells=st.lists(yaml_values(), max_size=2 * most),
+        around=st.dictionaries(st.text(max_size=6), yaml_values(), max_size=3),
+        flow=st.booleans(),
+    )
+    def count(cells: list[object], around: dict[str, object], flow: bool) -> None:
+        timeline = {**{k: v for k, v in around.items() if k != "cells"}, "cells": cells}
+        document = {**{k: v for k, v in around.items() if k != "timeline"}, "timeline": timeline}
+        text = yaml.safe_dump(document, default_flow_style=flow)
+        if len(cells) > most:
+            with pytest.raises(ConfigError) as refused:
+                yaml_file._count_items(text, "cfg.yaml", {"timeline.cells": most})
+            assert str(refused.value) == (
+                "cfg.yaml: timeline.cells holds more than the 4 items it may hold"
+            )
+            outcomes["refused"] += 1
+        else:
+            yaml_file._count_items(text, "cfg.yaml", {"timeline.cells": most})
+            outcomes["read"] += 1
+
+    count()
+    assert outcomes["refused"], outcomes
+    assert outcomes["read"], outcomes
