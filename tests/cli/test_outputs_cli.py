@@ -18,7 +18,7 @@ import pytest
 from click.testing import CliRunner
 
 from evlog.cli import cli
-from evlog.output.run_reader import read_run_info
+from evlog.runs.run_reader import read_run_info
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
 EVLOG = [sys.executable, "-m", "evlog"]
