@@ -1,6 +1,7 @@
 """Fuzzing the readers with random byte damage to real recordings.
 
-The sample recordings (``sample_data/``) and a many-chunk MCAP drive are
+The sample recordings (``sample_data/``), many-chunk drives, a one-chunk MCAP (cuts in
+its zstd frame) and a ROS 2 bag folder (its storage or its ``metadata.yaml``) are
 truncated, have bytes flipped, runs of bytes zeroed or overwritten, at random; the
 damaged copy is opened, summarized (``evlog info``) and read into frames. Either
 that works, or it raises evlog's own error (:class:`EvlogError`): never anything
@@ -51,24 +52,53 @@ def _drives() -> dict[str, bytes]:
             path = write(folder, fmt, drive(frames=8, beams=20), chunk_size=1024,
                          compression=compression, name=compression)  # fmt: skip
             out[f"drive-{fmt}-{compression}{path.suffix}"] = path.read_bytes()
+        # one chunk of many zstd blocks: a cut inside it is inflated as a stream
+        path = write(folder, "mcap", drive(frames=30, beams=400, noise=0.01), name="one")
+        out["drive-mcap-one-chunk.mcap"] = path.read_bytes()
         return out
     finally:
         shutil.rmtree(folder)
 
 
+@cache
+def _bag_folder() -> dict[str, bytes]:
+    """The drive as a ROS 2 bag folder: its files' names and bytes."""
+    folder = Path(tempfile.mkdtemp(prefix="evlog-fuzz-"))
+    try:
+        path = write(folder, "ros2-db3", drive(frames=8, beams=20), name="bag")
+        return {p.name: p.read_bytes() for p in path.iterdir()}
+    finally:
+        shutil.rmtree(folder)
+
+
+def _folder_files(name: str) -> dict[str, bytes]:
+    if name == "drive-ros2-db3":
+        return _bag_folder()
+    return {p.name: p.read_bytes() for p in (SAMPLES / name).iterdir()}
+
+
+FOLDERS = ("drive-ros2-db3", "paper_ros2")
+
+
 def sources() -> list[str]:
     """The recordings to damage: the drives, and with ``make fuzz`` the samples too."""
-    names = sorted(_drives())
+    names = [*sorted(_drives()), "drive-ros2-db3"]
     if LONG:
         names += ["paper.mcap", "paper.bag", "paper_ros2", "depth_camera.mcap"]
     return names
 
 
-def _original(name: str) -> bytes:
+def _original(name: str, target: str) -> bytes:
+    if name in FOLDERS:
+        files = _folder_files(name)
+        return (
+            files[next(n for n in files if n.endswith(".db3"))]
+            if target == "storage"
+            else (files["metadata.yaml"])
+        )
     if name in _drives():
         return _drives()[name]
-    path = SAMPLES / name
-    return (path / f"{name}.db3").read_bytes() if path.is_dir() else path.read_bytes()
+    return (SAMPLES / name).read_bytes()
 
 
 @st.composite
@@ -76,7 +106,7 @@ def damage(draw: st.DrawFn, size: int) -> list[tuple[str, int, int]]:
     """1 to 3 operations ``(kind, offset, length)`` on a file of ``size`` bytes."""
     ops = []
     for _ in range(draw(st.integers(1, 3))):
-        kind = draw(st.sampled_from(["truncate", "flip", "zero", "garbage", "duplicate"]))
+        kind = draw(st.sampled_from(["truncate", "flip", "case", "zero", "garbage", "duplicate"]))
         offset = draw(st.integers(0, max(size - 1, 0)))
         length = draw(st.one_of(st.integers(1, 8), st.integers(1, 4096)))
         ops.append((kind, offset, length))
@@ -92,6 +122,8 @@ def damaged(data: bytes, ops: list[tuple[str, int, int]], seed: int) -> bytes:
         elif kind == "flip":
             for i in range(offset, min(offset + length, len(out)), max(1, length // 8)):
                 out[i] ^= 0xFF
+        elif kind == "case":  # a letter's case: text stays text (a name, a YAML key)
+            out[offset] ^= 0x20
         elif kind == "zero":
             out[offset : offset + length] = bytes(len(out[offset : offset + length]))
         elif kind == "garbage":
@@ -118,16 +150,23 @@ def test_damaged_files_read_or_raise_evlogs_errors() -> None:
     outcomes: Counter[str] = Counter()
 
     @budget(quick=20)
-    @given(data=st.data(), name=st.sampled_from(sources()), seed=st.integers(0, 255))
-    def damaged_file(data: st.DataObject, name: str, seed: int) -> None:
-        original = _original(name)
+    @given(
+        data=st.data(),
+        name=st.sampled_from(sources()),
+        seed=st.integers(0, 255),
+        target=st.sampled_from(["storage", "metadata.yaml"]),
+    )
+    def damaged_file(data: st.DataObject, name: str, seed: int, target: str) -> None:
+        original = _original(name, target)
         ops = data.draw(damage(len(original)))
         with tempfile.TemporaryDirectory() as folder:
             path = Path(folder) / name
-            if name == "paper_ros2":
+            if name in FOLDERS:
+                # the storage damaged, or the metadata.yaml beside it
                 path.mkdir()
-                shutil.copy(SAMPLES / name / "metadata.yaml", path)
-                (path / f"{name}.db3").write_bytes(damaged(original, ops, seed))
+                for file, content in _folder_files(name).items():
+                    hit = file == "metadata.yaml" if target != "storage" else file.endswith(".db3")
+                    (path / file).write_bytes(damaged(content, ops, seed) if hit else content)
             else:
                 path.write_bytes(damaged(original, ops, seed))
             try:
