@@ -54,8 +54,8 @@ from evlog.pipeline import (
     run_metadata,
     timeline_cells,
 )
-from evlog.recording.info import run_roles_line
 from evlog.ros.digest import file_digest
+from evlog.runs.origin import run_roles_line
 from evlog.runs.run_reader import (
     RunFrame,
     RunInfo,

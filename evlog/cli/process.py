@@ -263,7 +263,7 @@ def _print_config(
 
 def _refuse_runs(inputs: Sequence[Path]) -> None:
     """A run is no recording: say what it is, not "no depth topic"."""
-    from evlog.recording.info import run_origin
+    from evlog.runs.origin import run_origin
 
     for source in inputs:
         origin = run_origin(source)

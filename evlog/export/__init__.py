@@ -12,9 +12,8 @@ or the label maps as a GIF animation (:mod:`~evlog.export.pictures`, drawn by
 ...                          ExportFormat.PNG, cells=[(36, 28)], frames=parse_frames("9")))
 """
 
-from evlog.export.exporter import export_run
+from evlog.export.exporter import ExportFormat, ExportRequest, ExportResult, export_run
 from evlog.export.palette import SET_STYLES, SetStyle, style_of
-from evlog.runs.grid_frames import ExportFormat, ExportRequest, ExportResult
 from evlog.runs.selection import DEFAULT_FIELDS, FrameRange, chosen_fields, parse_frames
 
 __all__ = [

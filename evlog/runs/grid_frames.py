@@ -1,11 +1,9 @@
-"""What ``evlog export`` is asked for, and the frames of the run it covers."""
+"""The frames of a run that have a grid, chosen by a frame range and read in order."""
 
 from __future__ import annotations
 
-import enum
 from collections.abc import Collection, Iterator
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Final
 
 import numpy as np
@@ -15,68 +13,15 @@ from evlog.errors import ConfigError
 from evlog.output.run_writer import TOPICS
 from evlog.runs.frame_index import frame_stamps
 from evlog.runs.run_reader import RunFrame, RunInfo, run_frames
-from evlog.runs.selection import DEFAULT_FIELDS, FrameRange
+from evlog.runs.selection import FrameRange
 
 __all__ = [
-    "ExportFormat",
-    "ExportRequest",
-    "ExportResult",
     "GridFrame",
     "chosen_frames",
     "no_frame_error",
     "run_name",
     "tracked_cells",
 ]
-
-
-class ExportFormat(enum.Enum):
-    """What ``--format`` writes into the output folder."""
-
-    CSV = "csv"
-    """``timeline.csv``: the chosen cells' masses, bel and pl, label, every frame."""
-    NPZ = "npz"
-    """``grids.npz``: the chosen fields of the chosen frames as arrays."""
-    PNG = "png"
-    """``label_map_NNNN.png`` per frame and ``cell_rR_cC.png`` per chosen cell."""
-    GIF = "gif"
-    """``label_map.gif``: the label maps of the chosen frames as an animation."""
-    FOXGLOVE_LAYOUT = "foxglove-layout"
-    """``foxglove_layout.json``: a Foxglove layout that colours the run's grids."""
-
-
-@dataclass(frozen=True, slots=True)
-class ExportRequest:
-    """One export: a run, a folder, a format and what to take from the run."""
-
-    run: Path
-    out_dir: Path
-    fmt: ExportFormat
-    cells: list[tuple[int, int]] = field(default_factory=list)
-    """``--cell`` values; with ``points`` empty too, the cells the run tracked."""
-    points: list[tuple[float, float]] = field(default_factory=list)
-    frames: FrameRange = field(default_factory=FrameRange)
-    fields: tuple[str, ...] = DEFAULT_FIELDS
-    """npz only: the grid fields to store (:mod:`evlog.output.grid_fields`)."""
-    force: bool = False
-    fps: int = 4
-    """gif only: frames per second of the animation."""
-    crop: tuple[float, float, float, float] | None = None
-    """png and gif: the part of the world the label maps show, ``(x0, y0, x1, y1)``
-    in metres; None: what the run observed (:mod:`~evlog.export.framing`), or the
-    whole grid with ``full``."""
-    full: bool = False
-    """png and gif: draw the whole grid, not only what the run observed."""
-
-
-@dataclass(slots=True)
-class ExportResult:
-    """What an export wrote."""
-
-    files: list[Path] = field(default_factory=list)
-    frames: int = 0
-    """Frames of the run exported."""
-    notes: list[str] = field(default_factory=list)
-    """What the export could not do, or chose on its own."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from evlog import __version__
 from evlog.cli import cli
 from evlog.output.run_writer import METADATA_NAME
-from evlog.recording.info import RUN_METADATA, run_origin
+from evlog.runs.origin import RUN_METADATA, run_origin
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
 
