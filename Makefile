@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test test-all lint typecheck pytest pytest-all check-samples bench fuzz samples clean
+.PHONY: install warm run test test-all lint typecheck pytest pytest-all check-samples bench fuzz samples clean
 
 install: $(STAMP)
 
@@ -15,7 +15,18 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev,dask]'
+	@$(MAKE) --no-print-directory warm
 	@touch $@
+
+# numba compiles evlog's kernels at their first call and caches them beside the
+# modules: compiled here once, make run's first run reports the speed of later ones
+# (a run that still compiles says so, and leaves that time out of its rate).
+warm:
+	@echo "compiling evlog's kernels (once)"
+	@tmp=$$(mktemp -d) && trap 'rm -rf "$$tmp"' EXIT && \
+		$(BIN)/evlog process sample_data/paper.mcap -o "$$tmp/paper.run.mcap" -q --cell 36,28 \
+			> /dev/null && \
+		$(BIN)/evlog process sample_data/depth_camera.mcap -o "$$tmp/depth.run.mcap" -q > /dev/null
 
 # The main job on the bundled sample: the paper's scenario, with the person's cell
 # (row 36, column 28) tracked in the timeline.

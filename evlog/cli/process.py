@@ -27,6 +27,9 @@ if TYPE_CHECKING:
 
 __all__ = ["process"]
 
+_COMPILING_SAID = 0.5
+"""Seconds of compiling kernels from which a run says so (loading them takes less)."""
+
 
 def _config(
     config_file: Path | None,
@@ -97,14 +100,24 @@ def _report_problems(summary: RunSummary, told: Collection[str] = ()) -> None:
         )
 
 
-def _report(summary: RunSummary, *, quiet: bool, told: RunStart | None = None) -> None:
+def _report(
+    summary: RunSummary, *, quiet: bool, told: RunStart | None = None, compiling: float = 0.0
+) -> None:
     """The closing line on stdout; before it, unless ``quiet``, the report on stderr.
 
     A batch's reports are headed by the input's name and world frame; a single
-    run told its choices at the start (``told``) and leaves them out here.
+    run told its choices at the start (``told``) and leaves them out here. The
+    seconds spent ``compiling`` kernels (a first run, before ``make install`` or
+    after an upgrade) are said, and left out of the rate.
     """
-    speed = summary.frames / summary.seconds if summary.seconds else 0.0
-    real = summary.recording_seconds / summary.seconds if summary.seconds else 0.0
+    working = summary.seconds - compiling if compiling < summary.seconds else summary.seconds
+    speed = summary.frames / working if working else 0.0
+    real = summary.recording_seconds / working if working else 0.0
+    if not quiet and compiling >= _COMPILING_SAID:
+        click.echo(
+            f"  compiling kernels (first run only): {compiling:.1f} s, left out of the rate",
+            err=True,
+        )
     if not quiet:
         if told is None:
             world = summary.reading.world_frame
@@ -120,7 +133,8 @@ def _report(summary: RunSummary, *, quiet: bool, told: RunStart | None = None) -
     log_run(summary)
     click.echo(
         f"{summary.input}: {summary.frames} frames ({skipped} skipped{found}) in "
-        f"{summary.seconds:.1f} s ({speed:.0f} frames/s, {real:.1f}x real time) -> "
+        f"{summary.seconds:.1f} s ({speed:.0f} {'frame' if round(speed) == 1 else 'frames'}/s, "
+        f"{real:.1f}x real time) -> "
         f"{summary.output} ({human_bytes(summary.output_bytes)})"
     )
 
@@ -311,6 +325,7 @@ def _process_one(
     quiet: bool,
 ) -> None:
     """One recording in this process, with its progress bar and report."""
+    from evlog._compile import compile_seconds
     from evlog.pipeline import StrictError, process_recording
 
     told: list[RunStart] = []
@@ -322,6 +337,7 @@ def _process_one(
             for line in start_lines(source, info):
                 click.echo(line, err=True)
 
+    compiled_before = compile_seconds()
     try:
         with FrameProgress(source.name, enabled=not quiet and sys.stderr.isatty()) as bar:
             summary = process_recording(
@@ -331,7 +347,8 @@ def _process_one(
     except StrictError as err:
         _report_problems(err.summary, told[0].notes if told else ())
         raise
-    _report(summary, quiet=quiet, told=told[0] if told else None)
+    compiling = compile_seconds() - compiled_before
+    _report(summary, quiet=quiet, told=told[0] if told else None, compiling=compiling)
 
 
 def _process_batch(

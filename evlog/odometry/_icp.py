@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog._compile import compiled
+from evlog._compile import compiled, inline
 
 __all__ = ["align", "cell_index", "scan_normals"]
 
@@ -98,7 +97,7 @@ def scan_normals(points: FloatArray, half_window: int, radius: float) -> FloatAr
     return normals
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@inline
 def _solve_symmetric(h: FloatArray, g: FloatArray) -> FloatArray:
     """``x`` with ``h x = g``, ``h`` (3, 3) symmetric positive definite, by Cholesky.
 
@@ -120,7 +119,7 @@ def _solve_symmetric(h: FloatArray, g: FloatArray) -> FloatArray:
     return x
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@inline
 def _nearest(
     wx: float,
     wy: float,

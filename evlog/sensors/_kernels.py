@@ -21,30 +21,14 @@ The model runs it on the few cells the even-beam kernel
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import TypeVar, cast
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog._compile import compiled
+from evlog._compile import compiled, inline
 from evlog.sensors.geometry import ANGLE_TOLERANCE
 
 __all__ = ["beam_of", "depth_window", "index_constants", "inline"]
-
-_F = TypeVar("_F", bound=Callable[..., object])
-
-
-def inline(function: _F) -> _F:
-    """``function`` compiled into the kernels that call it (numba, nopython, inlined).
-
-    Inlined in numba's own IR: a call between compiled functions would otherwise
-    count references to every array it passes, at every cell.
-    """
-    return cast(
-        _F, numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(function)
-    )
 
 
 @inline
