@@ -1,11 +1,12 @@
 """Start-up of the ``evlog`` command, against ``python -c "import numpy"`` in the same run.
 
 Each figure is the best of several fresh processes (the least disturbed by other
-work on the machine): ``evlog --version``, ``evlog --help``, a command's ``--help``
-and shell completion, each as the installed ``evlog`` script runs it, and the
-reference, an interpreter that imports numpy and exits. Goal: ``--version`` and
-``--help`` within 3x the reference (the command line imports neither numba nor
-matplotlib: ``tests/cli/test_startup.py``).
+work on the machine): ``evlog --version``, ``evlog --help``, a command's ``--help``,
+shell completion and ``evlog info`` on the small paper sample, each as the installed
+``evlog`` script runs it, and the reference, an interpreter that imports numpy and
+exits. Goal: ``--version``, ``--help`` and ``info`` within 3x the reference (the
+command line imports neither numba nor matplotlib, and ``info`` no numba:
+``tests/cli/test_startup.py``).
 """
 
 from __future__ import annotations
@@ -46,12 +47,14 @@ def main(repeats: int = 7) -> dict[str, float]:
     completion = {**os.environ, "_EVLOG_COMPLETE": "bash_complete"}
     completion |= {"COMP_WORDS": "evlog pro", "COMP_CWORD": "1"}
     reference = best_seconds([sys.executable, "-c", "import numpy"], repeats)
+    small = Path(__file__).resolve().parents[1] / "sample_data" / "paper.mcap"
     figures = {
         "import_numpy_s": reference,
         "version_s": best_seconds([*evlog, "--version"], repeats),
         "help_s": best_seconds([*evlog, "--help"], repeats),
         "process_help_s": best_seconds([*evlog, "process", "--help"], repeats),
         "completion_s": best_seconds(evlog, repeats, completion),
+        "info_s": best_seconds([*evlog, "info", str(small)], repeats),
     }
     print(f"start-up of {' '.join(evlog)}, best of {repeats} fresh processes")
     print(f"  python -c 'import numpy' (reference) {reference * 1e3:8.0f} ms")
@@ -60,10 +63,11 @@ def main(repeats: int = 7) -> dict[str, float]:
         ("help_s", "evlog --help"),
         ("process_help_s", "evlog process --help"),
         ("completion_s", "tab completion of 'evlog pro'"),
+        ("info_s", f"evlog info {small.name} ({small.stat().st_size // 1024} KiB)"),
     ):
         ratio = figures[name] / reference
         figures[name.removesuffix("_s") + "_ratio"] = ratio
-        goal = f"   (goal <= {GOAL:g})" if name in {"version_s", "help_s"} else ""
+        goal = f"   (goal <= {GOAL:g})" if name in {"version_s", "help_s", "info_s"} else ""
         print(f"  {label:<36} {figures[name] * 1e3:8.0f} ms {ratio:6.2f} x{goal}")
     return figures
 

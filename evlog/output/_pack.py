@@ -57,7 +57,6 @@ def pack_planes(planes: NDArray[np.float32], cells: NDArray[np.float32]) -> None
             cells[i, k] = planes[k, i]
 
 
-@compiled
 def unpack_grid(
     floats: NDArray[np.float32],
     raw: NDArray[np.uint8],
@@ -66,13 +65,14 @@ def unpack_grid(
     decision: NDArray[np.uint8],
     occupancy: NDArray[np.int8],
 ) -> None:
-    """The inverse of :func:`pack_grid`: cells back to planes and readings."""
-    for i in range(planes.shape[1]):
-        for k in range(8):
-            planes[k, i] = floats[i, k]
-        label[i] = raw[i, 32]
-        decision[i] = raw[i, 33]
-        occupancy[i] = np.int8(raw[i, 34])
+    """The inverse of :func:`pack_grid`: cells back to planes and readings.
+
+    numpy, not a kernel: reading a run (``check``, ``export``) needs no numba.
+    """
+    planes[...] = floats[:, :8].T
+    label[...] = raw[:, 32]
+    decision[...] = raw[:, 33]
+    occupancy[...] = raw[:, 34].view(np.int8)
 
 
 @compiled

@@ -146,7 +146,6 @@ def pack_grid_uint16(  # noqa: C901, PLR0912, PLR0915 - one compiled kernel
                 remainder[best, j] = -1.0  # not again
 
 
-@compiled
 def unpack_grid_uint16(
     words: NDArray[np.uint16],
     raw: NDArray[np.uint8],
@@ -157,13 +156,10 @@ def unpack_grid_uint16(
 ) -> None:
     """The inverse of :func:`pack_grid_uint16`: ``m = float32(q / 65535)``.
 
-    The division is float64's, rounded once to float32: numpy's
-    ``(q / 65535).astype(np.float32)`` gives the same values.
+    The division is float64's, rounded once to float32. numpy, not a kernel: reading
+    a run (``check``, ``export``) needs no numba.
     """
-    scale = np.float64(MASS_SCALE)
-    for i in range(planes.shape[1]):
-        for k in range(_SETS):
-            planes[k, i] = np.float32(np.float64(words[i, k]) / scale)
-        label[i] = raw[i, 16]
-        decision[i] = raw[i, 17]
-        occupancy[i] = np.int8(raw[i, 18])
+    planes[...] = (words[:, :_SETS].T / np.float64(MASS_SCALE)).astype(np.float32)
+    label[...] = raw[:, 16]
+    decision[...] = raw[:, 17]
+    occupancy[...] = raw[:, 18].view(np.int8)

@@ -2,19 +2,24 @@
 
 ``evlog --version``, ``--help``, every command's ``--help`` and shell completion
 import only click and evlog's command modules; matplotlib (pictures: ``export``)
-and numba (the compiled kernels: every command that touches grids) are imported by
-the commands that use them, when they run. Each check runs in a fresh interpreter,
-since this test session has long imported everything.
+and numba (the compiled kernels: a kernel's first call) are imported by the commands
+that use them, when they run: ``info``, ``check`` and a CSV export never load numba.
+Each check runs in a fresh interpreter, since this test session has long imported
+everything. (How long ``evlog info`` takes to start is measured by ``make bench``.)
 """
 
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
+from click.testing import CliRunner
 
+from evlog.cli import cli
 from evlog.cli.export import FORMATS as EXPORT_FORMATS
 from evlog.cli.simulate import FORMATS as SIMULATE_FORMATS
 
@@ -64,9 +69,48 @@ def test_importing_the_cli_loads_no_heavy_library() -> None:
 
 
 def test_the_check_itself_sees_a_heavy_import() -> None:
-    """The probe works: importing the pipeline does load numba."""
-    assert "numba" in loaded_after("import evlog.pipeline")
+    """The probe works: running a kernel loads numba."""
+    code = (
+        "import numpy as np\n"
+        "from evlog.evidence.comparison import estimate_difference\n"
+        "a, label = np.zeros((8, 4), np.float32), np.zeros(4, np.uint8)\n"
+        "estimate_difference(a, a, label, label)"
+    )
+    assert "numba" not in loaded_after(code.rsplit("\n", 1)[0])  # imported, not yet run
+    assert "numba" in loaded_after(code)
     assert "matplotlib" in loaded_after("import evlog.export.pictures")
+
+
+@pytest.fixture(scope="module")
+def paper_run(recordings: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("startup")
+    shutil.copy(recordings["mcap"], out / "paper.mcap")
+    args = ["process", str(out / "paper.mcap"), "-o", str(out / "paper.run.mcap"), "-q"]
+    assert CliRunner().invoke(cli, args).exit_code == 0
+    return out / "paper.run.mcap"
+
+
+EXPECT = Path(__file__).resolve().parents[2] / "sample_data" / "paper.expect.yaml"
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ("info", "{recording}"),
+        ("info", "{run}"),
+        ("check", "{run}", "--expect", str(EXPECT), "--recording", "{recording}"),
+        ("export", "{run}", "-o", "{out}/csv", "--format", "csv", "--cell", "36,28"),
+        ("export", "{run}", "-o", "{out}/layout", "--format", "foxglove-layout"),
+    ],
+)
+def test_commands_that_need_no_kernel_do_not_load_numba(
+    paper_run: Path, command: tuple[str, ...]
+) -> None:
+    names = {"recording": str(paper_run.parent / "paper.mcap"), "run": str(paper_run)}
+    names["out"] = str(paper_run.parent)
+    args = [word.format(**names) for word in command]
+    loaded, _ = run_python(invoking(*args))
+    assert "numba" not in loaded, args
 
 
 @pytest.mark.parametrize("args", [("--version",), ("--help",), *((c, "--help") for c in COMMANDS)])
