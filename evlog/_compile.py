@@ -81,9 +81,11 @@ def compiled(function: _F) -> _F:
         nonlocal kernel
         if kernel is not None:
             return kernel(*args)
-        import numba  # noqa: PLC0415 (at the first call: commands that need no kernel never load it)
+        # loading numba, compiling or loading the kernel: an interrupt waits until done (an
+        # interrupt inside numba's import leaves it half made, and the exit code wrong)
+        with deferred():
+            import numba  # noqa: PLC0415 (at the first call: commands that need none never load it)
 
-        with deferred():  # compiling or loading: an interrupt waits until it is done
             start = time.perf_counter()
             _materialize(function)
             dispatcher = numba.njit(cache=True, nogil=True, error_model="numpy")(function)
