@@ -1,4 +1,4 @@
-"""Replay finds the run's recording where the run says it was (issue 14 item 8).
+"""Replay finds the run's recording where the run says it was.
 
 In order: ``--input``, the path as given when the run was made (relative to the
 current folder), its absolute path, then the file beside the run; each candidate's

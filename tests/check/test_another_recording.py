@@ -1,4 +1,4 @@
-"""A run checked against another sample's expectations names both recordings (issue 14.9).
+"""A run checked against another sample's expectations names both recordings.
 
 ``check out/paper.run.mcap --expect sample_data/corridor.expect.yaml`` said "not
 found at sample_data/corridor.mcap", though that file exists: it is another

@@ -1,4 +1,4 @@
-"""``evlog info`` for scripts (issue 14.13): exit 1 when it reports a PROBLEM, and the
+"""``evlog info`` for scripts: exit 1 when it reports a PROBLEM, and the
 same --config and --set as process, with did-you-mean."""
 
 from __future__ import annotations

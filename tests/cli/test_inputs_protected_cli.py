@@ -94,7 +94,7 @@ def _refused(work: Path, args: list[str | Path], what: str, *, force: bool = Tru
 
 @pytest.mark.parametrize("link", LINKS)
 def test_process_refuses_to_write_its_run_over_the_recording(work: Path, link: str) -> None:
-    """issue 14.1: ``process paper.mcap -o paper.mcap --force`` overwrote the recording."""
+    """``process paper.mcap -o paper.mcap --force`` leaves the recording as it was."""
     target = LINKS[link](work, "paper.mcap")
     _refused(work, ["process", work / "paper.mcap", "-o", target], "paper.mcap")
 

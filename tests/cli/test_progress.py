@@ -1,4 +1,4 @@
-"""Progress and reporting of process (issue 14 item 11): the known total and an ETA,
+"""Progress and reporting of process: the known total and an ETA,
 the chosen topics and world frame at the start, each batch report headed by its
 input."""
 

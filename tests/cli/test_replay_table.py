@@ -1,5 +1,7 @@
-"""replay's compare table on long runs: the frames that changed and a summary (issue 14
-item 15); ``--all`` prints every frame."""
+"""replay's compare table on long runs: the frames that changed and a summary.
+
+``--all`` prints every frame.
+"""
 
 from __future__ import annotations
 

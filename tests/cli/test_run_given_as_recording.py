@@ -1,4 +1,4 @@
-"""A run given where a recording is expected is named for what it is (issue 14.7).
+"""A run given where a recording is expected is named for what it is.
 
 ``evlog process RUN`` and ``evlog info RUN`` read the run as a recording: "PROBLEM:
 no depth topic", with advice to use ``/evlog/map`` as the map. A run is recognised

@@ -1,4 +1,4 @@
-"""An interrupted export leaves the folder as it was (issue 14.3).
+"""An interrupted export leaves the folder as it was.
 
 ``timeout -s INT 5 evlog export RUN -o DIR --format png`` said "no partial output
 left behind" and left 10 PNGs; running it again then failed with "exists already".

@@ -1,4 +1,4 @@
-"""Export's speed and framing (issue 14.16): frames found through the MCAP index,
+"""Export's speed and framing: frames found through the MCAP index,
 ``--frames`` lists and ranges, pictures cropped to what the run observed, and a
 chosen cell's marker readable on a big grid."""
 

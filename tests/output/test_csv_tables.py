@@ -1,6 +1,6 @@
 """The CSV tables of a run join on ``stamp_ns`` with each other and with the MCAPs.
 
-Issue 14 items 4 and 14: stamps are the header stamps in integer nanoseconds
+Stamps are the header stamps in integer nanoseconds
 (``frames.csv`` once said ``1700000000.000902176`` for ``...902025``), ``t`` is exact
 seconds since the first frame, and numbers print as their shortest round-trip
 decimal (``0.6``, not ``0.600000024``; ``0``, not ``7.59959224e-08``).
