@@ -1,24 +1,11 @@
 """How the run MCAP's chunks are compressed and checksummed: zstd at a chosen level, fast CRC-32.
 
-mcap's Python ``Writer`` (1.6) compresses every chunk with ``zstandard.compress``, at zstd's
-default level 3, and takes every CRC from ``zlib.crc32``; it looks both up as globals of
-``mcap.writer`` and has no setting for either. For a run's grids these two calls are most of
-the writer thread's time (CRC-32 4.3 ms and zstd 5.8 ms of a corridor frame's 8.5 MB, issue
-15). :func:`install` replaces exactly those two module globals of ``mcap.writer``:
-
-- ``zlib`` by a stand-in whose ``crc32`` is ISA-L's (python-isal's ``isal_zlib.crc32``: the
-  same polynomial, the same values, about 7x faster here); any other attribute is zlib's;
-- ``zstandard`` by a stand-in whose ``compress`` uses the level that :func:`zstd_level` set
-  on the calling thread, and zstd's default level on every other thread, so that other
-  writers in the process (``evlog simulate``, tests) keep their bytes.
-
-Of the ways to change the two calls this is the least fragile: the Writer's own code runs as
-it is (no copy of its private ``__finalize_chunk``), and each stand-in returns what the call
-it replaces returns, apart from the compression level asked for. It is tied to the mcap
-releases it was tested with (:data:`TESTED_MCAP`) and to the names the Writer's code looks
-up: outside that range, or if the Writer no longer calls ``zstandard.compress`` and
-``zlib.crc32``, :func:`install` raises :class:`~evlog.errors.OutputError` rather than write
-chunks whose compression or CRCs it cannot vouch for.
+:func:`install` replaces two module globals of ``mcap.writer``, ``zlib`` (by ISA-L's
+CRC-32, the same values) and ``zstandard`` (by ``compress`` at the level
+:func:`zstd_level` sets on the writer thread, zstd's default elsewhere), for the mcap
+releases it was tested with (:data:`TESTED_MCAP`), and refuses otherwise. Why, and
+what it costs: docs/architecture.md#the-run-mcaps-chunks; measurements in
+bench/README.md.
 """
 
 from __future__ import annotations

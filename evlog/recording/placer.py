@@ -1,35 +1,9 @@
-"""Placing a synchronized frame's readings in the world frame.
+"""Placing a synchronized frame's readings in the world frame, and choosing that frame.
 
-The :class:`Placer` holds what placement needs: the TF tree
-(:class:`~evlog.recording.transforms.TransformBuffer`, fed by the pose sources: TF,
-odometry and stamped poses), the cameras' intrinsics, and the world frame. It takes
-the messages of those topics (:meth:`Placer.topics`, :meth:`Placer.add`), tells the
-synchronizer whether a pose is known yet (:meth:`Placer.pose_ready`), and, given a
-:class:`~evlog.recording.pairing.Pairing` (a depth message and the detection and
-sound messages that joined it), makes the frame's readings:
-
-- the depth message becomes beams (:mod:`evlog.recording.depth`), placed with the
-  depth sensor's pose at the frame's stamp, interpolated, never extrapolated;
-- 3D detections are placed with their frame's pose at their own stamp (the frame's
-  when theirs cannot be had), 2D detections are projected along their pixel's
-  bearing onto the frame's depth hits;
-- sound bearings get the array's pose at the frame's stamp.
-
-The world frame is ``inputs.world_frame`` when named, else the static map's frame,
-else ``map`` when the TF tree joins it to the depth sensor, else the root of the
-depth sensor's chain; a fixed sensor's is its own frame, and a scan-matched sensor's
-(no pose source, poses from :mod:`evlog.recording.scan_poses`) is ``scan_match``, its
-frame at its first scan, where every sensor is placed with the depth sensor's
-estimated pose. A map whose frame the sensor is never placed in is left out before
-(:mod:`evlog.grid_choice`). It is chosen once, when the first frame asks, and said
-with its reason (:attr:`ReadingStats.world_frame`, ``world_why``, ``notes``).
-A TF link between the sensor and that frame stamped on another clock
-(:mod:`evlog.recording.clocks`: a ``map -> odom`` from another machine) cannot be
-interpolated at the frames' stamps: a chosen world frame then falls back to the
-frame below the link (``odom``), and a named one is an error naming the link and
-the offset. What cannot be placed is counted in the shared
-:class:`~evlog.recording.reading_stats.ReadingStats` (a depth message that makes no
-frame is skipped by reason) and on the frame (:class:`FrameIssues`).
+The Placer holds the TF tree, the cameras' intrinsics and the world frame, and turns
+a :class:`~evlog.recording.pairing.Pairing` into placed readings; what it cannot
+place is counted. The rules (interpolated poses, 2D detections, the world frame):
+docs/recordings.md#frames-and-clocks.
 """
 
 from __future__ import annotations
