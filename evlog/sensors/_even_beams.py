@@ -1,39 +1,8 @@
 """The depth grid of evenly spaced beams without trigonometry per cell (spec section 2).
 
-:func:`~evlog.sensors._kernels.depth_window` decides a cell from its range
-``np.hypot`` and bearing ``np.arctan2``; here the same verdicts come from tests that
-need neither. The verdict of spec 1.1 depends on the bearing only through the
-cell's beam ``k`` and whether it is in view (:func:`~evlog.sensors._kernels.beam_of`),
-which change only at a few bearings: the beam boundaries ``phi = (k - 1/2) inc``
-(shifted by the kernel's ``ANGLE_TOLERANCE``), the view's far edge and the wrap
-``-inc/2``. Cut at those, the turn around the sensor is a row of *arcs*, each with
-one verdict, which :func:`~evlog.sensors._kernels.beam_of` gives at the arc's middle
-(the same function the per-cell kernel calls). A frame computes its arcs' edge
-directions once, ``O(beams)`` sines and cosines, and each cell only asks which arc
-its offset ``v = (dx, dy)`` lies in:
-
-- by cross products with the edge directions ``u``: ``v`` lies inside arc ``a`` when
-  ``u_a x v > m`` and ``v x u_(a+1) > m`` (arcs are narrower than a radian, so the two
-  half planes meet in the arc alone), with the margin ``m = ANGLE_BAND (|dx| + |dy|)``:
-  since ``|u x v| = |v| sin(angle)`` and ``|dx| + |dy| >= |v|``, ``v`` is then more than
-  ``ANGLE_BAND`` radians inside both edges. Along a row the arc changes little from
-  one cell to the next, so the search walks from the previous cell's arc;
-- failing that, by a pseudo-angle (``dy / (|dx| + |dy|)`` per quadrant, monotone in the
-  angle and never changing faster than it) looked up in a table of the edges', with
-  the same margin.
-
-Ranges are compared squared: ``dx^2 + dy^2`` against each beam's ``(z -+ res/2)^2`` and
-``max_range^2``, each threshold widened by ``RANGE_BAND`` of itself on either side.
-
-Exactness: the per-cell kernel's inputs carry rounding errors of a few units in the
-last place (``arctan2``, ``hypot``, the subtraction of the first beam's bearing, the
-products of ``k = floor(phi / inc + 1/2)``), about ``1e-14`` rad and ``1e-15`` of a
-range. A cell farther than the bands (``1e-11`` rad, ``1e-12`` of the range) from
-every edge and threshold gets the verdict ``depth_window`` gives it, whatever
-those errors. A cell within a band is not guessed: it is *deferred*, and the caller
-decides it with numpy's ``hypot`` and ``arctan2`` and ``depth_window``, so the grid
-is the per-cell kernel's bit for bit (``tests/sensors/test_even_beams.py``).
-Deferred are only cells a hair from a boundary, and the sensor's own position.
+The same verdicts as :func:`~evlog.sensors._kernels.depth_window`, bit for bit, from
+cross products with the beams' arc edges; how, and why it is exact:
+docs/architecture.md#the-depth-grid-of-evenly-spaced-beams.
 """
 
 from __future__ import annotations
