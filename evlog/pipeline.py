@@ -50,6 +50,7 @@ from evlog.recording.depth import nan_report
 from evlog.recording.dropouts import dropout_report, readings_record
 from evlog.recording.extent import sensor_extent
 from evlog.recording.frames import frames
+from evlog.recording.point_cloud import cloud_report
 from evlog.recording.reader import Recording, open_recording
 from evlog.recording.reading_stats import ReadingStats
 from evlog.recording.roles import RoleAssignment, assign_roles
@@ -202,7 +203,13 @@ class RunSummary:
             for topic, beams in sorted(reading.beams.items())
             if topic in reading.dropouts
         ]
-        return [*self.chosen, *(line for line in [*nan, *inf] if line), *self.output_notes]
+        clouds = [
+            line
+            for topic, tally in sorted(reading.cloud_bins.items())
+            for line in cloud_report(topic, tally)
+        ]
+        lines = [*nan, *inf]
+        return [*self.chosen, *(line for line in lines if line), *clouds, *self.output_notes]
 
     def problems(self) -> list[str]:
         """Everything that was wrong, one line each; empty for a clean run."""

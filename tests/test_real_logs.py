@@ -25,7 +25,9 @@ from evlog.config import load_config
 from evlog.evidence.frames import THETA_F, THETA_MOBILE
 from evlog.measurements import GridGeometry, Pose2D
 from evlog.pipeline import RunSummary, process_recording
+from evlog.recording._common import stamp_ns
 from evlog.recording.depth import BeamReading, laser_scan_beams
+from evlog.recording.point_cloud import cloud_points
 from evlog.recording.reader import open_recording
 from evlog.runs.run_reader import RunFrame, RunInfo, read_run_info, run_frames
 
@@ -292,3 +294,50 @@ def test_legs_fixed_laser_keeps_its_open_space(legs: Run) -> None:
     depth = legs.info.readings["depth"]["/scan"]
     assert depth["no_return"] == 426_298
     assert depth["dropouts"] < 0.05 * depth["no_return"]
+
+
+@pytest.fixture(scope="module")
+def neato_cloud(tmp_path_factory: pytest.TempPathFactory) -> Run:
+    """The Neato's /projected_stable_scan: a planar cloud already in odom.
+
+    Its last scan, for the agreement check, is the last cloud's points seen from the
+    pose the run gave that frame (the robot frame's, the cloud having no sensor origin).
+    """
+    needs_folder(NEATO)
+    target = tmp_path_factory.mktemp("neato_cloud") / "neato_cloud.run.mcap"
+    settings = ["inputs.depth=/projected_stable_scan"]
+    summary = process_recording(NEATO, target, load_config(overrides=settings))
+    info = read_run_info(target)
+    with open_recording(NEATO) as recording:
+        clouds = list(recording.messages(["/projected_stable_scan"]))
+    last = max(clouds, key=lambda m: stamp_ns(m.message.header.stamp)).message
+    frame = last_frame(info)
+    assert frame.sensor is not None
+    points = cloud_points(last)
+    dx, dy = points.forward - frame.sensor.x, points.left - frame.sensor.y
+    order = np.argsort(np.arctan2(dy, dx))
+    angles = np.unwrap(np.arctan2(dy, dx)[order]) - frame.sensor.yaw
+    beams = BeamReading(
+        "odom", stamp_ns(last.header.stamp), angles, np.hypot(dx, dy)[order], 0.1, 30.0,
+        float(angles[0]), float(angles[-1]), optical=False,
+    )  # fmt: skip
+    return Run(summary, info, len(clouds), beams)
+
+
+def needs_folder(path: Path) -> None:
+    if not path.exists():
+        pytest.skip(f"{path} is absent: the real recordings are shared fixtures (EVLOG_REAL_LOGS)")
+
+
+def test_neato_cloud_in_the_world_frame_is_projected_from_the_robot(neato_cloud: Run) -> None:
+    notes = neato_cloud.summary.notes
+    (placed,) = [n for n in notes if "are projected in" in n]
+    assert "clouds in 'odom' are projected in 'base_footprint'" in placed
+    assert any("171 of 171 clouds planar" in n for n in notes)
+    assert neato_cloud.summary.frames == neato_cloud.scans - 1  # the first precedes the pose
+
+
+def test_neato_cloud_last_grid_agrees_with_the_last_cloud(neato_cloud: Run) -> None:
+    valid, share = agreement(neato_cloud)
+    assert valid > 50
+    assert share >= AGREEMENT

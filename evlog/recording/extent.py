@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Final
 
 from evlog.errors import RecordingError
 from evlog.recording._common import InvalidMessageError, stamp_ns
-from evlog.recording.placer import DEPTH_IMAGE_RANGE_M
+from evlog.recording.placer import BASE_FRAMES, DEPTH_IMAGE_RANGE_M
 from evlog.recording.poses import add_pose, add_tf, frame_name
 from evlog.recording.roles import LASER_SCAN, POINT_CLOUD, RoleAssignment, assign_roles
 from evlog.recording.scan_poses import SCAN_MATCH, ScanTrajectory, scan_trajectory
@@ -268,6 +268,42 @@ def _depth_sensor(
     return frame, reach if reach > 0.0 else math.inf
 
 
+def _trajectory_of(
+    sensor: str, recording: Recording, roles: RoleAssignment, options: RecordingOptions
+) -> _Trajectory:
+    """``sensor``'s positions, placed by one pass over the pose topics."""
+    topics = [t for t in (*roles.tf, roles.pose) if t]
+    trajectory = _Trajectory(sensor, round(options.pose_timeout_s * 1e9))
+    log_time = 0
+    for count, message in enumerate(recording.messages(topics, undecodable=Counter()), 1):
+        log_time = message.log_time_ns
+        _add(trajectory, roles, message, options.base_frame)
+        if count % _EVALUATE_EVERY == 0:
+            trajectory.place(log_time)
+    trajectory.place(None)
+    return trajectory
+
+
+def _robot_below(buffer: TransformBuffer, sensor: str, options: RecordingOptions) -> str | None:
+    """The robot frame a depth frame at the root of the tree stands for, or None.
+
+    A point cloud already in the world frame (a projected scan, in ``odom``) has its
+    beams start at the robot's base frame (:data:`~evlog.recording.placer.BASE_FRAMES`,
+    then ``inputs.base_frame``), as the placer projects it.
+    """
+    if buffer.ancestors(sensor):
+        return None
+    frames = buffer.frames()
+    return next(
+        (
+            base
+            for base in (*BASE_FRAMES, options.base_frame)
+            if base in frames and sensor in buffer.ancestors(base)
+        ),
+        None,
+    )
+
+
 def _scan_matched(
     sensor: str, reach: float, trajectory: ScanTrajectory, options: RecordingOptions
 ) -> SensorExtent:
@@ -325,15 +361,10 @@ def sensor_extent(
         return _scan_matched(
             sensor, reach, scan_trajectory(recording, roles.depth, options), options
         )
-    topics = [t for t in (*roles.tf, roles.pose) if t]
-    trajectory = _Trajectory(sensor, round(options.pose_timeout_s * 1e9))
-    log_time = 0
-    for count, message in enumerate(recording.messages(topics, undecodable=Counter()), 1):
-        log_time = message.log_time_ns
-        _add(trajectory, roles, message, options.base_frame)
-        if count % _EVALUATE_EVERY == 0:
-            trajectory.place(log_time)
-    trajectory.place(None)
+    trajectory = _trajectory_of(sensor, recording, roles, options)
+    robot = _robot_below(trajectory.buffer, sensor, options)
+    if robot is not None:  # a cloud in the world frame: its beams start at the robot
+        sensor, trajectory = robot, _trajectory_of(robot, recording, roles, options)
     return SensorExtent(
         sensor,
         reach,

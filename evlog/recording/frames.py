@@ -38,7 +38,7 @@ from evlog.recording.options import RecordingOptions
 from evlog.recording.placer import Placer
 from evlog.recording.poses import frame_name
 from evlog.recording.reading_stats import ReadingStats
-from evlog.recording.roles import assign_roles
+from evlog.recording.roles import POINT_CLOUD, assign_roles
 from evlog.recording.scan_poses import scan_trajectory
 from evlog.recording.synchronizer import Synchronizer, at_stamp
 
@@ -76,6 +76,7 @@ class FrameAssembler:
         self.stats = stats
         clocks = Clocks(options, roles.depth)
         self.placer = Placer(options, roles, stats, map_frame, clocks, trajectory)
+        self.placer.cloud_depth = roles.depth is not None and types.get(roles.depth) == POINT_CLOUD
         self.synchronizer = Synchronizer(
             options,
             roles,

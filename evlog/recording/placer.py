@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.errors import RecordingError
-from evlog.measurements import DepthScan, FrameIssues, HumanDetections, SoundSources
+from evlog.measurements import DepthScan, FrameIssues, HumanDetections, Pose2D, SoundSources
 from evlog.recording import detections as det
 from evlog.recording._common import InvalidMessageError
 from evlog.recording.checks import MotionChecks
@@ -30,7 +30,7 @@ from evlog.recording.depth import (
     nan_as_no_return,
 )
 from evlog.recording.dropouts import DropoutRule
-from evlog.recording.point_cloud import point_cloud_beams
+from evlog.recording.point_cloud import CloudPlacement, cloud_scan
 from evlog.recording.poses import add_pose, add_tf, frame_name, timed_links
 from evlog.recording.roles import LASER_SCAN, POINT_CLOUD
 from evlog.recording.scan_poses import SCAN_MATCH
@@ -45,9 +45,13 @@ if TYPE_CHECKING:
     from evlog.recording.roles import RoleAssignment
     from evlog.recording.scan_poses import ScanTrajectory
 
-__all__ = ["DEPTH_IMAGE_RANGE_M", "PlacedReadings", "Placer"]
+__all__ = ["BASE_FRAMES", "DEPTH_IMAGE_RANGE_M", "PlacedReadings", "Placer"]
 
 _log = logging.getLogger(__name__)
+
+BASE_FRAMES = ("base_footprint",)
+"""Frames on the ground under the robot (REP 120), tried before ``inputs.base_frame``
+as the level frame a point cloud is projected in."""
 
 DEPTH_IMAGE_RANGE_M = (0.1, 10.0)
 """``range_min`` / ``range_max`` given to depth-image beams (images carry none)."""
@@ -120,6 +124,10 @@ class Placer:
         self.dropouts = DropoutRule(options.inf_is, roles.fixed_sensor, stats.dropouts)
         self._borrowed: set[str] = set()
         """Frames whose camera info is another frame's (logged once each)."""
+        self.cloud_depth = False
+        """The depth topic is a point cloud (projected from a level frame, by TF)."""
+        self._level: dict[str, str] = {}
+        """Cloud frame -> the level frame its points are projected in (chosen once)."""
 
     # -- what placement is built from -------------------------------------------------
 
@@ -254,9 +262,47 @@ class Placer:
             return True
         frame = frame_name(frame_id)
         world = self._world(frame)
+        if self.cloud_depth:
+            frame = self._deeper(frame, self._level_frame(frame))
         if self._other_clock(world, frame) is not None:
             return True
         return self.buffer.status(world, frame, stamp_ns) is not Lookup.WAIT
+
+    def _level_frame(self, frame: str) -> str:
+        """The level frame a cloud in ``frame`` is projected in (chosen once, said once).
+
+        The first of :data:`BASE_FRAMES` and ``inputs.base_frame`` that TF joins to
+        ``frame``, else the world frame.
+        """
+        known = self._level.get(frame)
+        if known is not None:
+            return known
+        world = self._world(frame)
+        frames = self.buffer.frames()
+        level = next(
+            (
+                base
+                for base in (*BASE_FRAMES, self.options.base_frame)
+                if base in frames and self.buffer.links_between(base, frame) is not None
+            ),
+            world,
+        )
+        self._level[frame] = level
+        if level in self.buffer.ancestors(frame) or level == frame:
+            how = f"from the sensor's position, heights above {level!r} (the ground)"
+        else:
+            how = (
+                f"from the origin of the robot frame {level!r}, heights above it: "
+                f"a cloud in {frame!r} gives no sensor position"
+            )
+        note = f"{self.roles.depth}: clouds in {frame!r} are projected in {level!r} {how}"
+        _log.debug("%s", note)
+        self.stats.notes.append(note)
+        return level
+
+    def _deeper(self, frame: str, level: str) -> str:
+        """Of a cloud's frame and its level frame, the one further from the world."""
+        return frame if level in self.buffer.ancestors(frame) else level
 
     def _place(self, frame: str, stamp: int) -> Transform | Lookup:
         if self.roles.fixed_sensor:
@@ -358,8 +404,10 @@ class Placer:
         msg = pairing.depth
         if pairing.depth_type == LASER_SCAN:
             return laser_scan_beams(msg)
-        if pairing.depth_type == POINT_CLOUD:
-            return point_cloud_beams(msg, self.options.cloud)
+        if pairing.depth_type == POINT_CLOUD:  # a fixed sensor's, in its own frame
+            beams, bins = cloud_scan(msg, self.options.cloud)
+            self.stats.cloud_bins[pairing.depth_topic] += bins
+            return beams
         camera = self._camera(msg.header.frame_id)
         if camera is None:
             raise InvalidMessageError("depth image without camera info")
@@ -378,24 +426,33 @@ class Placer:
     def place(self, pairing: Pairing) -> PlacedReadings | None:
         """The readings of ``pairing`` in the world frame; None (counted) when it makes no frame."""
         stats, topic, stamp = self.stats, pairing.depth_topic, pairing.stamp_ns
-        try:
-            beams = self._beams(pairing)
-        except InvalidMessageError as err:
-            _log.debug("%s: depth message at %.9f s unusable: %s", topic, stamp * 1e-9, err.reason)
-            stats.bad(topic, err.reason)
-            stats.skip(f"unusable depth message ({err.reason})")
-            return None
-        placed = self._sensor_pose(beams.frame_id, stamp)
-        if isinstance(placed, Lookup):
-            self._refuse(pairing, beams.frame_id, placed)
-            return None
+        if (
+            pairing.depth_type == POINT_CLOUD
+            and not self.roles.fixed_sensor
+            and not self.trajectory
+        ):
+            placed_cloud = self._cloud(pairing)
+            if placed_cloud is None:
+                return None
+            beams, pose, planar = placed_cloud
+        else:
+            planar = False
+            try:
+                beams = self._beams(pairing)
+            except InvalidMessageError as err:
+                self._unusable(topic, stamp, err)
+                return None
+            placed = self._sensor_pose(beams.frame_id, stamp)
+            if isinstance(placed, Lookup):
+                self._refuse(pairing, beams.frame_id, placed)
+                return None
+            pose = placed.planar(optical=beams.optical)
         nan_is_invalid = self.options.nan_is == "invalid"
         _count_bad_ranges(stats, topic, beams, nan_is_invalid=nan_is_invalid)
         if not nan_is_invalid:
             beams = nan_as_no_return(beams)
-        if pairing.depth_type == LASER_SCAN:  # a cloud's empty bins are its adapter's
+        if pairing.depth_type == LASER_SCAN or planar:  # a planar cloud is a scan
             beams = self.dropouts.apply(topic, beams)
-        pose = placed.planar(optical=beams.optical)
         motion = self.checks.motion(stamp, pose)
         if motion.time_gap:
             stats.bad(topic, "time gap before the frame")
@@ -414,6 +471,41 @@ class Placer:
         humans, issues = self._humans(pairing, depth, issues)
         sound, issues = self._sound(pairing, issues)
         return PlacedReadings(depth, humans, sound, issues)
+
+    def _unusable(self, topic: str, stamp: int, err: InvalidMessageError) -> None:
+        _log.debug("%s: depth message at %.9f s unusable: %s", topic, stamp * 1e-9, err.reason)
+        self.stats.bad(topic, err.reason)
+        self.stats.skip(f"unusable depth message ({err.reason})")
+
+    def _cloud(self, pairing: Pairing) -> tuple[BeamReading, Pose2D, bool] | None:
+        """A cloud's virtual scan, projected in its level frame, the scan's pose, planar.
+
+        None (counted) when the cloud is unusable or its frame cannot be placed.
+        """
+        msg, topic, stamp = pairing.depth, pairing.depth_topic, pairing.stamp_ns
+        frame = frame_name(str(msg.header.frame_id))
+        level = self._level_frame(frame)
+        placed = self._sensor_pose(level, stamp)
+        if isinstance(placed, Lookup):
+            self._refuse(pairing, self._deeper(frame, level), placed)
+            return None
+        to_level = self.buffer.lookup(level, frame, stamp)
+        if isinstance(to_level, Lookup):
+            self._refuse(pairing, frame, to_level)
+            return None
+        # a sensor below the level frame is where TF puts it; a cloud in a frame above
+        # it (the world's: a projected scan) starts its beams at the robot frame's origin
+        below = level in self.buffer.ancestors(frame)
+        origin = (to_level.translation[0], to_level.translation[1]) if below else (0.0, 0.0)
+        try:
+            beams, bins = cloud_scan(
+                msg, self.options.cloud, CloudPlacement(level, to_level, origin)
+            )
+        except InvalidMessageError as err:
+            self._unusable(topic, stamp, err)
+            return None
+        self.stats.cloud_bins[topic] += bins
+        return beams, placed.planar().compose(Pose2D(origin[0], origin[1], 0.0)), bins.planar
 
     def _humans(
         self, pairing: Pairing, depth: DepthScan, issues: FrameIssues

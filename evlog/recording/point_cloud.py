@@ -11,19 +11,27 @@ Python loop per point):
   frame (a frame id ending in ``optical_frame`` or ``_optical``: ``z`` forward, ``x``
   right, ``y`` down) the height is ``-y`` and the planar position ``(z, -x)``, and
   the beams are placed with the optical frame's forward axis;
-- band: points whose height lies in ``[min_height, max_height]`` of the sensor's
-  frame and whose planar range lies in ``[range_min, range_max]`` are kept; points
-  with a NaN coordinate are skipped;
+- placement: where TF places the cloud's frame, its points are first expressed in a
+  level frame (:class:`CloudPlacement`: the robot's base frame's axes, at the
+  sensor's position; at the base's own origin for a cloud already in the world
+  frame), so that heights are measured from the ground and bearings from the robot's
+  heading whatever the sensor's tilt;
+- band: points whose height lies in ``[min_height, max_height]`` and whose planar
+  range lies in ``[range_min, range_max]`` are kept; points with a NaN coordinate are
+  skipped; a nearly planar cloud (every height within :data:`PLANAR_SPREAD_M`: a
+  projected laser scan) keeps every point in range, whatever the band;
 - bins: the plane is cut in bins of ``angle_increment`` (rounded to divide a turn),
-  each bin's range is the nearest kept point in it, and a bin with none is ``+inf``:
-  no return (free up to ``range_max`` for the inverse sensor model, REP 117);
+  each bin's range is the nearest kept point in it; a bin with no point at all is
+  ``+inf``: no return (free up to ``range_max`` for the inverse sensor model, REP
+  117); a bin whose points all lie outside the band is NaN: something is there,
+  above or below the band, so its cells stay unknown (not free to ``range_max``);
 - span: a full turn, unless the bearings of the cloud's finite points (in the band
   or not) leave a gap wider than :data:`FULL_TURN_GAP_DEG` (a camera, a lidar with a
   limited field of view); the scan then covers the smallest arc holding them all,
   so that what the sensor does not look at stays unknown instead of free.
 
 The result is the :class:`~evlog.recording.depth.BeamReading` a LaserScan gives, so
-the same inverse sensor model applies.
+the same inverse sensor model applies. See docs/recordings.md, "Point clouds".
 """
 
 from __future__ import annotations
@@ -37,14 +45,21 @@ from numpy.typing import NDArray
 from evlog.errors import ConfigError
 from evlog.recording._common import InvalidMessageError, stamp_ns
 from evlog.recording.depth import BeamReading
+from evlog.recording.transforms import Transform
 from evlog.ros.messages import RosMessage
 from evlog.settings import check_record, setting
 
 __all__ = [
     "FULL_TURN_GAP_DEG",
+    "PLANAR_SPREAD_M",
+    "CloudBins",
     "CloudOptions",
+    "CloudPlacement",
     "CloudPoints",
+    "CloudTally",
     "cloud_points",
+    "cloud_report",
+    "cloud_scan",
     "is_optical_frame",
     "point_cloud_beams",
     "project",
@@ -54,6 +69,9 @@ FloatArray = NDArray[np.float64]
 
 FULL_TURN_GAP_DEG = 30.0
 """A gap wider than this between the bearings of a cloud's points ends its span."""
+
+PLANAR_SPREAD_M = 0.05
+"""A cloud whose finite points' heights all lie within this many metres is planar."""
 
 _FLOAT_TYPES = {7: ("f4", 4), 8: ("f8", 8)}
 """``sensor_msgs/PointField`` datatypes evlog reads for x, y, z: FLOAT32, FLOAT64."""
@@ -149,6 +167,93 @@ class CloudPoints:
     """``(n,)`` along the sensor's up axis: the height in the sensor's frame."""
 
 
+@dataclass(frozen=True, slots=True)
+class CloudPlacement:
+    """Where a cloud's points are projected from: a level frame at the sensor.
+
+    ``transform`` takes points of the cloud's frame into the level frame (the base
+    frame's axes: ``z`` up, heights from the ground); ``origin`` is the sensor's
+    ``(x, y)`` in it, where the virtual beams start.
+    """
+
+    frame: str
+    """The level frame's name (the robot's base frame, or the world frame)."""
+    transform: Transform
+    origin: tuple[float, float] = (0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class CloudBins:
+    """What one cloud's bins held, for the report."""
+
+    bins: int
+    """Bins of the virtual scan's span."""
+    empty: int
+    """Bins with no point at all (no return)."""
+    out_of_band: int
+    """Bins whose points all lie above or below the band (unknown)."""
+    planar: bool
+    """The cloud was planar: read as a scan, whatever the band."""
+
+
+EMPTY_REPORT_SHARE = 0.5
+"""Share of a cloud topic's bins empty beyond which the report warns."""
+
+
+@dataclass(slots=True)
+class CloudTally:
+    """A cloud topic's bins over a run (:class:`CloudBins` summed)."""
+
+    clouds: int = 0
+    planar: int = 0
+    bins: int = 0
+    empty: int = 0
+    out_of_band: int = 0
+
+    def __iadd__(self, more: CloudBins) -> CloudTally:
+        self.clouds += 1
+        self.planar += int(more.planar)
+        self.bins += more.bins
+        self.empty += more.empty
+        self.out_of_band += more.out_of_band
+        return self
+
+
+def cloud_report(topic: str, tally: CloudTally) -> list[str]:
+    """Lines for the closing report on a cloud topic's bins (none when unremarkable)."""
+    lines = []
+    if tally.planar:
+        lines.append(
+            f"{topic}: {tally.planar} of {tally.clouds} clouds planar (heights within "
+            f"{100 * PLANAR_SPREAD_M:g} cm), read as scans whatever inputs.cloud.min_height "
+            "and inputs.cloud.max_height"
+        )
+    if tally.bins and tally.empty > EMPTY_REPORT_SHARE * tally.bins:
+        share = f"{topic}: {100 * tally.empty / tally.bins:.1f} % of the clouds' bins hold no point"
+        if tally.planar == tally.clouds:
+            advice = (
+                "no return, free up to inputs.cloud.range_max (a cloud carries no range "
+                "limit: set it to the sensor's reach)"
+            )
+        else:
+            advice = (
+                "free up to inputs.cloud.range_max: if the cloud's points lie outside the "
+                "band (inputs.cloud.min_height, inputs.cloud.max_height, metres above the "
+                "ground where TF gives it), set the band where the obstacles are"
+            )
+        lines.append(f"{share}, {advice}")
+    if tally.bins and tally.out_of_band > NOTE_SHARE * tally.bins:
+        lines.append(
+            f"{topic}: {100 * tally.out_of_band / tally.bins:.1f} % of the clouds' bins hold "
+            "points only above or below the band: unknown, not free"
+        )
+    return lines
+
+
+NOTE_SHARE = 0.05
+"""Share of a cloud topic's bins out of the band beyond which the report says so."""
+
+
 def is_optical_frame(frame_id: str) -> bool:
     """Whether ``frame_id`` names a camera optical frame (REP 103's ``_optical`` suffix)."""
     name = frame_id.rstrip("/")
@@ -187,8 +292,10 @@ def _field_view(
         return view.astype(np.float64).ravel()
 
 
-def cloud_points(msg: RosMessage) -> CloudPoints:
+def cloud_points(msg: RosMessage, placement: CloudPlacement | None = None) -> CloudPoints:
     """The points of a ``sensor_msgs/PointCloud2`` in the planar axes of its frame.
+
+    ``placement``: in the level frame it gives instead, from its origin.
 
     Raises:
         InvalidMessageError: a zero ``point_step``; a ``row_step`` shorter than a row;
@@ -215,6 +322,10 @@ def cloud_points(msg: RosMessage) -> CloudPoints:
             f"{data.size} bytes for {cols} x {rows} points of {step} bytes",
         )
     x, y, z = (_field_view(msg, name, rows, cols, data) for name in ("x", "y", "z"))
+    if placement is not None:
+        level = placement.transform.apply(np.stack([x, y, z], axis=1))
+        ox, oy = placement.origin
+        return CloudPoints(forward=level[:, 0] - ox, left=level[:, 1] - oy, up=level[:, 2])
     if is_optical_frame(str(msg.header.frame_id)):
         return CloudPoints(forward=z, left=-x, up=-y)
     return CloudPoints(forward=x, left=y, up=z)
@@ -246,12 +357,32 @@ def project(
 
     ``angles`` are the bins' centres, strictly increasing (they may pass ``pi`` for a
     span across the back); ``ranges`` the nearest kept point per bin, ``+inf`` where
-    a bin holds none; ``angle_min`` / ``angle_max`` the span's outer bin edges.
+    a bin holds no point, NaN where its points all lie outside the band;
+    ``angle_min`` / ``angle_max`` the span's outer bin edges.
 
     Raises:
         InvalidMessageError: the cloud has no point with finite coordinates.
 
     """
+    angles, ranges, low, high, _ = _virtual_scan(points, options)
+    return angles, ranges, low, high
+
+
+def _scan_bins(bearings: FloatArray, bins: int) -> int:
+    """Bins in a turn for a planar cloud, at most ``bins``.
+
+    As wide as the median gap between its points' bearings: a projected scan's beams.
+    """
+    if bearings.size < 2:
+        return bins
+    gaps = np.diff(np.unique(bearings))
+    gap = float(np.median(gaps[gaps > 1e-6])) if (gaps > 1e-6).any() else 0.0
+    return max(1, min(bins, round(math.tau / gap))) if gap > 0.0 else bins
+
+
+def _virtual_scan(
+    points: CloudPoints, options: CloudOptions
+) -> tuple[FloatArray, FloatArray, float, float, CloudBins]:
     bins = options.bins
     increment = math.tau / bins
     forward, left, up = points.forward, points.left, points.up
@@ -262,13 +393,17 @@ def project(
         finite = np.isfinite(squared + up)
     with np.errstate(invalid="ignore"):  # arctan2(inf, inf): a non-finite point, masked
         bearings = np.arctan2(left, forward)
+        in_range = finite & (squared >= options.range_min**2) & (squared <= options.range_max**2)
+        heights = up[finite]
+        planar = heights.size > 0 and float(np.ptp(heights)) <= PLANAR_SPREAD_M
         keep = (
-            finite
-            & (up >= options.min_height)
-            & (up <= options.max_height)
-            & (squared >= options.range_min**2)
-            & (squared <= options.range_max**2)
+            in_range
+            if planar
+            else (in_range & (up >= options.min_height) & (up <= options.max_height))
         )
+        if planar:  # the scan it came from: bins as wide as its beams are apart
+            bins = _scan_bins(bearings[keep], bins)
+            increment = math.tau / bins
         # NaN bearings cast to garbage indices: they are masked out just below
         index = ((bearings + math.pi) * (1.0 / increment)).astype(np.intp)
     if not finite.any():
@@ -279,24 +414,38 @@ def project(
     nearest = np.full(bins + 1, np.inf)
     with np.errstate(invalid="ignore"):  # NaN points meet in the dropped bin
         np.minimum.at(nearest, np.where(keep, index, bins), squared)
+    # bins holding points in range, none of them in the band: unknown, not free
+    seen = np.bincount(np.where(in_range, index, bins), minlength=bins + 1)[:bins] > 0
     first, count = _span(occupied, math.floor(math.radians(FULL_TURN_GAP_DEG) / increment))
     taken = (first + np.arange(count)) % bins
     start = -math.pi + first * increment
     angles = start + (np.arange(count, dtype=np.float64) + 0.5) * increment
-    return angles, np.sqrt(nearest[taken]), start, start + count * increment
+    ranges = np.sqrt(nearest[taken])
+    out_of_band = seen[taken] & np.isinf(ranges)
+    ranges[out_of_band] = np.nan
+    counted = CloudBins(
+        count, int(np.isinf(ranges).sum()), int(out_of_band.sum()), planar=bool(planar)
+    )
+    return angles, ranges, start, start + count * increment, counted
 
 
-def point_cloud_beams(msg: RosMessage, options: CloudOptions) -> BeamReading:
-    """The virtual scan of a ``sensor_msgs/PointCloud2`` (see the module docstring).
+def cloud_scan(
+    msg: RosMessage, options: CloudOptions, placement: CloudPlacement | None = None
+) -> tuple[BeamReading, CloudBins]:
+    """The virtual scan of a ``sensor_msgs/PointCloud2`` and what its bins held.
+
+    ``placement``: the level frame TF gives (heights from the ground); None: the
+    cloud's own frame (a fixed sensor, no TF).
 
     Raises:
         InvalidMessageError: the cloud cannot be read (:func:`cloud_points`) or holds
             no finite point.
 
     """
-    angles, ranges, low, high = project(cloud_points(msg), options)
-    return BeamReading(
-        str(msg.header.frame_id),
+    angles, ranges, low, high, counted = _virtual_scan(cloud_points(msg, placement), options)
+    frame = str(msg.header.frame_id) if placement is None else placement.frame
+    beams = BeamReading(
+        frame,
         stamp_ns(msg.header.stamp),
         angles,
         ranges,
@@ -304,5 +453,17 @@ def point_cloud_beams(msg: RosMessage, options: CloudOptions) -> BeamReading:
         options.range_max,
         low,
         high,
-        optical=is_optical_frame(str(msg.header.frame_id)),
+        optical=placement is None and is_optical_frame(frame),
     )
+    return beams, counted
+
+
+def point_cloud_beams(msg: RosMessage, options: CloudOptions) -> BeamReading:
+    """The virtual scan of a ``sensor_msgs/PointCloud2`` in its own frame (see the module).
+
+    Raises:
+        InvalidMessageError: the cloud cannot be read (:func:`cloud_points`) or holds
+            no finite point.
+
+    """
+    return cloud_scan(msg, options)[0]

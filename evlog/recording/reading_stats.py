@@ -10,10 +10,12 @@ dropped without a count here.
 
 from __future__ import annotations
 
-from collections import Counter
+from collections import Counter, defaultdict
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
+
+from evlog.recording.point_cloud import CloudTally
 
 if TYPE_CHECKING:
     from evlog.recording.dropouts import DropoutCounts
@@ -92,6 +94,11 @@ class ReadingStats:
     dropouts: dict[str, DropoutCounts] = field(default_factory=dict)
     """Depth topic -> its no-return readings and those taken for dropouts."""
     inf_is: str = "auto"
+    cloud_bins: defaultdict[str, CloudTally] = field(
+        default_factory=lambda: defaultdict(CloudTally)
+    )
+    """Cloud depth topic -> its virtual scans' bins: planar clouds, empty and
+    out-of-band bins."""
     """How the no-return readings were taken (``video.inf_is``), for the report."""
     skipped_since: int = 0
     """Depth messages skipped since the last frame made (the next frame's

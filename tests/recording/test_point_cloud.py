@@ -29,11 +29,16 @@ def msg(fields: dict[str, Any], *, ros1: bool = False) -> Any:
 def reference_scan(
     points: np.ndarray, options: CloudOptions, *, optical: bool = False
 ) -> tuple[list[float], list[float], float, float]:
-    """The virtual scan, one point at a time: obviously right, slow."""
+    """The virtual scan, one point at a time: obviously right, slow.
+
+    A bin holding points in range but none in the band is NaN (unknown); the cloud
+    must not be planar (heights spread over more than PLANAR_SPREAD_M).
+    """
     bins = round(360.0 / options.angle_increment_deg)
     width = 2 * math.pi / bins
     nearest = [math.inf] * bins
     occupied = [False] * bins
+    seen = [False] * bins
     for x, y, z in points.tolist():
         forward, left, up = (z, -x, -y) if optical else (x, y, z)
         if not all(map(math.isfinite, (forward, left, up))):
@@ -42,7 +47,9 @@ def reference_scan(
         index = min(max(int((math.atan2(left, forward) + math.pi) / width), 0), bins - 1)
         occupied[index] = True
         in_band = options.min_height <= up <= options.max_height
-        if in_band and options.range_min <= distance <= options.range_max:
+        in_range = options.range_min <= distance <= options.range_max
+        seen[index] = seen[index] or in_range
+        if in_band and in_range:
             nearest[index] = min(nearest[index], distance)
     full = [i for i in range(bins) if occupied[i]]
     gaps = [(full[(k + 1) % len(full)] - full[k] - 1) % bins for k in range(len(full))]
@@ -54,7 +61,10 @@ def reference_scan(
     else:
         first, count = full[(widest + 1) % len(full)], bins - gaps[widest]
     angles = [-math.pi + (first + k + 0.5) * width for k in range(count)]
-    ranges = [nearest[(first + k) % bins] for k in range(count)]
+    ranges = [
+        math.nan if seen[i] and math.isinf(nearest[i]) else nearest[i]
+        for i in ((first + k) % bins for k in range(count))
+    ]
     start = -math.pi + first * width
     return angles, ranges, start, start + count * width
 
@@ -85,7 +95,7 @@ def test_the_virtual_scan_agrees_with_the_per_point_reference(
     stored = points.astype(np.dtype(dtype).newbyteorder("=")).astype(np.float64)
     angles, ranges, low, high = reference_scan(stored, options)
     assert beams.angles.tolist() == pytest.approx(angles, abs=1e-12)
-    assert beams.ranges.tolist() == pytest.approx(ranges, rel=1e-12)
+    assert beams.ranges.tolist() == pytest.approx(ranges, rel=1e-12, nan_ok=True)
     assert (beams.angle_min, beams.angle_max) == pytest.approx((low, high))
     assert np.all(np.diff(beams.angles) > 0)
     assert (beams.range_min, beams.range_max) == (options.range_min, options.range_max)
@@ -105,9 +115,11 @@ def test_a_wall_ahead_a_floor_and_a_ceiling_by_hand() -> None:
     ahead = np.abs(beams.angles) < math.atan2(0.45, 2.0)
     expected = np.hypot(2.0, 2.0 * np.tan(beams.angles[ahead]))
     assert beams.ranges[ahead] == pytest.approx(expected, rel=2e-3)
-    # elsewhere only floor and ceiling: out of the band, so no return
+    # elsewhere only floor and ceiling: out of the band, so unknown (not free), but
+    # in the bins that none of their points, 0.5 degree apart, fell in: no return
     beside = np.abs(beams.angles) > math.atan2(0.55, 2.0)
-    assert np.isposinf(beams.ranges[beside]).all()
+    assert not np.isfinite(beams.ranges[beside]).any()
+    assert np.isnan(beams.ranges[beside]).mean() > 0.4
     assert beams.stamp_ns == 9
     assert beams.frame_id == "velodyne"
     assert not beams.optical
@@ -137,7 +149,7 @@ def test_a_camera_cloud_keeps_its_own_span_in_the_optical_frame() -> None:
 
 
 def test_padding_rows_and_other_fields_are_skipped() -> None:
-    cloud = np.array([[1.0, 0.0, 0.5], [0.0, 2.0, 0.5], [-3.0, 0.0, 0.5], [0.0, -4.0, 0.5]])
+    cloud = np.array([[1.0, 0.0, 0.5], [0.0, 2.0, 0.6], [-3.0, 0.0, 0.7], [0.0, -4.0, 0.8]])
     padded = rec.point_cloud(
         0, "lidar", cloud, point_step=48, offsets=(20, 8, 36), rows=2, row_padding=13
     )
