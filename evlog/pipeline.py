@@ -50,7 +50,7 @@ from evlog.recording.depth import nan_report
 from evlog.recording.dropouts import dropout_report, readings_record
 from evlog.recording.extent import sensor_extent
 from evlog.recording.frames import frames
-from evlog.recording.point_cloud import cloud_report
+from evlog.recording.point_cloud import cloud_report, clouds_record
 from evlog.recording.reader import Recording, open_recording
 from evlog.recording.reading_stats import ReadingStats
 from evlog.recording.roles import RoleAssignment, assign_roles
@@ -538,6 +538,7 @@ def process_recording(
                 summary.seconds = time.perf_counter() - started
                 raise StrictError(summary)
             readings = readings_record(stream.stats.dropouts, stream.stats.inf_is)
+            readings |= clouds_record(stream.stats.cloud_bins)
             outputs.finish(readings)  # a full disk shows here, before any output is put in place
             run.watch.lap("write")
             summary.writer_busy = outputs.writer.busy_seconds

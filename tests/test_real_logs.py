@@ -335,6 +335,8 @@ def test_neato_cloud_in_the_world_frame_is_projected_from_the_robot(neato_cloud:
     assert "clouds in 'odom' are projected in 'base_footprint'" in placed
     assert any("171 of 171 clouds planar" in n for n in notes)
     assert neato_cloud.summary.frames == neato_cloud.scans - 1  # the first precedes the pose
+    clouds = neato_cloud.info.readings["clouds"]["/projected_stable_scan"]
+    assert (clouds["level"], clouds["planar"], clouds["clouds"]) == ("base_footprint", 171, 171)
 
 
 def test_neato_cloud_last_grid_agrees_with_the_last_cloud(neato_cloud: Run) -> None:

@@ -504,7 +504,9 @@ class Placer:
         except InvalidMessageError as err:
             self._unusable(topic, stamp, err)
             return None
-        self.stats.cloud_bins[topic] += bins
+        tally = self.stats.cloud_bins[topic]
+        tally += bins
+        tally.level = level
         return beams, placed.planar().compose(Pose2D(origin[0], origin[1], 0.0)), bins.planar
 
     def _humans(

@@ -36,8 +36,10 @@ the same inverse sensor model applies. See docs/recordings.md, "Point clouds".
 
 from __future__ import annotations
 
+import json
 import math
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -60,6 +62,7 @@ __all__ = [
     "cloud_points",
     "cloud_report",
     "cloud_scan",
+    "clouds_record",
     "is_optical_frame",
     "point_cloud_beams",
     "project",
@@ -209,6 +212,8 @@ class CloudTally:
     bins: int = 0
     empty: int = 0
     out_of_band: int = 0
+    level: str = ""
+    """The level frame the clouds were projected in ("": their own, no TF)."""
 
     def __iadd__(self, more: CloudBins) -> CloudTally:
         self.clouds += 1
@@ -217,6 +222,12 @@ class CloudTally:
         self.empty += more.empty
         self.out_of_band += more.out_of_band
         return self
+
+
+def clouds_record(tallies: Mapping[str, CloudTally]) -> dict[str, str]:
+    """The run's ``evlog.readings`` metadata for clouds: ``clouds`` as JSON, per topic."""
+    clouds = {topic: asdict(tally) for topic, tally in sorted(tallies.items())}
+    return {"clouds": json.dumps(clouds)} if clouds else {}
 
 
 def cloud_report(topic: str, tally: CloudTally) -> list[str]:

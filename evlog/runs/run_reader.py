@@ -87,7 +87,8 @@ class RunInfo:
     readings: dict[str, Any] = field(default_factory=dict)
     """What the run's readings showed (the ``evlog.readings`` record, parsed from
     JSON by key): ``depth``, per depth topic, the no-return readings and the dropouts
-    ``video.inf_is`` found. Empty for runs made before the record existed."""
+    ``video.inf_is`` found; ``clouds``, per cloud topic, its level frame and bins.
+    Empty for runs made before the record existed."""
 
     @property
     def grid(self) -> GridLayout:
