@@ -10,6 +10,7 @@ crossing another reads as the label changing.
 from __future__ import annotations
 
 import textwrap
+from collections.abc import Sequence
 from typing import Final, cast
 
 import numpy as np
@@ -43,13 +44,14 @@ def cell_plot(
     times: NDArray[np.float64],
     masses: NDArray[np.float32],
     labels: NDArray[np.uint8],
-    marked: tuple[float, float] | None = None,
+    marked: Sequence[float] = (),
 ) -> Figure:
     """The figure of one cell over time.
 
     ``times``: ``(k,)`` seconds; ``masses``: ``(k, 8)`` float32 in FILTER_SETS order;
-    ``labels``: ``(k,)`` uint8 max-mass bitmasks. ``marked``: the times ``(first,
-    last)`` of the frames drawn as label maps, shaded (a line for one frame).
+    ``labels``: ``(k,)`` uint8 max-mass bitmasks. ``marked``: the times of the frames
+    drawn as label maps: shaded from the first to the last when they are every frame
+    between, else a line at each.
     """
     figure = Figure(figsize=(CELL_PLOT_PIXELS[0] / _DPI, CELL_PLOT_PIXELS[1] / _DPI), dpi=_DPI)
     FigureCanvasAgg(figure)
@@ -73,16 +75,19 @@ def cell_plot(
         # the legend's key: the set's label colour (as in the strip) under its curve
         handles.append((Patch(facecolor=style.fill, edgecolor="#777777", linewidth=0.5), line))
         names.append(f"m({style.braces})  {style.meaning}")
-    if marked is not None:
-        first, last = marked
+    if len(marked):
+        first, last = min(marked), max(marked)
+        between = int(np.count_nonzero((times >= first) & (times <= last)))
         mark: Artist
-        if first == last:
-            mark = curves.axvline(first, color="#000000", linestyle=":", linewidth=1.2, zorder=0)
-            strip.axvline(first, color="#000000", linestyle=":", linewidth=1.2)
-            text = f"t = {first:.2f} s: the label map exported"
-        else:
+        if len(marked) > 1 and between == len(marked):  # a stretch of frames: shaded
             mark = curves.axvspan(first, last, color="#FFF1B8", zorder=0)
             text = f"t = {first:.2f} .. {last:.2f} s: the label maps exported"
+        else:  # one frame, or frames with others between them: a line at each
+            for at in marked:
+                mark = curves.axvline(at, color="#000000", linestyle=":", linewidth=1.2, zorder=0)
+                strip.axvline(at, color="#000000", linestyle=":", linewidth=1.2)
+            shown = ", ".join(f"{at:.2f}" for at in marked)
+            text = f"t = {shown} s: the label map{'s' if len(marked) > 1 else ''} exported"
         handles.append(mark)
         names.append(text)
     curves.set_ylim(-0.03, 1.03)

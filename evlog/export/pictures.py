@@ -89,7 +89,7 @@ def write_pictures(
         maps.append(frame.time_s)
     if not maps:
         return written, 0
-    marked = None if len(maps) == len(times) else (maps[0], maps[-1])
+    marked = () if len(maps) == len(times) else tuple(maps)
     t = np.array(times, np.float64)
     for i, (row, col) in enumerate(cells):
         x, y = geometry.centre_of(row, col)

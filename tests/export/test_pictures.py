@@ -98,8 +98,23 @@ def test_cell_plot_size_and_legend() -> None:
     ]
     texts = " ".join(t.get_text() for t in figure.texts)
     assert texts.startswith("0 at every frame: Hs,")
-    marked = cell_plot("cell", times, masses, labels, marked=(1.0, 3.0)).legends[0]
+    marked = cell_plot("cell", times, masses, labels, marked=(1.0, 2.0, 3.0)).legends[0]
     assert marked.get_texts()[-1].get_text() == "t = 1.00 .. 3.00 s: the label maps exported"
+
+
+def test_frames_exported_with_others_between_are_lines_not_a_span() -> None:
+    """Frames 0, 2 and 4 of five: no shading over frames 1 and 3, which were not drawn."""
+    times = np.arange(5, dtype=np.float64)
+    masses = np.zeros((5, 8), np.float32)
+    masses[:, 7] = 1.0
+    labels = np.full(5, 31, np.uint8)
+    figure = cell_plot("cell", times, masses, labels, marked=(0.0, 2.0, 4.0))
+    legend = figure.legends[0].get_texts()[-1].get_text()
+    assert legend == "t = 0.00, 2.00, 4.00 s: the label maps exported"
+    curves = figure.axes[0]
+    assert not curves.patches  # no span
+    one = cell_plot("cell", times, masses, labels, marked=(2.0,)).legends[0]
+    assert one.get_texts()[-1].get_text() == "t = 2.00 s: the label map exported"
 
 
 def test_the_run_stores_what_the_pictures_draw(paper_run: Path) -> None:
