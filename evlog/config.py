@@ -17,6 +17,7 @@ import copy
 import dataclasses
 import difflib
 import logging
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -264,7 +265,17 @@ def _parse_set(assignment: str) -> tuple[str, object]:
     if not sep or not dotted.strip():
         raise ConfigError(f"--set {assignment}: expected KEY=VALUE, e.g. filter.gamma=0.2")
     value = parse_yaml(text, f"--set {assignment}") if text.strip() else None
+    if isinstance(value, str) and _NUMBER.fullmatch(value.strip()):
+        # YAML 1.1 (PyYAML) reads 1e6 (no dot) and inf (no leading dot) as text; on a
+        # command line they are the numbers a shell user means, as in YAML 1.2
+        value = float(value)
     return dotted.strip(), value
+
+
+_NUMBER: Final = re.compile(
+    r"[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf|infinity)", re.IGNORECASE
+)
+"""A number as ``--set`` reads it: ``1e6``, ``2.5E-3``, ``inf``, ``-Infinity``."""
 
 
 _R = TypeVar("_R")

@@ -7,6 +7,7 @@ declare them), so that a key added later cannot slip through unchecked.
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -368,6 +369,35 @@ def test_bad_set_options(setting: str, message: str) -> None:
     with pytest.raises(ConfigError, match=message) as caught:
         load_config(overrides=[setting])
     assert "\n" not in str(caught.value)
+
+
+@pytest.mark.parametrize(
+    ("setting", "key", "value"),
+    [
+        ("filter.gamma=1e6", "gamma", 1e6),
+        ("filter.gamma=2.5E-3", "gamma", 2.5e-3),
+        ("sync.max_gap=inf", "max_gap_s", math.inf),
+        ("sync.max_speed=Infinity", "max_speed_mps", math.inf),
+        ("filter.delta_t=+inf", "delta_t", math.inf),
+    ],
+)
+def test_set_reads_exponents_and_infinity_as_numbers(setting: str, key: str, value: float) -> None:
+    # PyYAML (YAML 1.1) reads 1e6 and inf as text; on the command line they are numbers
+    config = load_config(overrides=[setting])
+    section = config.filter if setting.startswith("filter") else config.recording
+    assert getattr(section, key) == value
+
+
+@pytest.mark.parametrize(
+    ("setting", "message"),
+    [
+        ("video.free=inf", r"video\.free must be a mass in \[0, 1\], got inf"),
+        ("output.every=1e6x", r"output\.every must be an integer"),
+    ],
+)
+def test_set_numbers_still_meet_their_key_s_rule(setting: str, message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        load_config(overrides=[setting])
 
 
 MAP = "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n"

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import struct
 from collections.abc import Collection, Generator, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -20,7 +21,7 @@ from typing import Any, Final
 
 import numpy as np
 import yaml
-from mcap.exceptions import McapError
+from mcap.exceptions import InvalidMagic, McapError
 from mcap.reader import McapReader, make_reader
 from numpy.typing import NDArray
 from rosbags.interfaces.typing import Typesdict
@@ -56,6 +57,9 @@ __all__ = [
 ]
 
 _LAYERS: Final = {topic: layer for layer, topic in TOPICS.items()}
+
+_SMALLEST_MCAP: Final = 8 + 9 + 29 + 8
+"""Magic, the shortest header record, a footer record, magic: an MCAP file has more."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -178,8 +182,17 @@ def read_run_info(path: Path) -> RunInfo:
             reader = make_reader(stream)
             metadata = {m.name: m.metadata for m in reader.iter_metadata()}
             summary = reader.get_summary()
-        except (McapError, ValueError, OSError) as err:
-            raise RecordingError(f"{path}: not a readable MCAP file ({err})") from err
+        except InvalidMagic as err:
+            raise RecordingError(
+                f"{path}: not an evlog run: not an MCAP file at all (a run is the .mcap file "
+                "that evlog process writes)"
+            ) from err
+        except (McapError, ValueError, OSError, struct.error) as err:
+            size = path.stat().st_size
+            why = str(err) or type(err).__name__
+            if size < _SMALLEST_MCAP:
+                why = f"it has {size} bytes, too few for an MCAP file with a summary"
+            raise RecordingError(f"{path}: not a readable MCAP file ({why})") from err
         if METADATA_NAME not in metadata or summary is None or summary.statistics is None:
             raise RecordingError(
                 f"{path}: not an evlog run (no {METADATA_NAME!r} metadata record); "

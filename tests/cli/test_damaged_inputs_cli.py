@@ -41,3 +41,30 @@ def test_a_bag_cut_while_it_is_read_exits_1_naming_it_and_leaves_nothing(tmp_pat
     assert f"{bag}: the file changed while it was read" in err
     assert "Traceback" not in err
     assert list(out.iterdir()) == []
+
+
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
+
+
+def test_replaying_a_bag_says_it_is_no_run(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "evlog", "replay", str(SAMPLES / "paper.bag"),
+         "-o", str(tmp_path / "out.mcap")],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    assert "paper.bag: not an evlog run: not an MCAP file at all" in done.stderr
+    assert "invalid magic" not in done.stderr
+    assert "(35, 82, 79" not in done.stderr
+
+
+def test_replaying_a_run_cut_to_a_few_bytes_says_so(tmp_path: Path) -> None:
+    run = tmp_path / "run.mcap"
+    run.write_bytes((SAMPLES / "paper.mcap").read_bytes()[:12])
+    done = subprocess.run(
+        [sys.executable, "-m", "evlog", "replay", str(run), "-o", str(tmp_path / "out.mcap")],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    assert "run.mcap: not a readable MCAP file (it has 12 bytes, too few for an MCAP" in done.stderr
+    assert "Errno" not in done.stderr

@@ -62,17 +62,26 @@ _OLD_MAGIC = re.compile(rb"#ROSRECORD V(\d+)\.(\d+)")
 
 
 def check_bag_version(path: Path) -> None:
-    """Refuse a ROS 1 bag of a format before 2.0 (``#ROSRECORD V1.2``), by name.
+    """Refuse a ROS 1 bag of a format before 2.0, by name, and a file that is no bag.
+
+    ``#ROSRECORD V1.2`` names the format; anything but ``#ROSBAG V2.0`` is no bag.
 
     Raises:
-        RecordingError: the file is a bag of format 1.x.
+        RecordingError: the file is a bag of format 1.x, or no bag.
 
     """
     with path.open("rb") as stream:
-        old = _OLD_MAGIC.match(stream.read(32))
+        head = stream.read(32)
+    old = _OLD_MAGIC.match(head)
     if old:
         version = f"{int(old[1])}.{int(old[2])}"
         raise RecordingError(f"{path}: ROS 1 bag format {version} is not supported (only 2.0)")
+    if head and not head.startswith(BAG_MAGIC):
+        # rosbags would decode the magic as text and say so in its codec's words
+        raise RecordingError(
+            f"{path}: not a ROS 1 bag: it starts with {head[: len(BAG_MAGIC)]!r}, a ROS 1 bag "
+            f"(format 2.0) with {BAG_MAGIC!r}"
+        )
 
 
 class _Connection(NamedTuple):

@@ -118,7 +118,13 @@ def mcap_profile(path: Path) -> str:
                 raise RecordingError(
                     f"{path}: not an MCAP file (its first bytes are no MCAP magic)"
                 ) from err
-            return reader.get_header().profile
+            try:
+                return reader.get_header().profile
+            except (EndOfFile, struct.error) as err:
+                raise RecordingError(
+                    f"{path}: not a readable MCAP file: it ends at byte {stream.size}, inside "
+                    "its header record (cut)"
+                ) from err
     except MCAP_ERRORS as err:
         raise RecordingError(f"{path}: not a readable MCAP file: {describe_error(err)}") from err
 
