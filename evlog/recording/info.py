@@ -11,9 +11,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from evlog.errors import RecordingError
 from evlog.recording.options import RecordingOptions
 from evlog.recording.reader import RecordingFormat, open_recording
-from evlog.recording.roles import RoleAssignment, detect_roles
+from evlog.recording.roles import RoleAssignment, detect_roles, fixed_or_moving
 
 __all__ = [
     "RecordingSummary",
@@ -71,6 +72,11 @@ def summarize(path: str | Path, options: RecordingOptions | None = None) -> Reco
     options = options or RecordingOptions()
     with open_recording(path) as recording:
         roles = detect_roles(recording, options)
+        if not roles.problems:
+            try:
+                roles = fixed_or_moving(recording, roles, options)
+            except RecordingError as err:
+                roles.problems["pose"] = str(err)
         spans: dict[str, list[int]] = {}
         counts: dict[str, int] = {}
         for topic, _, log_time, _ in recording.raw_messages():

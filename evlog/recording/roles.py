@@ -50,6 +50,7 @@ __all__ = [
     "RoleAssignment",
     "assign_roles",
     "detect_roles",
+    "fixed_or_moving",
 ]
 
 
@@ -438,10 +439,10 @@ def assign_roles(recording: Recording, options: RecordingOptions) -> RoleAssignm
     if assignment.problems:
         details = "; ".join(assignment.problems.values())
         raise RecordingError(f"{recording.path}: {details}")
-    return _fixed_or_moving(recording, assignment, options)
+    return fixed_or_moving(recording, assignment, options)
 
 
-def _fixed_or_moving(
+def fixed_or_moving(
     recording: Recording, roles: RoleAssignment, options: RecordingOptions
 ) -> RoleAssignment:
     """The roles, with a sensor fixed for want of a pose source decided by its scans.

@@ -16,7 +16,7 @@ from mcap.reader import make_reader
 from evlog.config import load_config
 from evlog.errors import RecordingError
 from evlog.pipeline import RunSummary, process_recording
-from evlog.recording import RecordingOptions, assign_roles, open_recording
+from evlog.recording import RecordingOptions, assign_roles, open_recording, summarize
 from evlog.recording.options import InputTopics
 from evlog.runs.run_reader import read_run_info, run_frames
 from tests.odometry.rooms import Laser, cast, trajectory
@@ -154,3 +154,21 @@ def test_evlog_robot_carries_the_estimated_poses(processed: tuple[RunSummary, Pa
         assert pose.x == pytest.approx(c * (x - x0) + s * (y - y0), abs=0.03)
         assert pose.y == pytest.approx(-s * (x - x0) + c * (y - y0), abs=0.03)
         assert math.remainder(pose.yaw - (yaw - yaw0), math.tau) == pytest.approx(0.0, abs=0.01)
+
+
+def test_info_says_a_driving_sensor_is_scan_matched(driving: Path) -> None:
+    summary = summarize(driving)
+    assert summary.roles.scan_match
+    assert summary.roles.chosen["pose"].startswith(
+        "scan matching of /scan: no TF, odometry or pose topic"
+    )
+
+
+def test_info_names_the_problem_of_scan_matching_a_depth_image(tmp_path: Path) -> None:
+    depth = np.full((4, 6), 2.0)
+    specs = [
+        Spec("/depth", IMAGE, i * SEC, depth_image(i * SEC, "cam", depth, "32FC1"))
+        for i in range(3)
+    ]
+    summary = summarize(write(tmp_path, "mcap", specs), options("scan_match"))
+    assert "needs planar scans on the depth topic" in summary.roles.problems["pose"]
