@@ -21,10 +21,9 @@ Python loop per point):
   skipped; a nearly planar cloud (every height within :data:`PLANAR_SPREAD_M`: a
   projected laser scan) keeps every point in range, whatever the band;
 - bins: the plane is cut in bins of ``angle_increment`` (rounded to divide a turn),
-  each bin's range is the nearest kept point in it; a bin with no point at all is
-  ``+inf``: no return (free up to ``range_max`` for the inverse sensor model, REP
-  117); a bin whose points all lie outside the band is NaN: something is there,
-  above or below the band, so its cells stay unknown (not free to ``range_max``);
+  each bin's range is the nearest kept point in it; a bin with none is ``+inf``: no
+  return (free up to ``range_max`` for the inverse sensor model, REP 117); the bins
+  whose points all lie outside the band are counted for the report;
 - span: a full turn, unless the bearings of the cloud's finite points (in the band
   or not) leave a gap wider than :data:`FULL_TURN_GAP_DEG` (a camera, a lidar with a
   limited field of view); the scan then covers the smallest arc holding them all,
@@ -194,7 +193,7 @@ class CloudBins:
     empty: int
     """Bins with no point at all (no return)."""
     out_of_band: int
-    """Bins whose points all lie above or below the band (unknown)."""
+    """Bins whose points all lie above or below the band (no return, counted)."""
     planar: bool
     """The cloud was planar: read as a scan, whatever the band."""
 
@@ -256,7 +255,8 @@ def cloud_report(topic: str, tally: CloudTally) -> list[str]:
     if tally.bins and tally.out_of_band > NOTE_SHARE * tally.bins:
         lines.append(
             f"{topic}: {100 * tally.out_of_band / tally.bins:.1f} % of the clouds' bins hold "
-            "points only above or below the band: unknown, not free"
+            "points only above or below the band: no return, free up to "
+            "inputs.cloud.range_max; if obstacles are there, widen the band"
         )
     return lines
 
@@ -368,7 +368,7 @@ def project(
 
     ``angles`` are the bins' centres, strictly increasing (they may pass ``pi`` for a
     span across the back); ``ranges`` the nearest kept point per bin, ``+inf`` where
-    a bin holds no point, NaN where its points all lie outside the band;
+    a bin holds none;
     ``angle_min`` / ``angle_max`` the span's outer bin edges.
 
     Raises:
@@ -425,15 +425,17 @@ def _virtual_scan(
     nearest = np.full(bins + 1, np.inf)
     with np.errstate(invalid="ignore"):  # NaN points meet in the dropped bin
         np.minimum.at(nearest, np.where(keep, index, bins), squared)
-    # bins holding points in range, none of them in the band: unknown, not free
+    # bins holding points in range, none of them in the band (counted for the report)
     seen = np.bincount(np.where(in_range, index, bins), minlength=bins + 1)[:bins] > 0
     first, count = _span(occupied, math.floor(math.radians(FULL_TURN_GAP_DEG) / increment))
     taken = (first + np.arange(count)) % bins
     start = -math.pi + first * increment
     angles = start + (np.arange(count, dtype=np.float64) + 0.5) * increment
     ranges = np.sqrt(nearest[taken])
+    # bins holding points in range, none in the band: counted; still no return (free
+    # up to range_max: "free up to the nearest of them" needs a beam kind the
+    # inverse sensor model does not have, and unknown would lose what they clear)
     out_of_band = seen[taken] & np.isinf(ranges)
-    ranges[out_of_band] = np.nan
     counted = CloudBins(
         count, int(np.isinf(ranges).sum()), int(out_of_band.sum()), planar=bool(planar)
     )

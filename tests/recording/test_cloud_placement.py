@@ -97,7 +97,7 @@ def world_hits(frame: Frame) -> FloatArray:
     [(0.0, 0.0), (math.pi / 2, 0.0), (0.7, math.pi)],
     ids=["level", "turned", "upside-down"],
 )
-def test_a_lidar_2_m_up_keeps_the_wall_and_leaves_the_ground_unknown(
+def test_a_lidar_2_m_up_keeps_the_wall_and_leaves_the_ground_out(
     tmp_path: Path, yaw: float, roll: float
 ) -> None:
     points = rotate(wall_and_ground(2.0), yaw, roll)
@@ -108,20 +108,19 @@ def test_a_lidar_2_m_up_keeps_the_wall_and_leaves_the_ground_unknown(
     # the wall, 5 m ahead of the robot (at x = 0.2 by then), and nothing else
     assert hits[:, 0] == pytest.approx(np.full(len(hits), 5.2), abs=0.05)
     assert np.abs(hits[:, 1]).max() <= 1.05
-    # the bins holding only ground points: unknown, not free to range_max
-    ranges = frame.depth.ranges
-    assert np.isnan(ranges).mean() > 0.9
-    assert not np.isposinf(ranges).any()
+    # the bins holding only ground points: counted as out of the band
+    tally = stats.cloud_bins["/points"]
+    assert tally.out_of_band > 0.9 * tally.bins
     assert any("projected in 'base_footprint' from the sensor's position" in n for n in stats.notes)
 
 
 def test_without_the_height_the_band_misses_the_wall(tmp_path: Path) -> None:
     """Measured in the sensor's frame (TF not used: a fixed sensor), the wall is below
-    the band and every bin holds points only outside it: unknown, and said."""
+    the band and every bin holds points only outside it: no return, and said."""
     points = wall_and_ground(2.0)
     made, stats = read(recording(tmp_path, [points] * 3, "lidar", static=None))
     ranges = made[-1].depth.ranges
-    assert np.isnan(ranges).all()
+    assert np.isposinf(ranges).all()
     lines = cloud_report("/points", stats.cloud_bins["/points"])
     assert any("only above or below the band" in line for line in lines)
 

@@ -31,8 +31,7 @@ def reference_scan(
 ) -> tuple[list[float], list[float], float, float]:
     """The virtual scan, one point at a time: obviously right, slow.
 
-    A bin holding points in range but none in the band is NaN (unknown); the cloud
-    must not be planar (heights spread over more than PLANAR_SPREAD_M).
+    The cloud must not be planar (heights spread over more than PLANAR_SPREAD_M).
     """
     bins = round(360.0 / options.angle_increment_deg)
     width = 2 * math.pi / bins
@@ -61,10 +60,7 @@ def reference_scan(
     else:
         first, count = full[(widest + 1) % len(full)], bins - gaps[widest]
     angles = [-math.pi + (first + k + 0.5) * width for k in range(count)]
-    ranges = [
-        math.nan if seen[i] and math.isinf(nearest[i]) else nearest[i]
-        for i in ((first + k) % bins for k in range(count))
-    ]
+    ranges = [nearest[(first + k) % bins] for k in range(count)]
     start = -math.pi + first * width
     return angles, ranges, start, start + count * width
 
@@ -115,11 +111,9 @@ def test_a_wall_ahead_a_floor_and_a_ceiling_by_hand() -> None:
     ahead = np.abs(beams.angles) < math.atan2(0.45, 2.0)
     expected = np.hypot(2.0, 2.0 * np.tan(beams.angles[ahead]))
     assert beams.ranges[ahead] == pytest.approx(expected, rel=2e-3)
-    # elsewhere only floor and ceiling: out of the band, so unknown (not free), but
-    # in the bins that none of their points, 0.5 degree apart, fell in: no return
+    # elsewhere only floor and ceiling: out of the band, so no return
     beside = np.abs(beams.angles) > math.atan2(0.55, 2.0)
-    assert not np.isfinite(beams.ranges[beside]).any()
-    assert np.isnan(beams.ranges[beside]).mean() > 0.4
+    assert np.isposinf(beams.ranges[beside]).all()
     assert beams.stamp_ns == 9
     assert beams.frame_id == "velodyne"
     assert not beams.optical
