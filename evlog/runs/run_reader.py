@@ -395,6 +395,13 @@ def run_static_map(info: RunInfo) -> StaticMap | None:
     return None
 
 
+def _modified(path: Path, name: str) -> str:
+    """What to add when a recording that is not the run's input has the input's name."""
+    if path.name != name:
+        return ""
+    return f"; {path} has the input's name: it was modified since the run was made from it"
+
+
 def find_run_input(
     info: RunInfo,
     given: Path | None = None,
@@ -422,7 +429,7 @@ def find_run_input(
         if digest != expected["sha256"]:
             raise RecordingError(
                 f"{given}: SHA-256 {digest[:12]}... is not that of the run's input {wanted}: "
-                f"not the recording of {info.path}"
+                f"not the recording of {info.path}{_modified(given, expected['name'])}"
             )
         return given, []
     notes: list[str] = []
@@ -444,7 +451,7 @@ def find_run_input(
         if digest == expected["sha256"]:
             return path, notes
         notes.append(f"{path}: another recording than the run's input (SHA-256 differs)")
-        others.append(f"{path} (SHA-256 {digest[:12]}...)")
+        others.append(f"{path} (SHA-256 {digest[:12]}...{_modified(path, expected['name'])})")
     if others:  # found, but not the run's: name both
         absent = f"; not found at {', '.join(missing)}" if missing else ""
         raise RecordingError(

@@ -68,3 +68,22 @@ def test_replaying_a_run_cut_to_a_few_bytes_says_so(tmp_path: Path) -> None:
     assert done.returncode == 1, done.stderr
     assert "run.mcap: not a readable MCAP file (it has 12 bytes, too few for an MCAP" in done.stderr
     assert "Errno" not in done.stderr
+
+
+def test_a_recording_modified_since_its_run_names_both_files(tmp_path: Path) -> None:
+    recording = tmp_path / "rec.mcap"
+    recording.write_bytes((SAMPLES / "paper.mcap").read_bytes())
+    run = tmp_path / "run.mcap"
+    evlog = [sys.executable, "-m", "evlog"]
+    subprocess.run([*evlog, "process", str(recording), "-o", str(run), "-q"], check=True)
+    with recording.open("ab") as stream:
+        stream.write(b"\0")  # another process appends to the recording
+    done = subprocess.run(
+        [*evlog, "replay", str(run), "-o", str(tmp_path / "again.mcap"), "--set", "audio.cone=30"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    assert f"{run} was made from another recording: 'rec.mcap'" in done.stderr
+    assert f"{recording} has the input's name: it was modified since the run was made" in (
+        done.stderr
+    )
