@@ -261,3 +261,28 @@ def test_the_parser_finds_commands_outputs_and_exit_codes(tmp_path: Path) -> Non
 def test_no_page_waits_to_be_merged_elsewhere() -> None:
     for page in PAGES:
         assert "to be merged" not in page.read_text(), page
+
+
+def _anchors(page: Path) -> set[str]:
+    """The page's headings as GitHub makes their anchors."""
+    return {
+        re.sub(r"[^\w\- ]", "", line.lstrip("#").strip().lower()).replace(" ", "-")
+        for line in page.read_text().splitlines()
+        if line.startswith("#")
+    }
+
+
+def test_every_link_of_the_pages_leads_to_a_file_and_heading() -> None:
+    pages = [*PAGES, ROOT / "CHANGES.md", ROOT / "bench" / "README.md"]
+    broken = []
+    for page in pages:
+        for link in re.findall(r"\]\(([^)\s]+)\)", page.read_text()):
+            if link.startswith(("http://", "https://")):
+                continue
+            name, _, anchor = link.partition("#")
+            target = (page.parent / name) if name else page
+            if not target.exists():
+                broken.append(f"{page.name}: {link} (no such file)")
+            elif anchor and target.suffix == ".md" and anchor not in _anchors(target):
+                broken.append(f"{page.name}: {link} (no such heading)")
+    assert broken == []
