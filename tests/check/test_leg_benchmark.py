@@ -1,8 +1,7 @@
-"""The real leg-tracker benchmark against its hand-annotated people, with its expectation file.
+"""Real recordings against their expectation files: annotated people, and walls.
 
-The bag is a shared fixture (``../shared/real``; tests skip without it). It is
-processed once, as docs/export_check.md shows, and checked with
-``tests/expectations/leg_benchmark_moving.expect.yaml``.
+The bags are shared fixtures (``../shared/real``; tests skip without them), processed
+as docs/export_check.md shows and checked with the files in ``tests/expectations/``.
 """
 
 from __future__ import annotations
@@ -50,3 +49,16 @@ def test_the_leg_benchmark_meets_its_expectations(run: Path) -> None:
     figures = {k: float(v) for k, v in re.findall(r"(\w+_mobile) ([0-9.]+)", note)}
     # people are mobile far more often than the places 3 m from them
     assert figures["people_mobile"] > figures["control_mobile"] + 0.5
+
+
+def test_the_real_corridor_meets_its_walls_expectation(tmp_path: Path) -> None:
+    # nobody annotated: its CSV holds no one on the grid, at the run's first and last
+    # stamps, so static_mobile counts the walls over the whole run
+    corridor = REAL / "corridor_odom_hokuyo.bag"
+    needs(corridor)
+    target = tmp_path / "corridor.run.mcap"
+    process_recording(corridor, target, load_config())
+    report = check_run(run=target, expect=EXPECT.with_name("corridor_odom_hokuyo.expect.yaml"),
+                       recording=corridor)  # fmt: skip
+    assert report.passed, report.outcomes
+    assert "2 positions at 2 stamps (0 not placed)" in report.notes[-1]
