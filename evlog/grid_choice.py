@@ -31,13 +31,14 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Final
 
 from evlog.config import DEFAULT_RESOLUTION, Config, GridParams, Tree, load_config
 from evlog.errors import ConfigError, RecordingError
 from evlog.measurements import GridGeometry
 from evlog.recording.extent import Bounds, SensorExtent, sensor_extent
 from evlog.recording.poses import frame_name
+from evlog.recording.reach import REACH_PERCENTILE
 
 if TYPE_CHECKING:
     from evlog.recording.reader import Recording
@@ -59,6 +60,10 @@ _log = logging.getLogger(__name__)
 
 _EPS = 1e-9
 """Cells: a bound this close to a cell edge is on it (float noise of ``k * 0.05``)."""
+MAP_CUT_SHARE: Final = 0.25
+"""A map is cut to what the sensor sees only when that is at most this share of its
+cells (the run then costs at least 4x less): a map the sensor sees much of keeps its
+own grid, and its cells their indices."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,6 +76,12 @@ class GridChoice:
     chosen: bool
     """Whether evlog chose any of ``size``, ``origin`` or ``resolution`` itself (then the
     run's config records them: :func:`with_grid`)."""
+    margin: str | None = None
+    """The margin around the trajectory and where it comes from (:func:`reach_line`),
+    for a grid chosen from the trajectory or cut from the map."""
+    map_cells: tuple[int, int, int, int] | None = None
+    """``(first row, end row, first column, end column)`` of the static map's cells the
+    grid keeps, when it is the map cut to what the sensor sees."""
 
     @property
     def line(self) -> str:
@@ -191,8 +202,24 @@ def _from_map(params: GridParams, map_geometry: GridGeometry) -> GridGeometry:
 
 
 def _reach(extent: SensorExtent, params: GridParams, max_range: float | None) -> float:
-    """How far past its positions the grid reaches: the sensor's, at most the margin."""
-    return min(max_range or extent.range_max, params.auto_margin)
+    """How far past its positions the grid reaches.
+
+    The reach its returns show (:attr:`SensorExtent.observed_reach`, else its
+    ``range_max``), at most ``video.max_range`` and ``grid.auto_margin``.
+    """
+    observed = extent.observed_reach if extent.observed_reach is not None else math.inf
+    return min(observed, extent.range_max, max_range or math.inf, params.auto_margin)
+
+
+def reach_line(extent: SensorExtent, margin: float) -> str:
+    """What the grid's margin is, for the report: ``grid margin 8.02 m: 99 % of ...``."""
+    if extent.observed_reach is None:
+        return f"grid margin {margin:g} m: the sensor's range_max {extent.range_max:g} m"
+    return (
+        f"grid margin {margin:g} m: {REACH_PERCENTILE:g} % of the {extent.returns} finite "
+        f"returns read lie within {extent.observed_reach:g} m (range_max "
+        f"{extent.range_max:g} m, grid.auto_margin bounds it)"
+    )
 
 
 def _from_trajectory(
@@ -266,6 +293,68 @@ def place_map(
     return roles.without_map(why)
 
 
+def _map_cut(
+    map_geometry: GridGeometry, seen: Bounds
+) -> tuple[GridGeometry, tuple[int, int, int, int]] | None:
+    """The static map's cells within ``seen``, on the map's own cells.
+
+    None when they are more than :data:`MAP_CUT_SHARE` of the map's (or none).
+    """
+    m = map_geometry
+    first_col = max(math.floor((seen.x_min - m.origin_x) / m.resolution + _EPS), 0)
+    end_col = min(math.ceil((seen.x_max - m.origin_x) / m.resolution - _EPS), m.cols)
+    first_row = max(math.floor((seen.y_min - m.origin_y) / m.resolution + _EPS), 0)
+    end_row = min(math.ceil((seen.y_max - m.origin_y) / m.resolution - _EPS), m.rows)
+    rows, cols = end_row - first_row, end_col - first_col
+    if rows < 1 or cols < 1 or rows * cols > MAP_CUT_SHARE * _cells(m):
+        return None
+    geometry = GridGeometry(
+        rows,
+        cols,
+        m.resolution,
+        round(m.origin_x + first_col * m.resolution, 9),
+        round(m.origin_y + first_row * m.resolution, 9),
+    )
+    return geometry, (first_row, end_row, first_col, end_col)
+
+
+def _cut_map(
+    recording: Recording,
+    config: Config,
+    roles: RoleAssignment,
+    extent: SensorExtent | None,
+    map_geometry: GridGeometry,
+    map_source: str,
+) -> GridChoice | None:
+    """The static map cut to what the sensor sees along its trajectory, or None.
+
+    What it sees: the box of its positions in the map's frame grown by its reach
+    (:func:`_reach`). None when the grid is not the map's alone (some of ``grid.*``
+    given), the map does not come with a frame the sensor is placed in, or the cut
+    would keep most of the map (:data:`MAP_CUT_SHARE`).
+    """
+    params = config.grid
+    if extent is None or params.size is not None or params.origin is not None:
+        return None
+    if params.resolution not in (None, map_geometry.resolution):
+        return None
+    frame = map_frame(recording, roles)
+    positions = extent.positions.get(frame) if frame else None
+    if extent.fixed:
+        positions = extent.positions.get(extent.sensor_frame)
+    if positions is None:
+        return None
+    margin = _reach(extent, params, config.video.max_range)
+    cut = _map_cut(map_geometry, positions.grown(margin))
+    if cut is None:
+        return None
+    geometry, cells = cut
+    source = f"{map_source}, cut to what the sensor sees (its positions grown by {margin:g} m)"
+    return GridChoice(
+        geometry, source, chosen=True, margin=reach_line(extent, margin), map_cells=cells
+    )
+
+
 def _trajectory_bounds(
     recording: Recording, config: Config, roles: RoleAssignment, extent: SensorExtent | None
 ) -> tuple[SensorExtent, Bounds]:
@@ -319,8 +408,9 @@ def choose_grid(
         geometry = _sized(params.size, params.origin, res or DEFAULT_RESOLUTION)
         choice = GridChoice(geometry, "config grid.*", chosen)
     elif map_geometry is not None:
-        choice = GridChoice(_from_map(params, map_geometry), map_source, chosen=False)
-        if choice.geometry != map_geometry:
+        cut = _cut_map(recording, config, roles, extent, map_geometry, map_source)
+        choice = cut or GridChoice(_from_map(params, map_geometry), map_source, chosen=False)
+        if cut is None and choice.geometry != map_geometry:
             choice = GridChoice(choice.geometry, f"config grid.* and {map_source}", chosen=True)
     else:
         extent, positions = _trajectory_bounds(recording, config, roles, extent)
@@ -330,11 +420,11 @@ def choose_grid(
             "no grid.size and grid.origin, no static map: the depth sensor's positions "
             "x %s..%s m, y %s..%s m, grown by %g m (its reach %g m, grid.auto_margin %g m)",
             _metres(positions.x_min), _metres(positions.x_max), _metres(positions.y_min),
-            _metres(positions.y_max), margin, config.video.max_range or extent.range_max,
-            params.auto_margin,
+            _metres(positions.y_max), margin, config.video.max_range or extent.observed_reach
+            or extent.range_max, params.auto_margin,
         )  # fmt: skip
         geometry, source = _from_trajectory(params, positions, margin, where, basis)
-        choice = GridChoice(geometry, source, chosen=True)
+        choice = GridChoice(geometry, source, chosen=True, margin=reach_line(extent, margin))
     _check_size(choice, params.max_cells, where)
     _log.debug(
         "%s; %d cells (grid.max_cells %d)%s",

@@ -282,6 +282,7 @@ def roles_record(roles: RoleAssignment, stats: ReadingStats, choice: GridChoice)
             "origin": [g.origin_x, g.origin_y],
             "source": choice.source,
             "line": choice.line,
+            "margin": choice.margin,
         },
     }
     return json.dumps(record)
@@ -318,6 +319,10 @@ def _grid_source(
     choice = choose_grid(
         recording, config, roles, static_map.geometry if static_map else None, source, extent
     )
+    if static_map is not None and choice.map_cells is not None:
+        first_row, end_row, first_col, end_col = choice.map_cells
+        cells = static_map.occupied[first_row:end_row, first_col:end_col].copy()
+        static_map = StaticMap(choice.geometry, cells)  # the map cut to what is seen
     if static_map is not None and static_map.geometry != choice.geometry:
         static_map = None  # the map's walls only apply on its own grid
     return choice, static_map, roles
@@ -605,6 +610,8 @@ class _Scene:
         geometry = choice.geometry
         grid.append(geometry)
         summary.choices.append(choice.line)
+        if choice.margin is not None:
+            summary.choices.append(choice.margin)
         if config.video.depth_model != "spec":
             summary.choices.append(
                 f"depth model: {config.video.depth_model} (video.depth_model; spec 1.1 is "

@@ -67,7 +67,7 @@ def l_drive(*, odom_topic: bool = False, with_map: bool = False, scans: int = 70
     angles = np.linspace(-math.pi / 2, math.pi / 2, 31)
     for i in range(1, scans + 1):
         t = i * 100 * MS + 5 * MS
-        ranges = [2.0] * len(angles)
+        ranges = [2.0, 4.995] * (len(angles) // 2) + [2.0]  # 99 % of the returns within 5 m
         fields = scan(t, "laser", ranges, -math.pi / 2, math.pi / 30, 0.1, 5.0)
         specs.append(Spec("/scan", SCAN, t + MS, fields))
     return specs
@@ -77,7 +77,7 @@ def process(source: Path, target: Path, *settings: str) -> Any:
     return process_recording(source, target, load_config(overrides=list(settings)))
 
 
-# The grid the L drive gets: the laser's positions grown by its 5 m reach.
+# The grid the L drive gets: the laser's positions grown by the 5 m its returns reach.
 L_GRID = GridGeometry(260, 280, 0.05, -4.8, -5.0)
 L_LINE = "grid 260 rows x 280 columns of 0.05 m, from the trajectory: x -4.8..9.2 m, y -5.0..8.0 m"
 
@@ -284,16 +284,17 @@ class Reads:
         monkeypatch.setattr(recording, "messages", messages)
 
 
-def test_the_extent_pass_reads_poses_and_a_few_depth_messages_only(
+def test_the_extent_pass_reads_poses_and_the_depth_ranges_once(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     source = write(tmp_path, "ros1", l_drive())
     with open_recording(source) as recording:
         reads = Reads(recording, monkeypatch)
         extent = sensor_extent(recording, load_config().recording)
-    assert reads.topics == [{"/scan"}, {"/tf", "/tf_static"}]
-    assert reads.messages["/scan"] <= FIRST_DEPTH_MESSAGES
+    assert reads.topics == [{"/scan"}, {"/tf", "/tf_static", "/scan"}]
+    assert reads.messages["/scan"] <= FIRST_DEPTH_MESSAGES + 70
     assert (extent.sensor_frame, extent.range_max, extent.fixed) == ("laser", 5.0, False)
+    assert (extent.returns, extent.observed_reach) == (70 * 31, 5.0)
     box = extent.positions["odom"]
     assert (box.x_min, box.x_max, box.y_min, box.y_max) == pytest.approx((0.2, 4.2, 0.0, 3.0))
     assert extent.world_frame(None, None) == "odom"

@@ -14,7 +14,7 @@ labelled F.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +39,7 @@ REAL = Path(
 CORRIDOR = REAL / "corridor_odom_hokuyo.bag"
 LEGS = REAL / "legs_fixed_laser.bag"
 NEATO = REAL / "neato_ros2_person"
+LEG_BENCHMARK = REAL / "leg_benchmark_moving.bag"
 
 AGREEMENT = 0.9
 """Share of the last scan's valid returns the last grid must agree with."""
@@ -62,6 +63,8 @@ class Run:
     """``/scan`` messages in the bag."""
     last_scan: BeamReading
     """The scan of the latest header stamp: the last frame's."""
+    by_stamp: dict[int, BeamReading] = field(default_factory=dict)
+    """Every scan, by header stamp (for the last grid written with ``output.every``)."""
 
 
 def run(source: Path, folder: Path, *settings: str) -> Run:
@@ -71,7 +74,8 @@ def run(source: Path, folder: Path, *settings: str) -> Run:
     with open_recording(source) as recording:
         scans = [laser_scan_beams(m.message) for m in recording.messages(["/scan"])]
     last = max(scans, key=lambda beams: beams.stamp_ns)
-    return Run(summary, read_run_info(target), len(scans), last)
+    by_stamp = {beams.stamp_ns: beams for beams in scans}
+    return Run(summary, read_run_info(target), len(scans), last, by_stamp)
 
 
 @pytest.fixture(scope="module")
@@ -97,10 +101,13 @@ def last_frame(info: RunInfo) -> RunFrame:
 def agreement(recorded: Run) -> tuple[int, float]:
     """The valid returns of the last scan and the share the last grid agrees with."""
     frame = last_frame(recorded.info)
-    assert frame.stamp_ns == recorded.last_scan.stamp_ns
+    every = recorded.info.config["output"]["every"]
+    if every == 1:
+        assert frame.stamp_ns == recorded.last_scan.stamp_ns
     assert frame.sensor is not None
     assert frame.label is not None
-    beams, pose, g = recorded.last_scan, frame.sensor, recorded.info.geometry
+    beams = recorded.by_stamp.get(frame.stamp_ns, recorded.last_scan)
+    pose, g = frame.sensor, recorded.info.geometry
     with np.errstate(invalid="ignore"):
         valid = (beams.ranges >= beams.range_min) & (beams.ranges <= beams.range_max)
     bearings, ranges = pose.yaw + beams.angles[valid], beams.ranges[valid]
@@ -192,9 +199,10 @@ def test_corridor_chosen_grid_is_in_the_run_config(corridor: Run) -> None:
 
 def test_legs_fixed_laser_every_scan_makes_a_frame(legs: Run) -> None:
     check_frames(legs)
+    # a square of the reach its returns show (99 % within 5.45 m; range_max 5.6 m)
     assert legs.summary.notes[0] == (
-        "grid 224 rows x 224 columns of 0.05 m, from the fixed sensor's reach: "
-        "x -5.6..5.6 m, y -5.6..5.6 m"
+        "grid 218 rows x 218 columns of 0.05 m, from the fixed sensor's reach: "
+        "x -5.45..5.45 m, y -5.45..5.45 m"
     )
 
 
@@ -342,4 +350,43 @@ def test_neato_cloud_in_the_world_frame_is_projected_from_the_robot(neato_cloud:
 def test_neato_cloud_last_grid_agrees_with_the_last_cloud(neato_cloud: Run) -> None:
     valid, share = agreement(neato_cloud)
     assert valid > 50
+    assert share >= AGREEMENT
+
+
+@pytest.fixture(scope="session")
+def leg_benchmark(tmp_path_factory: pytest.TempPathFactory) -> Run:
+    """A robot driving a 110 m loop in a hall; a map in ``map`` with no ``map -> odom``.
+
+    Processed once per session with no option but output.every (the grid is the same).
+    """
+    return run(LEG_BENCHMARK, tmp_path_factory.mktemp("leg_benchmark"), "output.every=50")
+
+
+@pytest.mark.slow
+def test_leg_benchmark_leaves_the_map_out_and_grids_the_trajectory(leg_benchmark: Run) -> None:
+    notes = leg_benchmark.summary.notes
+    (line,) = [n for n in notes if n.startswith("map: ")]
+    assert line.startswith("map: none: /map is left out: its frame 'map' is not in the depth")
+    assert leg_benchmark.info.frame_id == "odom"
+    assert "from the trajectory: x " in notes[0]
+    (margin,) = [n for n in notes if n.startswith("grid margin ")]
+    assert margin.startswith("grid margin 8.0")  # the 99th percentile of its returns
+    # the 3.9 M cells of the map's 100 m x 100 m, cut to the trajectory's 1.3 M at most
+    g = leg_benchmark.info.geometry
+    assert g.rows * g.cols < 1_300_000
+
+
+@pytest.mark.slow
+def test_leg_benchmark_every_scan_the_pose_covers_makes_a_frame(leg_benchmark: Run) -> None:
+    # the first scans come before the first base_link -> left_laser sample: no setting helps
+    (reason,) = leg_benchmark.summary.skipped
+    assert reason.startswith("sensor pose: before the pose's time range")
+    assert reason.endswith("(no setting: the recording's pose starts after these frames)")
+    assert leg_benchmark.summary.frames == leg_benchmark.scans - 4
+
+
+@pytest.mark.slow
+def test_leg_benchmark_last_grid_agrees_with_its_scan(leg_benchmark: Run) -> None:
+    valid, share = agreement(leg_benchmark)
+    assert valid > 100
     assert share >= AGREEMENT

@@ -20,6 +20,7 @@ from evlog.cli import cli
 from evlog.config import load_config
 from evlog.errors import RecordingError
 from evlog.pipeline import RunSummary, process_recording
+from evlog.recording.reach import ReachHistogram
 from evlog.runs.run_reader import read_run_info, run_static_map
 from tests.recording.recordings import (
     SEC,
@@ -39,17 +40,21 @@ MS = SEC // 1000
 SCANS = 30
 
 
-def drive(*, map_frame: str | None = None, map_odom: bool = False) -> list[Spec]:
-    """The robot at 0.5 m/s along x for 3 s, TF every 50 ms, a scan every 0.1 s.
+def drive(
+    *, map_frame: str | None = None, map_odom: bool = False, map_size: float = 20.0
+) -> list[Spec]:
+    """The robot at 0.5 m/s along x for 3 s, TF every 50 ms, a scan every 0.1 s (3 m).
 
-    ``map_frame``: a 20 m x 20 m map (unknown but for a wall at x = 6 m) in that frame;
-    ``map_odom``: a ``map -> odom`` link (odom 1 m along x in map).
+    ``map_frame``: a ``map_size`` square map centred on 0 (cells of 0.25 m, unknown but
+    for a wall at x = 4 m) in that frame; ``map_odom``: a ``map -> odom`` link (odom 1 m
+    along x in map).
     """
     specs = [Spec("/tf_static", TF, 0, tf(transform(0, "base_link", "laser", 0.2, 0.0, 0.0)))]
     if map_frame is not None:
-        cells = np.full((80, 80), -1)
-        cells[:, 64] = 100
-        grid = occupancy_grid(0, map_frame, cells, 0.25, (-10.0, -10.0))
+        side = round(map_size / 0.25)
+        cells = np.full((side, side), -1)
+        cells[:, round((4.0 + map_size / 2) / 0.25)] = 100
+        grid = occupancy_grid(0, map_frame, cells, 0.25, (-map_size / 2, -map_size / 2))
         specs.append(Spec("/map", MAP, 0, grid))
     for i in range(70):
         t = i * 50 * MS
@@ -215,3 +220,60 @@ def test_info_and_replay_show_the_runs_roles(tmp_path: Path) -> None:
         "map none; world frame 'odom'; grid " in result.output
     )
     assert read_run_info(target).roles == read_run_info(tmp_path / "run.mcap").roles
+
+
+def test_the_margin_is_the_reach_the_scans_show_not_range_max(tmp_path: Path) -> None:
+    summary = process(write(tmp_path, "ros1", drive()), tmp_path / "run.mcap")
+    # every return is 3 m (range_max 8 m): the laser's x 0.2..1.925 m, y 0, grown by 3.01 m
+    assert note(summary, "grid margin") == (
+        "grid margin 3.01 m: 99 % of the 930 finite returns read lie within 3.01 m "
+        "(range_max 8 m, grid.auto_margin bounds it)"
+    )
+    g = read_run_info(tmp_path / "run.mcap").geometry
+    assert (g.origin_x, g.origin_y) == (-2.85, -3.05)
+    assert (g.cols, g.rows) == (156, 122)  # x -2.85..4.95 m, y -3.05..3.05 m
+    roles = read_run_info(tmp_path / "run.mcap").roles
+    assert roles["grid"]["margin"] == note(summary, "grid margin")
+
+
+def test_a_large_mostly_unknown_map_is_cut_to_what_the_sensor_sees(tmp_path: Path) -> None:
+    source = write(tmp_path, "ros1", drive(map_frame="map", map_odom=True, map_size=100.0))
+    summary = process(source, tmp_path / "run.mcap")
+    assert summary.frames == SCANS
+    assert (
+        "from the recording's map topic, cut to what the sensor sees (its positions "
+        in (summary.notes[0])
+    )
+    info = read_run_info(tmp_path / "run.mcap")
+    g = info.geometry
+    assert g.resolution == 0.25
+    # the laser's x 1.2..2.925 m, y 0 in map, grown by 3.01 m, on the map's cells
+    assert (g.origin_x, g.origin_y, g.cols, g.rows) == (-2.0, -3.25, 32, 26)
+    walls = run_static_map(info)
+    assert walls is not None  # the map's walls, cut with it
+    assert walls.geometry == g
+    wall_col = round((4.0 - g.origin_x) / g.resolution)
+    assert walls.occupied[:, wall_col].all()
+    assert walls.occupied.sum() == g.rows
+
+
+def test_a_map_the_sensor_sees_much_of_keeps_its_grid(tmp_path: Path) -> None:
+    source = write(tmp_path, "ros1", drive(map_frame="map", map_odom=True, map_size=10.0))
+    summary = process(source, tmp_path / "run.mcap")
+    assert summary.notes[0].startswith(
+        "grid 40 rows x 40 columns of 0.25 m, from the recording's map topic: x -5.0..5.0 m"
+    )
+
+
+def test_the_reach_is_the_percentile_of_the_returns() -> None:
+    rng = np.random.default_rng(7)
+    ranges = rng.uniform(0.0, 20.0, 10_000)
+    histogram = ReachHistogram()
+    for part in np.array_split(np.concatenate([ranges, [np.inf, np.nan, -1.0]]), 7):
+        histogram.add(part, 0.05, 30.0)
+    kept = ranges[ranges >= 0.05]
+    assert histogram.returns == kept.size
+    reach = histogram.reach(99.0)
+    assert reach is not None
+    assert np.percentile(kept, 99.0) <= reach <= np.percentile(kept, 99.0) + 0.011
+    assert ReachHistogram().reach() is None

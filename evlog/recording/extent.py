@@ -32,13 +32,17 @@ import bisect
 import itertools
 import math
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Final
+
+import numpy as np
 
 from evlog.errors import RecordingError
 from evlog.recording._common import InvalidMessageError, stamp_ns
 from evlog.recording.placer import BASE_FRAMES, DEPTH_IMAGE_RANGE_M
+from evlog.recording.point_cloud import point_cloud_beams
 from evlog.recording.poses import add_pose, add_tf, frame_name
+from evlog.recording.reach import REACH_STEP_NS, ReachHistogram
 from evlog.recording.roles import LASER_SCAN, POINT_CLOUD, RoleAssignment, assign_roles
 from evlog.recording.scan_poses import SCAN_MATCH, ScanTrajectory, scan_trajectory
 from evlog.recording.transforms import Lookup, TransformBuffer
@@ -48,6 +52,7 @@ if TYPE_CHECKING:
 
     from evlog.recording.options import RecordingOptions
     from evlog.recording.reader import RecordedMessage, Recording
+    from evlog.ros.messages import RosMessage
 
 __all__ = ["STEP_NS", "Bounds", "SensorExtent", "sensor_extent"]
 
@@ -112,6 +117,12 @@ class SensorExtent:
     scan_matched: bool = False
     """The poses are estimated from the scans: the world frame is ``scan_match`` (or
     the one named), whatever map the recording holds."""
+    observed_reach: float | None = None
+    """How far the returns reach: :data:`~evlog.recording.reach.REACH_PERCENTILE` % of
+    the finite returns of the depth messages read lie within it (metres); None when
+    none was read (depth images, or no finite return)."""
+    returns: int = 0
+    """The finite returns :attr:`observed_reach` was measured on."""
 
     def world_frame(self, named: str | None, map_frame: str | None) -> str:
         """The world frame by the frame assembler's rule.
@@ -269,14 +280,25 @@ def _depth_sensor(
 
 
 def _trajectory_of(
-    sensor: str, recording: Recording, roles: RoleAssignment, options: RecordingOptions
+    sensor: str,
+    recording: Recording,
+    roles: RoleAssignment,
+    options: RecordingOptions,
+    returns: _Returns | None = None,
 ) -> _Trajectory:
-    """``sensor``'s positions, placed by one pass over the pose topics."""
-    topics = [t for t in (*roles.tf, roles.pose) if t]
+    """``sensor``'s positions, placed by one pass over the pose topics.
+
+    ``returns``: counts the depth topic's returns in the same pass (LaserScans, clouds).
+    """
+    measured = returns is not None and returns.typename in (LASER_SCAN, POINT_CLOUD)
+    topics = [t for t in (*roles.tf, roles.pose, roles.depth if measured else None) if t]
     trajectory = _Trajectory(sensor, round(options.pose_timeout_s * 1e9))
     log_time = 0
     for count, message in enumerate(recording.messages(topics, undecodable=Counter()), 1):
         log_time = message.log_time_ns
+        if message.topic == roles.depth and returns is not None:
+            returns.add(log_time, message.message)
+            continue
         _add(trajectory, roles, message, options.base_frame)
         if count % _EVALUATE_EVERY == 0:
             trajectory.place(log_time)
@@ -329,6 +351,44 @@ def _scan_matched(
     )
 
 
+class _Returns:
+    """The histogram of the depth topic's returns, read at most every REACH_STEP_NS."""
+
+    def __init__(self, typename: str, options: RecordingOptions) -> None:
+        self.typename = typename
+        self.options = options
+        self.histogram = ReachHistogram()
+        self.last: int | None = None
+
+    def add(self, log_time: int, msg: RosMessage) -> None:
+        if self.last is not None and log_time - self.last < REACH_STEP_NS:
+            return
+        self.last = log_time
+        try:
+            if self.typename == LASER_SCAN:
+                ranges = np.asarray(msg.ranges, dtype=np.float64)
+                self.histogram.add(ranges, float(msg.range_min), float(msg.range_max))
+            elif self.typename == POINT_CLOUD:
+                beams = point_cloud_beams(msg, self.options.cloud)
+                self.histogram.add(beams.ranges, beams.range_min, beams.range_max)
+        except InvalidMessageError:
+            return  # the frame assembler counts it
+
+    def measured(self, extent: SensorExtent) -> SensorExtent:
+        """``extent`` with the reach measured."""
+        histogram = self.histogram
+        return replace(extent, observed_reach=histogram.reach(), returns=histogram.returns)
+
+
+def _depth_returns(recording: Recording, roles: RoleAssignment, returns: _Returns) -> None:
+    """Read the depth topic alone into ``returns`` (a sensor with no pose pass)."""
+    assert roles.depth is not None  # assign_roles guarantees a depth topic
+    if returns.typename not in (LASER_SCAN, POINT_CLOUD):
+        return
+    for message in recording.messages([roles.depth], undecodable=Counter()):
+        returns.add(message.log_time_ns, message.message)
+
+
 def sensor_extent(
     recording: Recording,
     options: RecordingOptions,
@@ -347,8 +407,12 @@ def sensor_extent(
     """
     roles = roles if roles is not None else assign_roles(recording, options)
     sensor, reach = _depth_sensor(recording, roles, options)
+    assert roles.depth is not None  # assign_roles guarantees a depth topic
+    returns = _Returns(recording.topics[roles.depth].typename, options)
+    if roles.fixed_sensor or roles.scan_match:
+        _depth_returns(recording, roles, returns)
     if roles.fixed_sensor:
-        return SensorExtent(
+        extent = SensorExtent(
             sensor,
             reach,
             fixed=True,
@@ -356,16 +420,16 @@ def sensor_extent(
             poses={sensor: 1},
             tree=frozenset({sensor}),
         )
+        return returns.measured(extent)
     if roles.scan_match:
-        assert roles.depth is not None  # assign_roles guarantees a depth topic
-        return _scan_matched(
-            sensor, reach, scan_trajectory(recording, roles.depth, options), options
-        )
-    trajectory = _trajectory_of(sensor, recording, roles, options)
+        estimated = scan_trajectory(recording, roles.depth, options)
+        return returns.measured(_scan_matched(sensor, reach, estimated, options))
+    trajectory = _trajectory_of(sensor, recording, roles, options, returns)
     robot = _robot_below(trajectory.buffer, sensor, options)
     if robot is not None:  # a cloud in the world frame: its beams start at the robot
         sensor, trajectory = robot, _trajectory_of(robot, recording, roles, options)
-    return SensorExtent(
+        returns = _Returns(LASER_SCAN, options)  # its ranges are from the world's origin
+    extent = SensorExtent(
         sensor,
         reach,
         fixed=False,
@@ -375,3 +439,4 @@ def sensor_extent(
         root=trajectory.buffer.root_of(sensor),
         chain=tuple(trajectory.buffer.ancestors(sensor)),
     )
+    return returns.measured(extent)
