@@ -257,7 +257,9 @@ def _depth_sensor(
     other = options.cloud.range_max if typename == POINT_CLOUD else DEPTH_IMAGE_RANGE_M[1]
     frame, reach = "", 0.0
     first = recording.messages([roles.depth], undecodable=Counter())
+    read = 0
     for recorded in itertools.islice(first, FIRST_DEPTH_MESSAGES):
+        read += 1
         msg = recorded.message
         frame = frame or frame_name(msg.header.frame_id)
         limit = float(msg.range_max) if laser else other
@@ -270,6 +272,11 @@ def _depth_sensor(
             if info is not None and info.message.header.frame_id:
                 frame = frame_name(info.message.header.frame_id)
                 break
+    if not frame and not read and recording.damage:
+        raise RecordingError(
+            f"{recording.path}: the depth topic {roles.depth!r} has no message that can be "
+            f"read: the file is damaged ({recording.damage})"
+        )
     if not frame:
         raise RecordingError(
             f"{recording.path}: the depth topic {roles.depth!r} has no message with a frame "

@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-from tests.recording.damage import drive
+from tests.recording.damage import chunks, drive, flip
 from tests.recording.recordings import write
 
 
@@ -87,3 +87,22 @@ def test_a_recording_modified_since_its_run_names_both_files(tmp_path: Path) -> 
     assert f"{recording} has the input's name: it was modified since the run was made" in (
         done.stderr
     )
+
+
+def test_a_recording_whose_depth_messages_are_all_lost_names_the_damage(tmp_path: Path) -> None:
+    # every chunk after the first has a bad CRC: the index lists the scans, none reads
+    path = write(tmp_path, "mcap", drive(), chunk_size=2048, compression="none")
+    data = path.read_bytes()
+    for offset, length in chunks(path)[1:]:
+        data = flip(data, offset + length // 2)
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(data)
+    done = subprocess.run(
+        [sys.executable, "-m", "evlog", "process", str(bad), "-o", str(tmp_path / "run.mcap")],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    assert f"{bad}: the depth topic '/scan' has no message that can be read: the file is " in (
+        done.stderr
+    )
+    assert "unreadable (CRCValidationError" in done.stderr
