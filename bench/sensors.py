@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from evlog.config import load_config
-from evlog.evidence.frames import OMEGA
+from evlog.evidence.focal_sets import OMEGA
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, Pose2D, SoundSources
 from evlog.recording.frames import frames
 from evlog.recording.reader import open_recording

@@ -17,7 +17,7 @@ from click.testing import CliRunner
 
 from evlog.cli import cli
 from evlog.config import load_config
-from evlog.evidence.frames import THETA_SIZE
+from evlog.evidence.focal_sets import THETA_SIZE
 from evlog.pipeline import process_recording
 from evlog.recording.depth import NAN_REPORT_SHARE, nan_report
 from evlog.runs.run_reader import read_run_info, run_frames

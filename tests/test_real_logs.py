@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from evlog.config import load_config
-from evlog.evidence.frames import THETA_F, THETA_MOBILE
+from evlog.evidence.focal_sets import THETA_F, THETA_MOBILE
 from evlog.measurements import GridGeometry, Pose2D
 from evlog.pipeline import RunSummary, process_recording
 from evlog.recording._common import stamp_ns

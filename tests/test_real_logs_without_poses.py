@@ -23,7 +23,7 @@ from rosbags.rosbag1 import Reader, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from evlog.config import load_config
-from evlog.evidence.frames import THETA_F
+from evlog.evidence.focal_sets import THETA_F
 from evlog.pipeline import RunSummary, process_recording
 from evlog.recording import RecordingOptions, assign_roles, open_recording
 from evlog.recording.depth import laser_scan_beams

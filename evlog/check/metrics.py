@@ -41,7 +41,7 @@ from evlog.check.grid_checks import place_cells
 from evlog.check.ground_truth import AgentTruth
 from evlog.check.outcome import FrameView, Outcome
 from evlog.evidence import Decision
-from evlog.evidence.frames import HS
+from evlog.evidence.focal_sets import HS
 from evlog.ground_truth import CellClass, footprint
 from evlog.measurements import GridGeometry
 

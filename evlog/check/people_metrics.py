@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from evlog.check.expectations import MetricExpectation
 from evlog.check.outcome import FrameView, Outcome
 from evlog.check.people_truth import AnnotatedPeople, PeopleSource
-from evlog.evidence.frames import THETA_F, THETA_MOBILE
+from evlog.evidence.focal_sets import THETA_F, THETA_MOBILE
 from evlog.measurements import GridGeometry
 
 __all__ = ["PeopleScore", "disc", "mobile_labels", "occupied_labels"]

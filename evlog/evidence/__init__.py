@@ -1,6 +1,6 @@
 """The mathematics of the evidential filter (Labourey et al.), with no I/O.
 
-Frames Omega and Theta (:mod:`~evlog.evidence.frames`), sensor grids of simple
+Frames Omega and Theta (:mod:`~evlog.evidence.focal_sets`), sensor grids of simple
 support functions, the perception rule, eqs (1)-(2), refinement, eqs (3)-(4), the
 temporal filter, eqs (7)-(19), the readings of a cell (bel, pl, pignistic
 probability, max-mass label), and how two estimates differ
@@ -16,7 +16,7 @@ the last axis indexed by bitmask.
 """
 
 from evlog.evidence.comparison import estimate_difference
-from evlog.evidence.frames import omega_name, omega_set, theta_name, theta_set
+from evlog.evidence.focal_sets import omega_name, omega_set, theta_name, theta_set
 from evlog.evidence.perception import (
     PERCEPTION_SETS,
     PerceptionGrid,

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog._compile import compiled
-from evlog.evidence.frames import HM, HS, OM, OS, THETA, THETA_F, THETA_OCCUPIED
+from evlog.evidence.focal_sets import HM, HS, OM, OS, THETA, THETA_F, THETA_OCCUPIED
 
 __all__ = [
     "FILTER_SETS",

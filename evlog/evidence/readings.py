@@ -13,7 +13,7 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog.evidence.frames import (
+from evlog.evidence.focal_sets import (
     HM,
     HS,
     OM,

@@ -11,7 +11,7 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog.evidence.frames import HM, HS, OM, OMEGA_SIZE, OS, THETA_F, THETA_SIZE, F, H, O
+from evlog.evidence.focal_sets import HM, HS, OM, OMEGA_SIZE, OS, THETA_F, THETA_SIZE, F, H, O
 from evlog.evidence.validation import check_masses
 
 __all__ = ["REFINED", "refine", "refined_set"]

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.errors import EvidenceError
-from evlog.evidence.frames import OMEGA, OMEGA_SIZE
+from evlog.evidence.focal_sets import OMEGA, OMEGA_SIZE
 
 __all__ = ["SimpleSupportGrid"]
 

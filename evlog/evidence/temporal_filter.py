@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from evlog.errors import EvidenceError
 from evlog.evidence import _kernels
-from evlog.evidence.frames import THETA, THETA_SIZE
+from evlog.evidence.focal_sets import THETA, THETA_SIZE
 from evlog.evidence.perception import PerceptionGrid
 from evlog.evidence.readings import DECISION_MARGIN, LABEL_TIE_TOLERANCE
 from evlog.settings import check_record, setting

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.errors import SensorError
-from evlog.evidence.frames import OMEGA, H
+from evlog.evidence.focal_sets import OMEGA, H
 from evlog.evidence.simple import SimpleSupportGrid
 from evlog.measurements import GridGeometry, SoundSources, StaticMap
 from evlog.sensors.geometry import (

@@ -11,7 +11,7 @@ from typing import Final, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog.evidence.frames import OMEGA, F
+from evlog.evidence.focal_sets import OMEGA, F
 from evlog.measurements import DepthScan, GridGeometry
 from evlog.sensors.geometry import Window
 from evlog.sensors.inverse_sensor_model import OCCUPIED, BeamTable

@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.errors import SensorError
-from evlog.evidence.frames import OMEGA, F, H, O
+from evlog.evidence.focal_sets import OMEGA, F, H, O
 from evlog.measurements import DepthScan
 from evlog.sensors.geometry import ANGLE_TOLERANCE, LENGTH_TOLERANCE, angle_from
 

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.errors import SensorError
-from evlog.evidence.frames import OMEGA, OMEGA_SIZE, F, H
+from evlog.evidence.focal_sets import OMEGA, OMEGA_SIZE, F, H
 from evlog.evidence.simple import SimpleSupportGrid
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, StaticMap
 from evlog.sensors._even_beams import depth_window_even

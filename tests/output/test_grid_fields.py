@@ -8,7 +8,7 @@ from numpy.typing import NDArray
 
 from evlog.errors import ConfigError
 from evlog.evidence import FILTER_SETS, belief, plausibility, theta_name
-from evlog.evidence.frames import THETA
+from evlog.evidence.focal_sets import THETA
 from evlog.output.grid_fields import (
     LAYER_FIELDS,
     MASS_FIELDS,

@@ -17,7 +17,7 @@ import pytest
 from numpy.typing import NDArray
 
 from evlog.config import load_config
-from evlog.evidence.frames import THETA_F
+from evlog.evidence.focal_sets import THETA_F
 from evlog.measurements import GridGeometry, Pose2D
 from evlog.pipeline import process_recording
 from evlog.recording.depth import BeamReading

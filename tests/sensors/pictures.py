@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.evidence import SimpleSupportGrid
-from evlog.evidence.frames import OMEGA, F, H, O
+from evlog.evidence.focal_sets import OMEGA, F, H, O
 
 __all__ = ["assert_grid", "focal_of", "picture_of"]
 

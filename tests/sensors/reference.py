@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog.evidence.frames import OMEGA, F, H, O
+from evlog.evidence.focal_sets import OMEGA, F, H, O
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, SoundSources
 from evlog.sensors import AudioParams, VideoParams
 from evlog.sensors.geometry import ANGLE_TOLERANCE, LENGTH_TOLERANCE

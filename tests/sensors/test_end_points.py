@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from evlog.errors import ConfigError
-from evlog.evidence.frames import OMEGA, F
+from evlog.evidence.focal_sets import OMEGA, F
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, Pose2D
 from evlog.sensors.end_points import DEPTH_MODELS, DepthModel, end_point_cells
 from evlog.sensors.inverse_sensor_model import OCCUPIED, beam_table, sees

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from evlog.evidence.frames import OMEGA
+from evlog.evidence.focal_sets import OMEGA
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, Pose2D
 from evlog.sensors import VideoDepthModel, VideoParams
 from evlog.sensors.geometry import CellCentres, angle_from, sector_bounds

@@ -16,7 +16,7 @@ import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from evlog.evidence.frames import OMEGA, F, H, O
+from evlog.evidence.focal_sets import OMEGA, F, H, O
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, Pose2D, SoundSources
 from evlog.sensors import AudioModel, AudioParams, VideoDepthModel, VideoParams
 from evlog.sensors.geometry import ANGLE_TOLERANCE
