@@ -33,7 +33,7 @@ from evlog.evidence.readings import (
     plausibility,
 )
 from evlog.evidence.refinement import refine
-from evlog.evidence.simple import SimpleSupportGrid
+from evlog.evidence.support import SimpleSupportGrid
 from evlog.evidence.temporal_filter import (
     FILTER_SETS,
     CellReadings,

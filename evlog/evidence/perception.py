@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from evlog.errors import EvidenceError
 from evlog.evidence import _kernels
 from evlog.evidence.focal_sets import OMEGA, OMEGA_SIZE, F, H, O, omega_name
-from evlog.evidence.simple import SimpleSupportGrid
+from evlog.evidence.support import SimpleSupportGrid
 from evlog.evidence.validation import check_masses, sum_tolerance
 
 __all__ = ["PERCEPTION_SETS", "PerceptionGrid", "fuse_perception", "fuse_sensor_grids"]

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from evlog.errors import SensorError
 from evlog.evidence.focal_sets import OMEGA, H
-from evlog.evidence.simple import SimpleSupportGrid
+from evlog.evidence.support import SimpleSupportGrid
 from evlog.measurements import GridGeometry, SoundSources, StaticMap
 from evlog.sensors.geometry import (
     ANGLE_TOLERANCE,

@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from evlog.errors import SensorError
 from evlog.evidence.focal_sets import OMEGA, OMEGA_SIZE, F, H
-from evlog.evidence.simple import SimpleSupportGrid
+from evlog.evidence.support import SimpleSupportGrid
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, StaticMap
 from evlog.sensors._even_beams import depth_window_even
 from evlog.sensors._kernels import depth_window
