@@ -20,7 +20,6 @@ from evlog.errors import RecordingError
 from evlog.measurements import DepthScan, FrameIssues, HumanDetections, Pose2D, SoundSources
 from evlog.recording import detections as det
 from evlog.recording._common import InvalidMessageError
-from evlog.recording.checks import MotionChecks
 from evlog.recording.clocks import describe_apart, link_name
 from evlog.recording.depth import (
     BeamReading,
@@ -34,6 +33,7 @@ from evlog.recording.point_cloud import CloudPlacement, cloud_scan
 from evlog.recording.poses import add_pose, add_tf, frame_name, timed_links
 from evlog.recording.roles import LASER_SCAN, POINT_CLOUD
 from evlog.recording.scan_poses import SCAN_MATCH
+from evlog.recording.stream_checks import MotionChecks
 from evlog.recording.transforms import Lookup, Transform, TransformBuffer
 from evlog.ros.messages import RosMessage
 

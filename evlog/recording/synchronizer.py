@@ -35,10 +35,10 @@ from evlog.recording import detections as det
 from evlog.recording import people as ppl
 from evlog.recording import sound as snd
 from evlog.recording._common import stamp_ns
-from evlog.recording.checks import StampChecks
 from evlog.recording.clocks import Clocks, describe_apart
 from evlog.recording.pairing import Detections, Pairing, Stamped
 from evlog.recording.roles import HARK, ODAS_SSL
+from evlog.recording.stream_checks import StampChecks
 from evlog.ros.messages import RosMessage
 
 if TYPE_CHECKING:
