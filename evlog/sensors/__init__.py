@@ -14,8 +14,8 @@ from evlog.sensors.audio import AudioGrid, AudioModel
 from evlog.sensors.inverse_sensor_model import DepthReadingCounts
 from evlog.sensors.params import AudioParams, MapParams, VideoParams
 from evlog.sensors.protocols import AudioSensorModel, VideoSensorModel
-from evlog.sensors.static_map import cells_without_humans
 from evlog.sensors.video import DetectionCounts, VideoDepthModel, VideoGrid
+from evlog.sensors.walls import cells_without_humans
 
 __all__ = [
     "AudioGrid",

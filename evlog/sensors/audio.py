@@ -8,7 +8,7 @@ lies in ``|wrap(bearing(cell) - (θ + yaw))| <= audio.cone / 2`` and within
 bba"). Several sources: the union of their cones, one bba, not combined
 conjunctively. The array's own cell, every cell outside the cones, and silence
 (no message, or no source kept) are vacuous. With ``map.walls_exclude_humans``, wall
-cells are vacuous too (:mod:`evlog.sensors.static_map`).
+cells are vacuous too (:mod:`evlog.sensors.walls`).
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from evlog.sensors.geometry import (
     sector_bounds,
 )
 from evlog.sensors.params import AudioParams, MapParams
-from evlog.sensors.static_map import cells_without_humans
+from evlog.sensors.walls import cells_without_humans
 
 __all__ = ["AudioGrid", "AudioModel"]
 

@@ -112,7 +112,7 @@ class MapParams:
         default=False,
         metadata=setting("map.walls_exclude_humans", "wall cells never hold mass on H"),
     )
-    """Wall cells never receive mass on H (see :mod:`evlog.sensors.static_map` for
+    """Wall cells never receive mass on H (see :mod:`evlog.sensors.walls` for
     what they get instead)."""
 
     def __post_init__(self) -> None:

@@ -17,7 +17,7 @@ otherwise: the depth beam's verdict                     {H,O},   ``video.occupie
 cell's centre: a detection whose cell is out of view is ignored and counted. A
 detection takes its cell whatever its beam says: free, occluded (a person in another
 one's shadow), or an invalid reading. With ``map.walls_exclude_humans`` a detection
-on a wall cell is dropped instead (:mod:`evlog.sensors.static_map`).
+on a wall cell is dropped instead (:mod:`evlog.sensors.walls`).
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ from evlog.sensors.inverse_sensor_model import (
     depth_verdict,
 )
 from evlog.sensors.params import MapParams, VideoParams
-from evlog.sensors.static_map import cells_without_humans
+from evlog.sensors.walls import cells_without_humans
 
 __all__ = ["DetectionCounts", "VideoDepthModel", "VideoGrid"]
 
