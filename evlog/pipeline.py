@@ -50,11 +50,11 @@ from evlog.recording.depth import nan_report
 from evlog.recording.dropouts import dropout_report, readings_record
 from evlog.recording.extent import sensor_extent
 from evlog.recording.frames import frames
+from evlog.recording.map_input import load_map_yaml, recording_map
 from evlog.recording.point_cloud import cloud_report, clouds_record
 from evlog.recording.reader import Recording, open_recording
 from evlog.recording.reading_stats import ReadingStats
 from evlog.recording.roles import RoleAssignment, assign_roles
-from evlog.recording.static_map import load_map_yaml, recording_map
 from evlog.ros.digest import file_digest
 from evlog.sensors import AudioGrid, AudioModel, VideoDepthModel, VideoGrid
 

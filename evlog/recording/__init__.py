@@ -20,6 +20,7 @@ the reading statistics count it under.
 from evlog.recording._common import InvalidMessageError
 from evlog.recording.frames import FrameStream, frames
 from evlog.recording.info import RecordingSummary, format_summary, summarize
+from evlog.recording.map_input import load_map_yaml, recording_map
 from evlog.recording.options import RecordingOptions
 from evlog.recording.reader import (
     RecordedMessage,
@@ -30,7 +31,6 @@ from evlog.recording.reader import (
 )
 from evlog.recording.reading_stats import ReadingStats
 from evlog.recording.roles import Role, RoleAssignment, assign_roles, detect_roles
-from evlog.recording.static_map import load_map_yaml, recording_map
 
 __all__ = [
     "FrameStream",
