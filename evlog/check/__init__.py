@@ -4,7 +4,7 @@ An expectation file (:mod:`~evlog.check.expectation_file`, read into the records
 :mod:`~evlog.check.expectations`) says what the grid must show
 in places at frames (:mod:`~evlog.check.grid_checks`) and how well the run must do
 against its recording's ground truth (:mod:`~evlog.check.metrics`, with
-:mod:`~evlog.check.ground_truth`). :func:`check_run` evaluates them in one pass over
+:mod:`~evlog.check.recorded_truth`). :func:`check_run` evaluates them in one pass over
 the run; :mod:`~evlog.check.report` prints the table and writes JUnit XML.
 
 >>> report = check_run(Path("out/paper.run.mcap"), Path("sample_data/paper.expect.yaml"))

@@ -38,8 +38,8 @@ from numpy.typing import NDArray
 
 from evlog.check.expectations import DECISIONS, MetricExpectation
 from evlog.check.grid_checks import place_cells
-from evlog.check.ground_truth import AgentTruth
 from evlog.check.outcome import FrameView, Outcome
+from evlog.check.recorded_truth import AgentTruth
 from evlog.evidence import Decision
 from evlog.evidence.focal_sets import HS
 from evlog.ground_truth import CellClass, footprint

@@ -8,8 +8,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog.check.ground_truth import TruthFrame
 from evlog.check.people_truth import AnnotatedInstant
+from evlog.check.recorded_truth import TruthFrame
 from evlog.measurements import GridGeometry
 from evlog.runs.grid_frames import GridFrame
 

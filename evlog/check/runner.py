@@ -12,11 +12,11 @@ from evlog.check.expectations import (
     MetricExpectation,
 )
 from evlog.check.grid_checks import GridCheck
-from evlog.check.ground_truth import GroundTruth, find_recording, load_ground_truth
 from evlog.check.metrics import metric_check
 from evlog.check.outcome import Check, FrameView
 from evlog.check.people_metrics import PeopleScore
 from evlog.check.people_truth import AnnotatedPeople, load_people
+from evlog.check.recorded_truth import GroundTruth, find_recording, load_ground_truth
 from evlog.check.report import CheckReport
 from evlog.measurements import GridGeometry
 from evlog.runs.grid_frames import chosen_frames

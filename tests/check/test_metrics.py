@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from evlog.check.expectations import MetricExpectation, Place
-from evlog.check.ground_truth import AgentTruth, TruthFrame
 from evlog.check.metrics import ClassScore, DelayCheck, StaticCheck
 from evlog.check.outcome import FrameView
+from evlog.check.recorded_truth import AgentTruth, TruthFrame
 from evlog.evidence import Decision, theta_set
 from evlog.ground_truth import CellClass, encode_runs
 from evlog.measurements import GridGeometry

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from matplotlib.path import Path as Polygon
 
-from evlog.check.ground_truth import load_ground_truth
 from evlog.check.outcome import polygon_mask
+from evlog.check.recorded_truth import load_ground_truth
 from evlog.errors import RecordingError
 from evlog.ground_truth import CellClass
 from evlog.measurements import GridGeometry
