@@ -2,7 +2,7 @@
 
 The classes are those of the filter's frame Theta, one per cell: free, static or
 mobile human, static or mobile object. ``evlog simulate`` paints them from its
-world (:mod:`evlog.simulate.ground_truth`) and writes them in
+world (:mod:`evlog.simulate.scene_truth`) and writes them in
 ``evlog_msgs/msg/GroundTruth`` (``schemas/evlog_msgs/msg/GroundTruth.msg``); ``evlog
 check`` reads them back to score a run (:mod:`evlog.check.recorded_truth`). Both sit
 on this module, which needs neither. On the wire a grid is run-length encoded: the

@@ -23,7 +23,6 @@ import numpy as np
 
 from evlog.measurements import Pose2D
 from evlog.simulate import messages
-from evlog.simulate.ground_truth import class_grid
 from evlog.simulate.message_builder import MessageBuilder
 from evlog.simulate.messages import OPTICAL_ROTATION, Transform, yaw_quaternion
 from evlog.simulate.scenario import (
@@ -34,6 +33,7 @@ from evlog.simulate.scenario import (
     PointCloudSpec,
     Scenario,
 )
+from evlog.simulate.scene_truth import class_grid
 from evlog.simulate.sensing import FrameReadings, SensorSimulator
 from evlog.simulate.world import mount_pose, rasterize, robot_pose
 

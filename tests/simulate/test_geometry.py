@@ -12,9 +12,9 @@ from hypothesis.extra.numpy import arrays
 
 from evlog.ground_truth import CellClass, decode_runs, encode_runs, footprint
 from evlog.measurements import GridGeometry
-from evlog.simulate.ground_truth import class_grid
 from evlog.simulate.raycast import Disc, cast_rays
 from evlog.simulate.scenario import AgentSpec, Interval, Pose2DKey, Rect, RobotSpec, Waypoint
+from evlog.simulate.scene_truth import class_grid
 from evlog.simulate.world import agent_position, agent_state, is_static, rasterize, robot_pose
 
 
