@@ -14,7 +14,7 @@ import evlog
 
 LAYERS = [
     {"evlog", "errors", "settings", "yaml_file", "interrupts", "allocator", "_compile"},
-    {"measurements", "evidence", "ground_truth"},
+    {"measurements", "evidence", "cell_classes"},
     {"ros", "sensors", "odometry"},
     {"recording"},
     {"output"},

@@ -36,13 +36,13 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
+from evlog.cell_classes import CellClass, footprint
 from evlog.check.expectations import DECISIONS, MetricExpectation
 from evlog.check.grid_checks import place_cells
 from evlog.check.outcome import FrameView, Outcome
 from evlog.check.recorded_truth import AgentTruth
 from evlog.evidence import Decision
 from evlog.evidence.focal_sets import HS
-from evlog.ground_truth import CellClass, footprint
 from evlog.measurements import GridGeometry
 
 __all__ = ["ClassScore", "DelayCheck", "StaticCheck", "metric_check"]

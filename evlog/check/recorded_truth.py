@@ -21,8 +21,8 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
+from evlog.cell_classes import decode_runs
 from evlog.errors import RecordingError
-from evlog.ground_truth import decode_runs
 from evlog.measurements import GridGeometry
 from evlog.recording import open_recording
 from evlog.ros.digest import file_digest

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog.ground_truth import CellClass, encode_runs
+from evlog.cell_classes import CellClass, encode_runs
 from evlog.measurements import Pose2D
 from evlog.simulate.message_builder import MessageBuilder, Values
 from evlog.simulate.raycast import elementwise

@@ -1,12 +1,12 @@
 """Ground truth of a simulated scene: each cell's true class at one instant.
 
 The static map's cells are static objects; an agent takes the cells of its
-footprint (:func:`evlog.ground_truth.footprint`, see
+footprint (:func:`evlog.cell_classes.footprint`, see
 :class:`~evlog.simulate.scenario.AgentSpec`) with the static or mobile class of its
 kind (see :class:`~evlog.simulate.scenario.GroundTruthSpec` for "static"). Humans
 are painted last: where a person and an object share a cell, the cell is human.
 The classes and their run-length encoding on the wire are
-:mod:`evlog.ground_truth`'s, shared with ``evlog check``.
+:mod:`evlog.cell_classes`'s, shared with ``evlog check``.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog.ground_truth import CellClass, footprint
+from evlog.cell_classes import CellClass, footprint
 from evlog.measurements import GridGeometry
 from evlog.simulate.world import AgentState
 

@@ -8,12 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
+from evlog.cell_classes import CellClass, encode_runs
 from evlog.check.expectations import MetricExpectation, Place
 from evlog.check.metrics import ClassScore, DelayCheck, StaticCheck
 from evlog.check.outcome import FrameView
 from evlog.check.recorded_truth import AgentTruth, TruthFrame
 from evlog.evidence import Decision, theta_set
-from evlog.ground_truth import CellClass, encode_runs
 from evlog.measurements import GridGeometry
 from evlog.runs.grid_frames import GridFrame
 from evlog.runs.run_reader import RunFrame

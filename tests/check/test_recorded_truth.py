@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from matplotlib.path import Path as Polygon
 
+from evlog.cell_classes import CellClass
 from evlog.check.outcome import polygon_mask
 from evlog.check.recorded_truth import load_ground_truth
 from evlog.errors import RecordingError
-from evlog.ground_truth import CellClass
 from evlog.measurements import GridGeometry
 from evlog.runs.run_reader import read_run_info, run_frames
 

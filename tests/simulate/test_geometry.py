@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from evlog.ground_truth import CellClass, decode_runs, encode_runs, footprint
+from evlog.cell_classes import CellClass, decode_runs, encode_runs, footprint
 from evlog.measurements import GridGeometry
 from evlog.simulate.raycast import Disc, cast_rays
 from evlog.simulate.scenario import AgentSpec, Interval, Pose2DKey, Rect, RobotSpec, Waypoint

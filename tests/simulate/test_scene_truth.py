@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from evlog.ground_truth import CellClass, decode_runs
+from evlog.cell_classes import CellClass, decode_runs
 from evlog.simulate.samples import sample_dir
 from tests.simulate.recordings import any_reader_messages
 
