@@ -25,14 +25,13 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TypedDict
 
 import numpy as np
 
 from evlog import __version__
 from evlog.config import Config, to_yaml
 from evlog.errors import ConfigError, RecordingError, SensorError
-from evlog.evidence import Decay, EvidentialFilter, PerceptionGrid, fuse_sensor_grids
+from evlog.evidence import EvidentialFilter, PerceptionGrid, fuse_sensor_grids
 from evlog.grid_choice import GridChoice, choose_grid, needs_extent, place_map, with_grid
 from evlog.interrupts import raise_if_interrupted
 from evlog.measurements import Frame, FrameIssues, GridGeometry, StaticMap
@@ -60,13 +59,11 @@ from evlog.sensors import AudioGrid, AudioModel, VideoDepthModel, VideoGrid
 
 __all__ = [
     "SENSOR_REFUSED",
-    "FilterArguments",
     "FilterRun",
     "Progress",
     "RunStart",
     "RunSummary",
     "StrictError",
-    "filter_arguments",
     "input_records",
     "process_recording",
     "roles_record",
@@ -347,7 +344,7 @@ class FilterRun:
         """Start a run of the filter on ``geometry``; ``cells``: the tracked cells."""
         self.geometry = geometry
         self.config = config
-        self.filter = EvidentialFilter(geometry.shape, **filter_arguments(config))
+        self.filter = EvidentialFilter.from_params(geometry.shape, config.filter)
         self.sinks = list(sinks)
         self.cells = tuple(cells)
         self.flat_cells = np.array([r * geometry.cols + c for r, c in self.cells], np.intp)
@@ -405,21 +402,6 @@ class FilterRun:
         self.frames += 1
         self.watch.lap("write")
         return record
-
-
-class FilterArguments(TypedDict):
-    """The keyword arguments of :class:`EvidentialFilter` that a config sets."""
-
-    gamma: float
-    delta: float
-    delta_t: float
-    decay: Decay
-
-
-def filter_arguments(config: Config) -> FilterArguments:
-    """The :class:`EvidentialFilter` keyword arguments of ``config``'s filter section."""
-    f = config.filter
-    return {"gamma": f.gamma, "delta": f.delta, "delta_t": f.delta_t, "decay": f.decay}
 
 
 def timeline_cells(geometry: GridGeometry, config: Config, where: str) -> list[tuple[int, int]]:

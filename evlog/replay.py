@@ -49,7 +49,6 @@ from evlog.pipeline import (
     FilterRun,
     Progress,
     RunSummary,
-    filter_arguments,
     process_recording,
     run_metadata,
     timeline_cells,
@@ -144,12 +143,12 @@ class _RunEstimate:
         self.tolerance = info.grid.tolerance
         if not _reproduces_run(info, old):
             self.baseline = _Baseline.STORED
-        elif filter_arguments(old) == filter_arguments(new):
+        elif old.filter == new.filter:
             self.baseline = _Baseline.SAME
         else:
             self.baseline = _Baseline.RECOMPUTED
         self.shadow = (
-            EvidentialFilter(info.geometry.shape, **filter_arguments(old))
+            EvidentialFilter.from_params(info.geometry.shape, old.filter)
             if self.baseline is _Baseline.RECOMPUTED
             else None
         )
@@ -231,7 +230,7 @@ def _reproduces_run(info: RunInfo, old: Config, grids: int = 2) -> bool:
     """
     if info.version != __version__:
         return False
-    probe = EvidentialFilter(info.geometry.shape, **filter_arguments(old))
+    probe = EvidentialFilter.from_params(info.geometry.shape, old.filter)
     frames = run_frames(info, skip=("timeline", "frame_stats", "robot", "field_of_view"))
     try:
         for frame in frames:

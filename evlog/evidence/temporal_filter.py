@@ -141,6 +141,11 @@ class EvidentialFilter:
         self.frames = 0
         """How many steps the filter has taken."""
 
+    @classmethod
+    def from_params(cls, shape: tuple[int, int], params: FilterParams) -> EvidentialFilter:
+        """A filter on a grid of ``shape`` with a config's ``filter`` section."""
+        return cls(shape, params.gamma, params.delta, params.delta_t, params.decay)
+
     @property
     def state_bytes_per_cell(self) -> int:
         """Bytes of state per cell (masses and counter)."""
