@@ -49,7 +49,6 @@ __all__ = [
     "RECORDS",
     "Config",
     "GridParams",
-    "Key",
     "changed_keys",
     "defaults",
     "json_schema",
@@ -57,8 +56,6 @@ __all__ = [
     "to_yaml",
 ]
 
-Key = Setting
-"""One configuration key: its dotted name, type, default, doc and range."""
 
 Tree: TypeAlias = dict[str, dict[str, object]]
 """A configuration as nested plain data: sections of keys (and groups of keys, such as

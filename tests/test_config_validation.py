@@ -14,10 +14,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from evlog.config import KEYS, RECORDS, Key, load_config
+from evlog.config import KEYS, RECORDS, load_config
 from evlog.errors import ConfigError, EvlogError
 from evlog.pipeline import process_recording
-from evlog.settings import Bounds, ValueType, settings_of
+from evlog.settings import Bounds, Setting, ValueType, settings_of
 
 GRID = {"grid.resolution": "0.1", "grid.size": "[5, 5]", "grid.origin": "[0, 0]"}
 """The grid keys go together: a test of one sets the other two."""
@@ -76,7 +76,7 @@ def flow(value: object) -> str:
 
 
 @pytest.mark.parametrize("key", KEYS, ids=lambda k: k.name)
-def test_every_key_refuses_a_wrong_type_naming_key_and_value(key: Key) -> None:
+def test_every_key_refuses_a_wrong_type_naming_key_and_value(key: Setting) -> None:
     value = flow(wrong(key.value_type))
     with pytest.raises(ConfigError) as caught:
         load_config(overrides=overrides(key.name, value))
@@ -89,7 +89,7 @@ def test_every_key_refuses_a_wrong_type_naming_key_and_value(key: Key) -> None:
 
 
 @pytest.mark.parametrize("key", KEYS, ids=lambda k: k.name)
-def test_every_key_has_a_did_you_mean(key: Key) -> None:
+def test_every_key_has_a_did_you_mean(key: Setting) -> None:
     section, name = key.name.rsplit(".", 1)
     typo = f"{section}.{name[:-1]}"
     with pytest.raises(ConfigError, match=rf"unknown key '{re.escape(typo)}'; did you mean"):
@@ -109,13 +109,13 @@ def test_the_keys_that_take_infinity_are_the_documented_ones() -> None:
 
 
 @pytest.mark.parametrize("key", NUMBERS, ids=lambda k: k.name)
-def test_no_number_key_takes_nan(key: Key) -> None:
+def test_no_number_key_takes_nan(key: Setting) -> None:
     with pytest.raises(ConfigError, match=rf"{re.escape(key.name)} must be .*got nan"):
         load_config(overrides=overrides(key.name, ".nan"))
 
 
 @pytest.mark.parametrize("key", NUMBERS, ids=lambda k: k.name)
-def test_infinity_only_where_it_means_something(key: Key) -> None:
+def test_infinity_only_where_it_means_something(key: Setting) -> None:
     if key.name in INFINITY_MEANS_NEVER:
         load_config(overrides=overrides(key.name, ".inf"))
         return
@@ -172,7 +172,7 @@ BOUNDED = [
     BOUNDED,
     ids=[f"{k.name}={n!r}" for k, n, _ in BOUNDED],
 )
-def test_every_range_is_enforced_at_its_ends(key: Key, number: float, allowed: bool) -> None:
+def test_every_range_is_enforced_at_its_ends(key: Setting, number: float, allowed: bool) -> None:
     """Each declared bound: the end itself (when closed) passes, just beyond it fails,
     from --set naming the key (with the index of the item) and the value."""
     assert key.bounds is not None
@@ -204,7 +204,7 @@ RECORD_BOUNDS = [
     ids=[f"{r.__name__}.{k.attribute}={n!r}" for r, k, n in RECORD_BOUNDS],
 )
 def test_records_built_directly_enforce_the_same_ranges(
-    record: type, key: Key, number: float
+    record: type, key: Setting, number: float
 ) -> None:
     assert key.bounds is not None
     inside = _inside(key.bounds, _leaf(key.value_type).kind == "integer")
