@@ -13,7 +13,6 @@ cells each sensor can reach. Parameters are :class:`VideoParams`,
 from evlog.sensors.audio import AudioGrid, AudioModel
 from evlog.sensors.inverse_sensor_model import DepthReadingCounts
 from evlog.sensors.params import AudioParams, MapParams, VideoParams
-from evlog.sensors.protocols import AudioSensorModel, VideoSensorModel
 from evlog.sensors.video import DetectionCounts, VideoDepthModel, VideoGrid
 from evlog.sensors.walls import cells_without_humans
 
@@ -21,13 +20,11 @@ __all__ = [
     "AudioGrid",
     "AudioModel",
     "AudioParams",
-    "AudioSensorModel",
     "DepthReadingCounts",
     "DetectionCounts",
     "MapParams",
     "VideoDepthModel",
     "VideoGrid",
     "VideoParams",
-    "VideoSensorModel",
     "cells_without_humans",
 ]
