@@ -23,7 +23,7 @@ from evlog.recording._common import InvalidMessageError
 from evlog.recording.depth import laser_scan_beams
 from evlog.recording.poses import add_pose, add_tf, frame_name
 from evlog.recording.reader import Recording
-from evlog.recording.transforms import Lookup, TransformBuffer
+from evlog.recording.transforms import PoseAvailability, TransformBuffer
 from evlog.ros.messages import RosMessage
 
 __all__ = [
@@ -257,7 +257,7 @@ def _place(
             by_stamp[raw.stamp_ns].append(raw.point[:2])
             continue
         found = buffer.lookup(world, raw.frame, raw.stamp_ns)
-        if isinstance(found, Lookup):
+        if isinstance(found, PoseAvailability):
             unplaced[f"{raw.frame} -> {world}: {found.value}"] += 1
             continue
         moved = found.apply(np.array([raw.point]))[0]

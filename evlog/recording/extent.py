@@ -45,7 +45,7 @@ from evlog.recording.poses import add_pose, add_tf, frame_name
 from evlog.recording.reach import REACH_STEP_NS, ReachHistogram
 from evlog.recording.roles import LASER_SCAN, POINT_CLOUD, RoleAssignment, assign_roles
 from evlog.recording.scan_poses import SCAN_MATCH, ScanTrajectory, scan_trajectory
-from evlog.recording.transforms import Lookup, TransformBuffer
+from evlog.recording.transforms import PoseAvailability, TransformBuffer
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -208,12 +208,12 @@ class _Trajectory:
         for stamp, noted in self.pending:
             timed_out = log_time is None or log_time - noted >= self.timeout
             statuses = [self.buffer.status(frame, self.sensor, stamp) for frame in above]
-            if Lookup.WAIT in statuses and not timed_out:
+            if PoseAvailability.WAIT in statuses and not timed_out:
                 break
             done += 1
             for frame in above:
                 placed = self.buffer.lookup(frame, self.sensor, stamp)
-                if isinstance(placed, Lookup):
+                if isinstance(placed, PoseAvailability):
                     continue
                 x, y = placed.translation[0], placed.translation[1]
                 box = self.boxes.get(frame)

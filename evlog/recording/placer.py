@@ -34,7 +34,7 @@ from evlog.recording.poses import add_pose, add_tf, frame_name, timed_links
 from evlog.recording.roles import LASER_SCAN, POINT_CLOUD
 from evlog.recording.scan_poses import SCAN_MATCH
 from evlog.recording.stream_checks import MotionChecks
-from evlog.recording.transforms import Lookup, Transform, TransformBuffer
+from evlog.recording.transforms import PoseAvailability, Transform, TransformBuffer
 from evlog.ros.messages import RosMessage
 
 if TYPE_CHECKING:
@@ -266,7 +266,7 @@ class Placer:
             frame = self._deeper(frame, self._level_frame(frame))
         if self._other_clock(world, frame) is not None:
             return True
-        return self.buffer.status(world, frame, stamp_ns) is not Lookup.WAIT
+        return self.buffer.status(world, frame, stamp_ns) is not PoseAvailability.WAIT
 
     def _level_frame(self, frame: str) -> str:
         """The level frame a cloud in ``frame`` is projected in (chosen once, said once).
@@ -304,7 +304,7 @@ class Placer:
         """Of a cloud's frame and its level frame, the one further from the world."""
         return frame if level in self.buffer.ancestors(frame) else level
 
-    def _place(self, frame: str, stamp: int) -> Transform | Lookup:
+    def _place(self, frame: str, stamp: int) -> Transform | PoseAvailability:
         if self.roles.fixed_sensor:
             self._world(frame)
             return Transform()
@@ -313,22 +313,26 @@ class Placer:
             self._world(frame)
             pose = self.trajectory.at(stamp)
             if pose is None:
-                return Lookup.BEFORE if stamp < self.trajectory.stamps[0] else Lookup.AFTER
+                return (
+                    PoseAvailability.BEFORE
+                    if stamp < self.trajectory.stamps[0]
+                    else PoseAvailability.AFTER
+                )
             half = 0.5 * pose.yaw
             return Transform((pose.x, pose.y, 0.0), (0.0, 0.0, math.sin(half), math.cos(half)))
         frame = frame_name(frame)
         return self.buffer.lookup(self._world(frame), frame, stamp)
 
-    def _sensor_pose(self, frame_id: str, stamp: int) -> Transform | Lookup:
+    def _sensor_pose(self, frame_id: str, stamp: int) -> Transform | PoseAvailability:
         """The depth sensor's pose; ``AFTER`` for one through a link on another clock."""
         if self.roles.fixed_sensor or self.trajectory is not None:
             return self._place(frame_id, stamp)
         frame = frame_name(frame_id)
         if self._other_clock(self._world(frame), frame) is not None:
-            return Lookup.AFTER
+            return PoseAvailability.AFTER
         return self._place(frame_id, stamp)
 
-    def _refuse(self, pairing: Pairing, frame_id: str, placed: Lookup) -> None:
+    def _refuse(self, pairing: Pairing, frame_id: str, placed: PoseAvailability) -> None:
         """Skip a frame whose sensor pose cannot be had, timing reasons with their ranges."""
         frame, stamp = frame_name(frame_id), pairing.stamp_ns
         world = self._world(frame)
@@ -353,18 +357,18 @@ class Placer:
                 f"inputs.world_frame: {broken.below} places them without it",
             )
             return
-        if placed not in (Lookup.BEFORE, Lookup.AFTER) or failing is None:
+        if placed not in (PoseAvailability.BEFORE, PoseAvailability.AFTER) or failing is None:
             self.stats.skip(f"sensor pose: {self._why_not(placed, frame_id)}")
             return
         parent, child, first, last = failing
         lowest = self._lowest_timed(world, frame) == child
-        if placed is Lookup.AFTER and not pairing.final:
+        if placed is PoseAvailability.AFTER and not pairing.final:
             setting = (
                 f"sync.pose_timeout: how long a frame waits for a later pose sample, "
                 f"{self.options.pose_timeout_s:g} s"
             )
         elif lowest:
-            ends = "starts after" if placed is Lookup.BEFORE else "ends before"
+            ends = "starts after" if placed is PoseAvailability.BEFORE else "ends before"
             setting = f"no setting: the recording's pose {ends} these frames"
         else:
             setting = f"inputs.world_frame: {child} places them without this link"
@@ -391,9 +395,9 @@ class Placer:
         timed = [child for _, child, is_timed in (sides[0] if sides else []) if is_timed]
         return timed[0] if timed else None
 
-    def _why_not(self, placed: Lookup, frame: str) -> str:
+    def _why_not(self, placed: PoseAvailability, frame: str) -> str:
         """Why a frame id cannot be placed; unconnected frames are named."""
-        if placed is Lookup.UNCONNECTED:
+        if placed is PoseAvailability.UNCONNECTED:
             frame = frame_name(frame)
             return f"{placed.value} ({frame!r} to {self._world(frame)!r})"
         return str(placed.value)
@@ -443,7 +447,7 @@ class Placer:
                 self._unusable(topic, stamp, err)
                 return None
             placed = self._sensor_pose(beams.frame_id, stamp)
-            if isinstance(placed, Lookup):
+            if isinstance(placed, PoseAvailability):
                 self._refuse(pairing, beams.frame_id, placed)
                 return None
             pose = placed.planar(optical=beams.optical)
@@ -486,11 +490,11 @@ class Placer:
         frame = frame_name(str(msg.header.frame_id))
         level = self._level_frame(frame)
         placed = self._sensor_pose(level, stamp)
-        if isinstance(placed, Lookup):
+        if isinstance(placed, PoseAvailability):
             self._refuse(pairing, self._deeper(frame, level), placed)
             return None
         to_level = self.buffer.lookup(level, frame, stamp)
-        if isinstance(to_level, Lookup):
+        if isinstance(to_level, PoseAvailability):
             self._refuse(pairing, frame, to_level)
             return None
         # a sensor below the level frame is where TF puts it; a cloud in a frame above
@@ -518,7 +522,7 @@ class Placer:
         found = near.item
         dropped = found.dropped
         placed = self._place(found.frame_id, found.stamp_ns)
-        if isinstance(placed, Lookup):
+        if isinstance(placed, PoseAvailability):
             _log.debug(
                 "%s: no pose of %r at the detections' own stamp %.9f s (%s): placed with "
                 "the frame's, at %.9f s",
@@ -526,7 +530,7 @@ class Placer:
                 pairing.stamp_ns * 1e-9,
             )  # fmt: skip
             placed = self._place(found.frame_id, pairing.stamp_ns)
-        if isinstance(placed, Lookup):
+        if isinstance(placed, PoseAvailability):
             why = self._why_not(placed, found.frame_id)
             self.stats.bad(near.topic, f"detections dropped, pose: {why}")
             lost = len(found.points if isinstance(found, det.SpatialDetections) else found.pixels)
@@ -575,7 +579,7 @@ class Placer:
             return None, issues
         heard = near.item
         placed = self._place(heard.frame_id, pairing.stamp_ns)
-        if isinstance(placed, Lookup):
+        if isinstance(placed, PoseAvailability):
             why = self._why_not(placed, heard.frame_id)
             self.stats.bad(near.topic, f"sound dropped, pose: {why}")
             dropped = heard.dropped + len(heard.bearings)

@@ -6,7 +6,7 @@ links), ``/tf``, odometry and stamped poses (timed links), and answers "where is
 frame ``source`` in frame ``target`` at time ``t``" by composing the links of the
 chain between them, each timed link interpolated (linear in translation, slerp in
 rotation) between the samples around ``t``. There is no extrapolation: a time
-outside a link's samples is an answer of its own (:class:`Lookup`).
+outside a link's samples is an answer of its own (:class:`PoseAvailability`).
 
 Memory is bounded by :meth:`TransformBuffer.forget_before`, which the placer calls
 as the synchronizer's horizon moves on.
@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from evlog.measurements import Pose2D, wrap_angle
 from evlog.ros.messages import Quaternion, Vector3
 
-__all__ = ["Lookup", "Transform", "TransformBuffer"]
+__all__ = ["PoseAvailability", "Transform", "TransformBuffer"]
 
 FloatArray = NDArray[np.float64]
 
@@ -120,8 +120,8 @@ def interpolate(a: Transform, b: Transform, fraction: float) -> Transform:
     )
 
 
-class Lookup(enum.Enum):
-    """Why a transform is not (yet) available at a time."""
+class PoseAvailability(enum.Enum):
+    """Whether a pose can be had at a time, and why not (yet)."""
 
     READY = "ready"
     WAIT = "no pose sample at or after the stamp yet"
@@ -291,21 +291,21 @@ class TransformBuffer:
                 return link.parent, child, link.first_ns, link.last_ns
         return None
 
-    def status(self, target: str, source: str, stamp_ns: int) -> Lookup:
+    def status(self, target: str, source: str, stamp_ns: int) -> PoseAvailability:
         """Whether ``source`` can be placed in ``target`` at ``stamp_ns`` now."""
         path = self._path(target, source)
         if path is None:
-            return Lookup.UNCONNECTED
+            return PoseAvailability.UNCONNECTED
         waiting = False
         for child in path[0] + path[1]:
             link = self._links[child]
             if link.static is not None:
                 continue
             if stamp_ns < link.stamps[0]:
-                return Lookup.BEFORE
+                return PoseAvailability.BEFORE
             if stamp_ns > link.stamps[-1]:
                 waiting = True
-        return Lookup.WAIT if waiting else Lookup.READY
+        return PoseAvailability.WAIT if waiting else PoseAvailability.READY
 
     def _at(self, child: str, stamp_ns: int) -> Transform:
         link = self._links[child]
@@ -319,14 +319,14 @@ class TransformBuffer:
             link.samples[index - 1], link.samples[index], (stamp_ns - t0) / (t1 - t0)
         )
 
-    def lookup(self, target: str, source: str, stamp_ns: int) -> Transform | Lookup:
+    def lookup(self, target: str, source: str, stamp_ns: int) -> Transform | PoseAvailability:
         """``T_target_source`` at ``stamp_ns``, or why it cannot be had.
 
         ``WAIT`` becomes ``AFTER``: the caller asks once no later sample can come.
         """
         status = self.status(target, source, stamp_ns)
-        if status is not Lookup.READY:
-            return Lookup.AFTER if status is Lookup.WAIT else status
+        if status is not PoseAvailability.READY:
+            return PoseAvailability.AFTER if status is PoseAvailability.WAIT else status
         path = self._path(target, source)
         assert path is not None
         up_source, up_target = path

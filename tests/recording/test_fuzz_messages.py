@@ -30,7 +30,7 @@ from evlog.recording import sound as snd
 from evlog.recording.depth import PinholeCamera, depth_image_beams, laser_scan_beams
 from evlog.recording.point_cloud import CloudOptions, point_cloud_beams
 from evlog.recording.poses import add_pose, add_tf
-from evlog.recording.transforms import Lookup, Transform, TransformBuffer
+from evlog.recording.transforms import PoseAvailability, Transform, TransformBuffer
 from evlog.ros import occupancy_grid_map, ros1_typestore, ros2_typestore
 from tests.fuzzing import budget
 from tests.recording.recordings import Spec, build, write
@@ -84,7 +84,7 @@ def _tf(msg: Any) -> object:
     buffer = TransformBuffer()
     add_tf(buffer, msg, static=False)
     for frame in buffer.frames():
-        assert isinstance(buffer.lookup("map", frame, 1), Lookup | Transform)
+        assert isinstance(buffer.lookup("map", frame, 1), PoseAvailability | Transform)
     return buffer
 
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from evlog.recording.transforms import Lookup, Transform, TransformBuffer, interpolate
+from evlog.recording.transforms import PoseAvailability, Transform, TransformBuffer, interpolate
 
 
 def planar(x: float, y: float, yaw: float, z: float = 0.0) -> Transform:
@@ -72,11 +72,11 @@ def test_no_extrapolation() -> None:
     buffer = TransformBuffer()
     buffer.add("map", "base", 100, planar(0, 0, 0))
     buffer.add("map", "base", 200, planar(1, 0, 0))
-    assert buffer.status("map", "base", 50) is Lookup.BEFORE
-    assert buffer.status("map", "base", 250) is Lookup.WAIT
-    assert buffer.lookup("map", "base", 250) is Lookup.AFTER
-    assert buffer.lookup("map", "base", 50) is Lookup.BEFORE
-    assert buffer.status("map", "elsewhere", 150) is Lookup.UNCONNECTED
+    assert buffer.status("map", "base", 50) is PoseAvailability.BEFORE
+    assert buffer.status("map", "base", 250) is PoseAvailability.WAIT
+    assert buffer.lookup("map", "base", 250) is PoseAvailability.AFTER
+    assert buffer.lookup("map", "base", 50) is PoseAvailability.BEFORE
+    assert buffer.status("map", "elsewhere", 150) is PoseAvailability.UNCONNECTED
     exact = buffer.lookup("map", "base", 200)
     assert isinstance(exact, Transform)
     assert exact.translation == pytest.approx((1, 0, 0))
@@ -99,8 +99,8 @@ def test_forget_before_keeps_what_interpolation_needs() -> None:
     for t in range(10):
         buffer.add("map", "base", t * 100, planar(t, 0, 0))
     buffer.forget_before(550)
-    assert buffer.status("map", "base", 520) is Lookup.READY
-    assert buffer.status("map", "base", 450) is Lookup.BEFORE
+    assert buffer.status("map", "base", 520) is PoseAvailability.READY
+    assert buffer.status("map", "base", 450) is PoseAvailability.BEFORE
 
 
 def test_bad_quaternion_is_refused() -> None:
