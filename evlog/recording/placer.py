@@ -69,7 +69,7 @@ class PlacedReadings:
     the composer's, :mod:`evlog.recording.frames`)."""
 
 
-class _Broken(NamedTuple):
+class _OffClockLink(NamedTuple):
     """A TF link on another clock between the depth sensor and the world frame."""
 
     parent: str
@@ -222,7 +222,7 @@ class Placer:
         self.stats.notes.append(f"world frame {world!r}: {why}")
         self.stats.notes += self.clocks.notes(round(self.options.reorder_window_s * 1e9))
 
-    def _link_on_other_clock(self, broken: _Broken) -> str:
+    def _link_on_other_clock(self, broken: _OffClockLink) -> str:
         depth = self.roles.depth or "the depth"
         bound = self.clocks.bound_ns * 1e-9
         return (
@@ -231,7 +231,7 @@ class Placer:
             f"sync.pose_timeout = {bound:g} s apart)"
         )
 
-    def _other_clock(self, world: str, frame: str) -> _Broken | None:
+    def _other_clock(self, world: str, frame: str) -> _OffClockLink | None:
         """The link between ``frame`` and ``world`` on another clock nearest the sensor.
 
         None when no timed link between them is on another clock than the depth's.
@@ -249,7 +249,7 @@ class Placer:
         ]:
             apart = self.clocks.apart(link_name(parent, child)) if timed else None
             if apart is not None:
-                return _Broken(parent, child, apart, below)
+                return _OffClockLink(parent, child, apart, below)
         return None
 
     def pose_ready(self, frame_id: str, stamp_ns: int) -> bool:
@@ -380,7 +380,7 @@ class Placer:
             setting,
         )
 
-    def _world_frame_error(self, broken: _Broken) -> NoReturn:
+    def _world_frame_error(self, broken: _OffClockLink) -> NoReturn:
         named = self.options.world_frame
         raise RecordingError(
             f"inputs.world_frame {named!r}: {self._link_on_other_clock(broken)}, joins the "

@@ -110,7 +110,7 @@ class Synchronizer:
         self.clocks = clocks
         self.newest_depth: int | None = None
         """The newest header stamp seen on the depth topic."""
-        self.span = 2 * (self.window + self.tolerance + self.timeout) + clocks.bound_ns + SEC
+        self.horizon_ns = 2 * (self.window + self.tolerance + self.timeout) + clocks.bound_ns + SEC
         """The longest any stream's history can matter to the frames waiting (a stream
         ahead of the depth's clock by up to :attr:`Clocks.bound_ns`, a frame waiting out
         the pose timeout): older samples are dropped even before the first frame."""
@@ -291,7 +291,7 @@ class Synchronizer:
 
         The horizon is the oldest waiting depth stamp, else the newest depth stamp seen
         (a depth topic whose delay grows still sends later stamps only), else nothing:
-        before the first depth message each stream keeps its last :attr:`span` only.
+        before the first depth message each stream keeps its last :attr:`horizon_ns` only.
         """
         if self._pending:
             horizon: int | None = self._pending[0].stamp_ns
@@ -302,17 +302,17 @@ class Synchronizer:
         keep_from = None if horizon is None else horizon - 2 * self.tolerance
         self._humans = self._kept(self._humans, keep_from)
         self._sound = self._kept(self._sound, keep_from)
-        self.forget(keep_from, self.span)
+        self.forget(keep_from, self.horizon_ns)
 
     def _kept(self, items: list[Stamped[_Item]], keep_from: int | None) -> list[Stamped[_Item]]:
-        """``items`` from ``keep_from`` on, and less than :attr:`span` older than the newest.
+        """``items`` from ``keep_from`` on, and less than :attr:`horizon_ns` older than the newest.
 
         Those of a topic found on another clock after they came (before the depth's
         clock was known) are dropped and counted.
         """
         if not items:
             return items
-        floor = items[-1].stamp_ns - self.span
+        floor = items[-1].stamp_ns - self.horizon_ns
         if keep_from is not None:
             floor = max(floor, keep_from)
         kept = []
