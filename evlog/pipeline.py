@@ -483,7 +483,7 @@ def process_recording(
     summary = RunSummary(source, target)
     read = (source, *inputs)
     with open_recording(source) as recording, _grid_memory(config) as grid:
-        scene = _Scene.of(recording, config, summary, grid)
+        scene = _SensorModels.of(recording, config, summary, grid)
         config = scene.config
         metadata = run_metadata(config, input_records([source]))
         with run_outputs(
@@ -567,8 +567,8 @@ def _no_memory(geometry: GridGeometry, config: Config, err: MemoryError) -> str:
 
 
 @dataclass(frozen=True, slots=True)
-class _Scene:
-    """What a recording's frames are turned into grids with."""
+class _SensorModels:
+    """The sensor models a recording's frames are turned into grids with, and their grid."""
 
     geometry: GridGeometry
     static_map: StaticMap | None
@@ -586,7 +586,7 @@ class _Scene:
     @classmethod
     def of(
         cls, recording: Recording, config: Config, summary: RunSummary, grid: list[GridGeometry]
-    ) -> _Scene:
+    ) -> _SensorModels:
         """The scene of ``recording``; its grid is put in ``grid`` once chosen."""
         choice, static_map, roles = _grid_source(recording, config)
         geometry = choice.geometry
@@ -616,7 +616,7 @@ class _Scene:
 def _process_frame(
     frame: Frame,
     run: FilterRun,
-    scene: _Scene,
+    scene: _SensorModels,
     config: Config,
     summary: RunSummary,
     refused: int,
