@@ -173,6 +173,8 @@ def test_zeros_after_a_cut_are_skipped_at_memory_speed(tmp_path: Path) -> None:
     assert damage is not None
     assert "that hold no record" in damage
     assert "to the end of the file" in damage
+    skipped = int(damage.split("skipped ")[1].split(" ")[0])
+    assert skipped < 50_000_000 + cut  # each region counted once, read twice or not
     assert calls < 1000
 
 

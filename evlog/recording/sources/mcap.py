@@ -559,7 +559,8 @@ class McapSource:
         """Note ``length`` bytes skipped from byte ``at``, where ``why`` no record was read."""
         self._changed_or("")
         tail = "to the end of the file" if to_end else "read on from the next record"
-        self._regions.append((at, length, why, tail))
+        if (at, length, why, tail) not in self._regions:  # once, however often it is read
+            self._regions.append((at, length, why, tail))
 
     def _changed_or(self, note: str) -> None:
         """Raise if the file changed while it was read, else note ``note`` (if any).
