@@ -74,7 +74,11 @@ def test_info_shows_a_runs_summary(runs: tuple[Path, Path]) -> None:
     made = f"made by evlog {__version__} from paper.mcap"
     assert lines[-1] == f"{run} is an evlog run ({made}); use replay, export or check"
     assert "PROBLEM" not in out
-    assert "depth" not in out
+    # the roles the run was made with, from its metadata; its own topics take no role
+    assert "  depth: /scan (the only sensor_msgs/msg/LaserScan topic for depth)" in lines
+    assert next(line for line in lines if line.startswith("topic")).split() == [
+        "topic", "type", "count"
+    ]  # fmt: skip
 
 
 def test_info_names_what_a_replay_was_replayed_from(runs: tuple[Path, Path]) -> None:
