@@ -152,12 +152,12 @@ class _History:
 class DropoutRule:
     """``video.inf_is``, applied scan by scan to one run's depth topics.
 
-    ``auto``: a no-return beam is a dropout (made NaN: unknown) when the beams
-    around it, over at most :data:`DROPOUT_WINDOW_DEG`, end in returns on both
-    sides; or, for a fixed sensor (``fixed``), when its bearing returned in at least
-    :data:`HISTORY_SHARE` of its past (a running mean over about :data:`HISTORY_S`
-    seconds). Every other no-return beam is open space (REP 117: free up to the
-    range). ``no_return``: every one is open space; ``invalid``: every one is
+    ``auto``: from a fixed sensor (``fixed``), a no-return beam is a dropout when
+    the beams around it, over at most :data:`DROPOUT_WINDOW_DEG`, end in returns on
+    both sides, or when its bearing returned in at least :data:`HISTORY_SHARE` of
+    its past (a running mean over about :data:`HISTORY_S` seconds). Every other
+    no-return beam, and every one from a moving sensor, is open space (REP 117:
+    free up to the range). ``no_return``: every one is open space; ``invalid``: every one is
     unknown (costmap_2d's ``inf_is_valid: false``).
     """
 
@@ -183,7 +183,8 @@ class DropoutRule:
             _log.debug("%s: video.inf_is: %s; %s", topic, self.inf_is, self.rule())
         found = int(no_return.sum())
         counts.no_return += found
-        if self.inf_is == "no_return" or (found == 0 and not self.fixed):
+        # a moving sensor's dropout clears a wall once, from one place: open space
+        if self.inf_is == "no_return" or (self.inf_is == "auto" and not self.fixed):
             return beams
         if self.inf_is == "invalid":
             replaced = np.where(no_return, np.nan, ranges)
@@ -202,6 +203,8 @@ class DropoutRule:
             return "every no-return reading is open space, free up to range_max"
         if self.inf_is == "invalid":
             return "every no-return reading is unknown"
+        if not self.fixed:
+            return "a moving sensor's no-return readings are open space, free up to range_max"
         rule = (
             f"a no-return run of at most {DROPOUT_WINDOW_DEG:g} deg between returns nearer "
             f"than {NEAR_RANGE_MAX:g} x range_max is a dropout, on the segment between them "
@@ -235,8 +238,6 @@ class DropoutRule:
         between = ~np.isnan(fill)
         counts.by_neighbours += int(between.sum())
         replaced = np.where(between, np.where(fill < 0, np.nan, fill), ranges)
-        if not self.fixed:
-            return replaced
         usual = self._usual_returns(topic, beams, hit)
         by_history = usual & no_return & ~between
         counts.by_history += int(by_history.sum())

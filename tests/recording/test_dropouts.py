@@ -46,16 +46,24 @@ def test_a_short_gap_between_returns_lies_on_the_segment_between_them() -> None:
     angles = np.radians(np.arange(-3.0, 4.0))
     wall = 2.0 / np.cos(angles)
     ranges = [*wall[:2], INF, INF, INF, *wall[5:]]
-    rule = DropoutRule("auto", fixed=False)
+    rule = DropoutRule("auto", fixed=True)
     out = rule.apply("/scan", replace(beams(ranges), angles=angles))
     assert out.ranges == pytest.approx(wall, abs=1e-9)
     counts = rule.counts["/scan"]
     assert (counts.no_return, counts.dropouts, counts.by_neighbours) == (3, 3, 3)
 
 
+def test_a_moving_sensors_no_return_readings_are_open_space() -> None:
+    """From a moving sensor a dropout clears a wall once: REP 117's reading stands."""
+    rule = DropoutRule("auto", fixed=False)
+    ranges = [2.0, 2.0, INF, 2.0, 2.0]
+    assert rule.apply("/scan", beams(ranges)).ranges.tolist() == ranges
+    assert rule.counts["/scan"].dropouts == 0
+
+
 def test_a_gap_wider_than_the_window_is_open_space() -> None:
     """An open doorway: six degrees of no return between two door posts."""
-    rule = DropoutRule("auto", fixed=False)
+    rule = DropoutRule("auto", fixed=True)
     ranges = [2.0, *[INF] * 6, 2.0]
     assert rule.apply("/scan", beams(ranges)).ranges.tolist() == ranges
     assert rule.counts["/scan"].dropouts == 0
@@ -63,19 +71,19 @@ def test_a_gap_wider_than_the_window_is_open_space() -> None:
 
 def test_a_gap_beside_a_return_near_range_max_is_open_space() -> None:
     """The surface may lie just beyond range_max there: out of range, not a dropout."""
-    rule = DropoutRule("auto", fixed=False)
+    rule = DropoutRule("auto", fixed=True)
     ranges = [9.5, INF, 9.6]
     assert rule.apply("/scan", beams(ranges)).ranges.tolist() == ranges
 
 
 def test_a_gap_at_the_scans_edge_is_open_space() -> None:
-    rule = DropoutRule("auto", fixed=False)
+    rule = DropoutRule("auto", fixed=True)
     ranges = [INF, 2.0, 2.0, INF]
     assert rule.apply("/scan", beams(ranges)).ranges.tolist() == ranges
 
 
 def test_a_full_turn_wraps_round_its_first_beam() -> None:
-    rule = DropoutRule("auto", fixed=False)
+    rule = DropoutRule("auto", fixed=True)
     ranges = [INF, *[2.0] * 358, INF]
     out = rule.apply("/scan", beams(ranges, turn=True))
     assert [out.ranges[0], out.ranges[-1]] == pytest.approx([2.0, 2.0], rel=1e-3)  # chords
@@ -87,7 +95,7 @@ def test_the_window_is_in_degrees_whatever_the_number_of_beams(count: int) -> No
     ranges = [2.0] * count
     ranges[100 : 100 + 4 * per_degree] = [INF] * (4 * per_degree)  # 4 degrees: a dropout
     ranges[200 : 200 + 8 * per_degree] = [INF] * (8 * per_degree)  # 8 degrees: open
-    out = DropoutRule("auto", fixed=False).apply("/scan", beams(ranges, turn=True)).ranges
+    out = DropoutRule("auto", fixed=True).apply("/scan", beams(ranges, turn=True)).ranges
     assert out[100 : 100 + 4 * per_degree] == pytest.approx(2.0, rel=1e-2)  # a chord
     assert np.isposinf(out[200 : 200 + 8 * per_degree]).all()
 
@@ -203,7 +211,10 @@ class RoomRun:
 def process(variant: Variant, folder: Path, *settings: str) -> RoomRun:
     path = room_bag(folder, variant)
     target = path.with_suffix(".run.mcap")
-    summary = process_recording(path, target, load_config(overrides=list(settings)))
+    # the grid spans the doorway's outside too: the margin evlog chooses is the
+    # reach of the room's returns
+    grid = ["grid.origin=[-7, -7]", "grid.size=[14, 14]"]
+    summary = process_recording(path, target, load_config(overrides=[*grid, *settings]))
     info = read_run_info(target)
     last = None
     for frame in run_frames(info, skip=("perception", "timeline", "frame_stats")):
@@ -275,7 +286,7 @@ def test_taking_every_no_return_as_open_space_crosses_the_walls(tmp_path: Path) 
 
 def test_a_gap_at_a_depth_edge_is_unknown() -> None:
     """A post 1 m away before a wall 4 m away: the dropout lies on neither."""
-    rule = DropoutRule("auto", fixed=False)
+    rule = DropoutRule("auto", fixed=True)
     out = rule.apply("/scan", beams([1.0, 1.0, INF, 4.0, 4.0])).ranges
     assert np.isnan(out[2])
     assert rule.counts["/scan"].dropouts == 1
