@@ -72,6 +72,8 @@ class DropoutCounts:
     """Of :attr:`dropouts`, those between returns within :data:`DROPOUT_WINDOW_DEG`."""
     by_history: int = 0
     """Of :attr:`dropouts`, those only a fixed sensor's history made dropouts."""
+    moving: bool = False
+    """The sensor moves: with ``auto``, its no-return readings are open space."""
 
     def record(self) -> dict[str, int]:
         """The counts as a plain mapping (for the run's metadata)."""
@@ -184,6 +186,7 @@ class DropoutRule:
         found = int(no_return.sum())
         counts.no_return += found
         # a moving sensor's dropout clears a wall once, from one place: open space
+        counts.moving = not self.fixed
         if self.inf_is == "no_return" or (self.inf_is == "auto" and not self.fixed):
             return beams
         if self.inf_is == "invalid":
@@ -275,6 +278,11 @@ def dropout_report(topic: str, beams: int, counts: DropoutCounts, inf_is: str) -
         return f"{share}, taken as no return (video.inf_is: no_return): free up to range_max"
     if inf_is == "invalid":
         return f"{share}, taken as invalid (video.inf_is: invalid): their cells stay unknown"
+    if counts.moving:
+        return (
+            f"{share}, taken as no return (video.inf_is: auto, and the sensor moves, so "
+            "a dropout clears a wall once): free up to range_max"
+        )
     taken = 100 * counts.dropouts / counts.no_return
     how = (
         f"{counts.by_neighbours} between returns within {DROPOUT_WINDOW_DEG:g} deg, "

@@ -21,7 +21,7 @@ from evlog.evidence.focal_sets import THETA_F
 from evlog.measurements import GridGeometry, Pose2D
 from evlog.pipeline import process_recording
 from evlog.recording.depth import BeamReading
-from evlog.recording.dropouts import DropoutRule, InfIs
+from evlog.recording.dropouts import DropoutRule, InfIs, dropout_report
 from evlog.runs.run_reader import RunFrame, read_run_info, run_frames
 from tests.recording.recordings import Spec, scan, write
 from tests.test_real_logs import wall_cells, wall_labels
@@ -59,6 +59,10 @@ def test_a_moving_sensors_no_return_readings_are_open_space() -> None:
     ranges = [2.0, 2.0, INF, 2.0, 2.0]
     assert rule.apply("/scan", beams(ranges)).ranges.tolist() == ranges
     assert rule.counts["/scan"].dropouts == 0
+    line = dropout_report("/scan", 5, rule.counts["/scan"], "auto")
+    assert line is not None
+    assert "the sensor moves" in line
+    assert "free up to range_max" in line
 
 
 def test_a_gap_wider_than_the_window_is_open_space() -> None:
