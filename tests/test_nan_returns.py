@@ -44,7 +44,9 @@ def still_laser(nan_beams: int, frames: int = 12) -> list[Spec]:
 
 def process(tmp_path: Path, nan_beams: int, *settings: str) -> Any:
     source = write(tmp_path, "mcap", still_laser(nan_beams))
-    config = load_config(overrides=['inputs.pose=""', *settings])
+    # a grid out to range_max: the margin evlog chooses is the finite returns' reach
+    grid = ["grid.origin=[-6, -6]", "grid.size=[12, 12]"]
+    config = load_config(overrides=['inputs.pose=""', *grid, *settings])
     return process_recording(source, tmp_path / "run.mcap", config)
 
 

@@ -159,7 +159,7 @@ def test_unknown_type_without_definition(tmp_path: Path) -> None:
         ("garbage.mcap", b"not an mcap file at all", "not an MCAP file"),
         ("empty.mcap", b"", "not an MCAP file"),
         ("notes.txt", b"hello", "unknown recording format '.txt'"),
-        ("garbage.bag", b"#ROSBAG V1.0\nnonsense", "not a readable ROS 1 bag"),
+        ("garbage.bag", b"#ROSBAG V1.0\nnonsense", "not a ROS 1 bag: it starts with"),
     ],
 )
 def test_unreadable_files_are_recording_errors(

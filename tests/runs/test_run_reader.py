@@ -130,7 +130,7 @@ def test_the_chunk_figures_are_the_summarys(tmp_path: Path) -> None:
 def test_what_is_not_a_run_is_refused_naming_the_file(tmp_path: Path) -> None:
     text = tmp_path / "notes.mcap"
     text.write_text("not an MCAP file")
-    with pytest.raises(RecordingError, match=r"notes\.mcap: not a readable MCAP file"):
+    with pytest.raises(RecordingError, match=r"notes\.mcap: not an evlog run: not an MCAP file"):
         read_run_info(text)
     with pytest.raises(RecordingError, match=r"missing\.mcap: cannot open the run"):
         read_run_info(tmp_path / "missing.mcap")
