@@ -168,12 +168,15 @@ class DropoutRule:
     counts: dict[str, DropoutCounts] = field(default_factory=dict)
     _history: dict[str, _History] = field(default_factory=dict)
 
-    def apply(self, topic: str, beams: BeamReading) -> BeamReading:
+    def apply(self, topic: str, beams: BeamReading, *, binned: bool = False) -> BeamReading:
         """``beams`` with the no-return readings taken for dropouts replaced.
 
         A dropout between returns takes the range of the surface they lie on
         (:func:`_fill_gaps`); one found by a fixed sensor's history, or by
-        ``invalid``, becomes NaN: its cells stay unknown.
+        ``invalid``, becomes NaN: its cells stay unknown. ``binned``: the beams are
+        a planar cloud's bins, whose short gaps between returns are the binning's
+        (points seen from the robot's origin, not the sensor's), filled however
+        the sensor moves.
         """
         ranges = beams.ranges
         with np.errstate(invalid="ignore"):
@@ -186,8 +189,8 @@ class DropoutRule:
         found = int(no_return.sum())
         counts.no_return += found
         # a moving sensor's dropout clears a wall once, from one place: open space
-        counts.moving = not self.fixed
-        if self.inf_is == "no_return" or (self.inf_is == "auto" and not self.fixed):
+        counts.moving = not self.fixed and not binned
+        if self.inf_is == "no_return" or (self.inf_is == "auto" and counts.moving):
             return beams
         if self.inf_is == "invalid":
             replaced = np.where(no_return, np.nan, ranges)
@@ -241,6 +244,8 @@ class DropoutRule:
         between = ~np.isnan(fill)
         counts.by_neighbours += int(between.sum())
         replaced = np.where(between, np.where(fill < 0, np.nan, fill), ranges)
+        if not self.fixed:
+            return replaced
         usual = self._usual_returns(topic, beams, hit)
         by_history = usual & no_return & ~between
         counts.by_history += int(by_history.sum())

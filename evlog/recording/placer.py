@@ -456,7 +456,7 @@ class Placer:
         if not nan_is_invalid:
             beams = nan_as_no_return(beams)
         if pairing.depth_type == LASER_SCAN or planar:  # a planar cloud is a scan
-            beams = self.dropouts.apply(topic, beams)
+            beams = self.dropouts.apply(topic, beams, binned=planar)
         motion = self.checks.motion(stamp, pose)
         if motion.time_gap:
             stats.bad(topic, "time gap before the frame")
