@@ -43,7 +43,7 @@ from evlog.evidence import CellReadings, EvidentialFilter, estimate_difference
 from evlog.output.atomic import Input, atomic_output
 from evlog.output.csv_tables import float64_text, seconds_text
 from evlog.output.frame_record import FrameCounts, SensorView
-from evlog.output.messages import frame_counts
+from evlog.output.run_messages import frame_counts
 from evlog.output.run_outputs import run_outputs
 from evlog.pipeline import (
     FilterRun,

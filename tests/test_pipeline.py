@@ -16,7 +16,7 @@ from rosbags.highlevel import AnyReader
 from evlog.config import load_config
 from evlog.errors import ConfigError
 from evlog.evidence import FILTER_SETS, EvidentialFilter, PerceptionGrid
-from evlog.output.messages import FILTER_SET_NAMES
+from evlog.output.run_messages import FILTER_SET_NAMES
 from evlog.pipeline import process_recording
 from evlog.ros import file_digest
 from evlog.ros.typestore import ros2_typestore

@@ -7,7 +7,7 @@ GIL released, into a fresh buffer that the writer thread then owns.
 Private to :mod:`evlog.output` (the run writer packs, the run reader unpacks), and
 tested directly, as compiled kernels are: ``tests/output/test_pack.py`` checks that
 each packing and its unpacking round-trip every field of random cells bit for bit,
-against the message layouts of :mod:`evlog.output.messages`.
+against the message layouts of :mod:`evlog.output.run_messages`.
 """
 
 from __future__ import annotations

@@ -30,7 +30,8 @@ from evlog.output._pack import pack_planes
 from evlog.output.frame_record import FrameRecord, TrackedCells
 from evlog.output.grid_cdr import CdrLayout
 from evlog.output.grid_layout import grid_layout
-from evlog.output.messages import (
+from evlog.output.params import OutputParams
+from evlog.output.run_messages import (
     FRAME_STATS_TYPE,
     GRID_TYPE,
     OCCUPANCY_TYPE,
@@ -42,7 +43,6 @@ from evlog.output.messages import (
     occupancy_message,
     timeline_message,
 )
-from evlog.output.params import OutputParams
 from evlog.output.scene import (
     POLYGON_TYPE,
     POSE_TYPE,

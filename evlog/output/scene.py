@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.measurements import DepthScan, Pose2D, StaticMap
-from evlog.output.messages import occupancy_message
+from evlog.output.run_messages import occupancy_message
 from evlog.ros.messages import RosMessage
 from evlog.ros.occupancy_grid import occupancy_grid_map
 from evlog.ros.typestore import ros2_typestore

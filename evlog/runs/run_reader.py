@@ -34,7 +34,7 @@ from evlog.evidence import FILTER_SETS, PERCEPTION_SETS, PerceptionGrid
 from evlog.measurements import GridGeometry, Pose2D, StaticMap
 from evlog.output._pack import unpack_planes
 from evlog.output.grid_layout import GridLayout, grid_layout, layout_of
-from evlog.output.messages import PERCEPTION_CELL
+from evlog.output.run_messages import PERCEPTION_CELL
 from evlog.output.run_writer import METADATA_NAME, READINGS_METADATA_NAME, TOPICS
 from evlog.output.scene import polygon_points, sensor_pose, static_map_of
 from evlog.ros.digest import file_digest

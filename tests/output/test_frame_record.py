@@ -11,7 +11,7 @@ import pytest
 
 from evlog.output.csv_tables import FramesTable, TimelineTable
 from evlog.output.frame_record import FRAME_COUNTS, FrameCounts, FrameRecord
-from evlog.output.messages import FRAME_STATS_TYPE, frame_counts, frame_stats_message
+from evlog.output.run_messages import FRAME_STATS_TYPE, frame_counts, frame_stats_message
 from evlog.ros import ros2_typestore
 from tests.output.records import CELLS, GEOMETRY, records, round_trip
 

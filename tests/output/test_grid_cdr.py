@@ -12,7 +12,8 @@ from evlog.evidence import CellReadings, PerceptionGrid
 from evlog.measurements import GridGeometry
 from evlog.output.frame_record import FrameCounts, FrameRecord
 from evlog.output.grid_cdr import CdrLayout
-from evlog.output.messages import (
+from evlog.output.params import OutputParams
+from evlog.output.run_messages import (
     GRID_CELL,
     GRID_FIELDS,
     GRID_TYPE,
@@ -22,7 +23,6 @@ from evlog.output.messages import (
     grid_message,
     occupancy_message,
 )
-from evlog.output.params import OutputParams
 from evlog.output.run_writer import TOPICS, RunWriter
 from evlog.ros.typestore import ros2_typestore
 

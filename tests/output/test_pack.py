@@ -14,7 +14,7 @@ from evlog.output._pack import (
     unpack_grid,
     unpack_planes,
 )
-from evlog.output.messages import GRID_CELL, PERCEPTION_CELL
+from evlog.output.run_messages import GRID_CELL, PERCEPTION_CELL
 
 
 def test_grid_cells_round_trip() -> None:

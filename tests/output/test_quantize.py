@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from evlog.evidence import FILTER_SETS
 from evlog.output._quantize import MASS_SCALE, pack_grid_uint16, unpack_grid_uint16
 from evlog.output.grid_layout import QUANTIZATION_TOLERANCE, grid_layout, layout_of
-from evlog.output.messages import COMPACT_GRID_CELL, COMPACT_GRID_FIELDS, GRID_FIELDS
+from evlog.output.run_messages import COMPACT_GRID_CELL, COMPACT_GRID_FIELDS, GRID_FIELDS
 
 STEP = 1 / MASS_SCALE
 

@@ -20,8 +20,8 @@ from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosDurability
 
 from evlog.cli import cli
-from evlog.output.messages import TIMELINE_TYPE
 from evlog.output.params import OutputParams
+from evlog.output.run_messages import TIMELINE_TYPE
 from evlog.output.run_outputs import run_outputs
 from evlog.output.run_writer import TOPICS
 from evlog.replay import replay

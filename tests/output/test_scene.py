@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from evlog.measurements import DepthScan, GridGeometry, Pose2D, StaticMap
-from evlog.output.messages import OCCUPANCY_TYPE
+from evlog.output.run_messages import OCCUPANCY_TYPE
 from evlog.output.scene import (
     POLYGON_TYPE,
     POSE_TYPE,

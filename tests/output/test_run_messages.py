@@ -7,7 +7,7 @@ import pytest
 
 from evlog.evidence import FILTER_SETS, PERCEPTION_SETS, omega_name, theta_name
 from evlog.measurements import GridGeometry
-from evlog.output.messages import (
+from evlog.output.run_messages import (
     COMPACT_GRID_CELL,
     COMPACT_GRID_FIELDS,
     GRID_CELL,
