@@ -22,9 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from evlog.measurements import Pose2D
-from evlog.simulate import messages
+from evlog.simulate import recording_messages
 from evlog.simulate.message_builder import MessageBuilder
-from evlog.simulate.messages import OPTICAL_ROTATION, Transform, yaw_quaternion
+from evlog.simulate.recording_messages import OPTICAL_ROTATION, Transform, yaw_quaternion
 from evlog.simulate.scenario import (
     DepthCameraSpec,
     DetectorSpec,
@@ -170,12 +170,14 @@ def _spatial_detections(
     depth = scenario.depth
     found = readings.detections
     if detector.kind == "people":
-        return messages.people(build, detector, stamp, depth.frame_id, found)
+        return recording_messages.people(build, detector, stamp, depth.frame_id, found)
     if detector.kind == "position_measurements":
         sensor = mount_pose(readings.body, depth.mount)
         frame = scenario.map.frame_id
-        return messages.position_measurements(build, detector, stamp, frame, sensor, found)
-    return messages.detections_3d(build, detector, stamp, depth.frame_id, found)
+        return recording_messages.position_measurements(
+            build, detector, stamp, frame, sensor, found
+        )
+    return recording_messages.detections_3d(build, detector, stamp, depth.frame_id, found)
 
 
 def recording_events(scenario: Scenario, build: MessageBuilder) -> Iterator[Event]:
@@ -189,13 +191,13 @@ def recording_events(scenario: Scenario, build: MessageBuilder) -> Iterator[Even
         first_ns,
         next(order),
         "/tf_static",
-        messages.transforms(build, _static_transforms(scenario, first_ns)),
+        recording_messages.transforms(build, _static_transforms(scenario, first_ns)),
     )
     yield Event(
         first_ns,
         next(order),
         scenario.map.topic,
-        messages.occupancy_grid(build, scenario.map, first_ns, static_map),
+        recording_messages.occupancy_grid(build, scenario.map, first_ns, static_map),
     )
     tf_period = 1.0 / scenario.robot.tf_rate
     tf_count = math.floor(timing.duration / tf_period + 1e-9) + 3
@@ -206,7 +208,7 @@ def recording_events(scenario: Scenario, build: MessageBuilder) -> Iterator[Even
             logged,
             next(order),
             "/tf",
-            messages.transforms(build, _pose_transforms(scenario, stamp)),
+            recording_messages.transforms(build, _pose_transforms(scenario, stamp)),
         )
     sensors = SensorSimulator(scenario)
     scan_time = 1.0 / timing.rate
@@ -217,21 +219,25 @@ def recording_events(scenario: Scenario, build: MessageBuilder) -> Iterator[Even
         depth_stamp = clock.stamp(true_ns)
         depth_logged = clock.logged(depth_stamp, depth.latency)
         if isinstance(depth, LaserSpec):
-            message = messages.laser_scan(build, depth, depth_stamp, readings.ranges, scan_time)
+            message = recording_messages.laser_scan(
+                build, depth, depth_stamp, readings.ranges, scan_time
+            )
             yield Event(depth_logged, next(order), depth.topic, message)
         elif isinstance(depth, PointCloudSpec):
-            message = messages.point_cloud(build, depth, depth_stamp, readings.ranges)
+            message = recording_messages.point_cloud(build, depth, depth_stamp, readings.ranges)
             yield Event(depth_logged, next(order), depth.topic, message)
         else:
-            message = messages.depth_image(build, depth, depth_stamp, readings.ranges)
+            message = recording_messages.depth_image(build, depth, depth_stamp, readings.ranges)
             yield Event(depth_logged, next(order), depth.topic, message)
-            info = messages.camera_info(build, depth, depth_stamp)
+            info = recording_messages.camera_info(build, depth, depth_stamp)
             yield Event(depth_logged + 200_000, next(order), depth.info_topic, info)
         detector = scenario.detector
         if detector is not None:
             if detector.kind == "detection2d" and isinstance(depth, DepthCameraSpec):
                 stamp = depth_stamp
-                message = messages.detections_2d(build, detector, depth, stamp, readings.detections)
+                message = recording_messages.detections_2d(
+                    build, detector, depth, stamp, readings.detections
+                )
             else:
                 stamp = clock.stamp(true_ns)
                 message = _spatial_detections(scenario, detector, build, stamp, readings)
@@ -239,10 +245,10 @@ def recording_events(scenario: Scenario, build: MessageBuilder) -> Iterator[Even
         sound = scenario.sound
         if sound is not None:
             stamp = clock.stamp(true_ns)
-            message = messages.sound_sources(build, sound, stamp, readings.sound)
+            message = recording_messages.sound_sources(build, sound, stamp, readings.sound)
             yield Event(clock.logged(stamp, sound.latency), next(order), sound.topic, message)
         classes = class_grid(scenario.map.geometry, static_map, readings.agents)
-        truth = messages.ground_truth(
+        truth = recording_messages.ground_truth(
             build, scenario.ground_truth, scenario.map, true_ns, readings, classes
         )
         yield Event(true_ns, next(order), scenario.ground_truth.topic, truth)
