@@ -28,7 +28,7 @@ from collections.abc import Callable
 import numpy as np
 
 from evlog.recording.point_cloud import CloudOptions, point_cloud_beams
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 from evlog.ros.typestore import ros2_typestore
 
 RINGS = 16

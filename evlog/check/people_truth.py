@@ -24,7 +24,7 @@ from evlog.recording.depth import laser_scan_beams
 from evlog.recording.poses import add_pose, add_tf, frame_name
 from evlog.recording.reader import Recording
 from evlog.recording.transforms import PoseAvailability, TransformBuffer
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 
 __all__ = [
     "PEOPLE_TYPES",

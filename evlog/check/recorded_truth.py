@@ -26,7 +26,7 @@ from evlog.errors import RecordingError
 from evlog.measurements import GridGeometry
 from evlog.recording import open_recording
 from evlog.ros.digest import file_digest
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 from evlog.runs.run_reader import RunInfo, find_run_input
 
 __all__ = [

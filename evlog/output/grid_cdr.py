@@ -19,7 +19,7 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 from evlog.ros.typestore import ros2_typestore
 
 __all__ = ["CdrLayout"]

@@ -28,7 +28,7 @@ from evlog.output._pack import pack_grid, unpack_grid
 from evlog.output._quantize import MASS_SCALE, pack_grid_uint16, unpack_grid_uint16
 from evlog.output.params import GridMasses
 from evlog.output.run_messages import COMPACT_GRID_CELL, COMPACT_GRID_FIELDS, GRID_CELL, GRID_FIELDS
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 
 __all__ = [
     "MASS_SCALE",

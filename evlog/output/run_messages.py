@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from evlog.evidence import FILTER_SETS, PERCEPTION_SETS, omega_name, theta_name
 from evlog.measurements import GridGeometry
 from evlog.output.frame_record import FRAME_COUNTS, FrameCounts, FrameRecord
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 from evlog.ros.typestore import ros2_typestore
 
 __all__ = [

@@ -50,7 +50,7 @@ from evlog.output.scene import (
     map_message,
     pose_message,
 )
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 from evlog.ros.qos import qos_metadata
 from evlog.ros.typestore import ros2_msgdef, ros2_typestore
 

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from evlog.measurements import DepthScan, Pose2D, StaticMap
 from evlog.output.run_messages import occupancy_message
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 from evlog.ros.occupancy_grid import occupancy_grid_map
 from evlog.ros.typestore import ros2_typestore
 from evlog.sensors.inverse_sensor_model import field_of_view as view_of

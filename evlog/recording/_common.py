@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import PurePosixPath
 
 from evlog.errors import RecordingError
-from evlog.ros.messages import Time
+from evlog.ros.message_types import Time
 
 __all__ = ["InvalidMessageError", "describe_error", "ros2_typename", "stamp_ns"]
 

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.recording._common import InvalidMessageError, stamp_ns
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 
 __all__ = [
     "NAN_REPORT_SHARE",

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.recording._common import stamp_ns
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 
 __all__ = [
     "CameraDetections",

@@ -52,7 +52,7 @@ if TYPE_CHECKING:
 
     from evlog.recording.options import RecordingOptions
     from evlog.recording.reader import RecordedMessage, Recording
-    from evlog.ros.messages import RosMessage
+    from evlog.ros.message_types import RosMessage
 
 __all__ = ["STEP_NS", "Bounds", "SensorExtent", "sensor_extent"]
 

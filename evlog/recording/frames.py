@@ -49,7 +49,7 @@ if TYPE_CHECKING:
     from evlog.recording.reader import Recording
     from evlog.recording.roles import RoleAssignment
     from evlog.recording.scan_poses import ScanTrajectory
-    from evlog.ros.messages import RosMessage
+    from evlog.ros.message_types import RosMessage
 
 __all__ = ["FrameAssembler", "FrameStream", "ReadingStats", "frames"]
 

@@ -12,7 +12,7 @@ from typing import Generic, TypeVar
 
 from evlog.recording import detections as det
 from evlog.recording import sound as snd
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 
 __all__ = ["Detections", "Pairing", "Stamped"]
 

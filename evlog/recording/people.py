@@ -19,7 +19,7 @@ import numpy as np
 
 from evlog.recording._common import stamp_ns
 from evlog.recording.detections import SpatialDetections
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 
 __all__ = ["PEOPLE", "POSITION_MEASUREMENTS", "people", "position_measurements"]
 

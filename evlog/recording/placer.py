@@ -35,7 +35,7 @@ from evlog.recording.roles import LASER_SCAN, POINT_CLOUD
 from evlog.recording.scan_poses import SCAN_MATCH
 from evlog.recording.stream_checks import MotionChecks
 from evlog.recording.transforms import PoseAvailability, Transform, TransformBuffer
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 
 if TYPE_CHECKING:
     from evlog.recording.clocks import Clocks

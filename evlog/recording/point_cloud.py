@@ -47,7 +47,7 @@ from evlog.errors import ConfigError
 from evlog.recording._common import InvalidMessageError, stamp_ns
 from evlog.recording.depth import BeamReading
 from evlog.recording.transforms import Transform
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 from evlog.settings import check_record, setting
 
 __all__ = [

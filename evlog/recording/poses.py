@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from evlog.recording._common import InvalidMessageError, stamp_ns
 from evlog.recording.transforms import Transform, TransformBuffer
-from evlog.ros.messages import Quaternion, RosMessage, Vector3
+from evlog.ros.message_types import Quaternion, RosMessage, Vector3
 
 __all__ = ["POSE_AUTHORITY", "add_pose", "add_tf", "frame_name", "timed_links"]
 

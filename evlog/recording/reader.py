@@ -41,7 +41,7 @@ from evlog.errors import RecordingError
 from evlog.recording.sources.bag1 import Bag1Salvage, check_bag_version
 from evlog.recording.sources.mcap import McapSource, mcap_profile
 from evlog.recording.sources.rosbags import RosbagsRefusedError, RosbagsSource
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 from evlog.ros.typestore import ros1_typestore, ros2_typestore, typestore_with
 
 if TYPE_CHECKING:

@@ -39,7 +39,7 @@ from evlog.recording.scan_poses import SCAN_MATCH, matchable, sensor_motion
 if TYPE_CHECKING:
     from evlog.recording.options import RecordingOptions
     from evlog.recording.reader import Recording, TopicInfo
-    from evlog.ros.messages import RosMessage
+    from evlog.ros.message_types import RosMessage
 
 __all__ = [
     "DEPTH_ENCODINGS",

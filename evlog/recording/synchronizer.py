@@ -39,7 +39,7 @@ from evlog.recording.clocks import Clocks, describe_apart
 from evlog.recording.pairing import Detections, Pairing, Stamped
 from evlog.recording.roles import HARK, ODAS_SSL
 from evlog.recording.stream_checks import StampChecks
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterator, Mapping

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.measurements import Pose2D, wrap_angle
-from evlog.ros.messages import Quaternion, Vector3
+from evlog.ros.message_types import Quaternion, Vector3
 
 __all__ = ["PoseAvailability", "Transform", "TransformBuffer"]
 

@@ -7,7 +7,7 @@ and reads back runs) both sit on this package, and it imports neither:
   definitions, and the schema texts written into MCAP files;
 - :mod:`~evlog.ros.occupancy_grid`: a ``nav_msgs/OccupancyGrid`` as a
   :class:`~evlog.measurements.StaticMap`;
-- :mod:`~evlog.ros.messages`: the types of messages and their fields
+- :mod:`~evlog.ros.message_types`: the types of messages and their fields
   (:data:`RosMessage`, :data:`RosField`: rosbags' classes built at run time) and
   protocols of the small parts evlog reads;
 - :mod:`~evlog.ros.digest`: the SHA-256 by which a run names its recordings (of a
@@ -15,7 +15,7 @@ and reads back runs) both sit on this package, and it imports neither:
 """
 
 from evlog.ros.digest import file_digest
-from evlog.ros.messages import Quaternion, RosField, RosMessage, Time, Vector3
+from evlog.ros.message_types import Quaternion, RosField, RosMessage, Time, Vector3
 from evlog.ros.occupancy_grid import OCCUPIED_VALUE, occupancy_grid_map
 from evlog.ros.typestore import (
     evlog_typesdict,

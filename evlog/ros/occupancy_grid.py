@@ -17,7 +17,7 @@ import numpy as np
 
 from evlog.errors import RecordingError
 from evlog.measurements import GridGeometry, StaticMap
-from evlog.ros.messages import Quaternion, RosMessage
+from evlog.ros.message_types import Quaternion, RosMessage
 
 __all__ = ["OCCUPIED_VALUE", "occupancy_grid_map"]
 

@@ -38,7 +38,7 @@ from evlog.output.run_messages import PERCEPTION_CELL
 from evlog.output.run_writer import METADATA_NAME, READINGS_METADATA_NAME, TOPICS
 from evlog.output.scene import polygon_points, sensor_pose, static_map_of
 from evlog.ros.digest import file_digest
-from evlog.ros.messages import RosMessage
+from evlog.ros.message_types import RosMessage
 from evlog.ros.typestore import (
     ros2_msgdef,
     ros2_typestore,

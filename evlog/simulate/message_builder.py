@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from evlog.errors import OutputError
-from evlog.ros.messages import RosField
+from evlog.ros.message_types import RosField
 
 if TYPE_CHECKING:
     from rosbags.interfaces.typing import FieldDesc
