@@ -43,7 +43,7 @@ from mcap.writer import CompressionType, Writer
 from evlog.allocator import keep_large_buffers
 from evlog.config import load_config
 from evlog.output import chunk_codec
-from evlog.output.params import OutputParams
+from evlog.output.output_params import OutputParams
 from evlog.pipeline import RunSummary, process_recording
 from evlog.recording.frames import frames
 from evlog.recording.reader import open_recording

@@ -27,7 +27,7 @@ import yaml
 
 from evlog.errors import ConfigError, EvlogError
 from evlog.evidence import FilterParams
-from evlog.output.params import OutputParams, TimelineParams
+from evlog.output.output_params import OutputParams, TimelineParams
 from evlog.recording.options import InputTopics, RecordingOptions
 from evlog.recording.point_cloud import CloudOptions
 from evlog.sensors import AudioParams, MapParams, VideoParams

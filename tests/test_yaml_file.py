@@ -13,7 +13,7 @@ from evlog import yaml_file
 from evlog.cli import cli
 from evlog.config import load_config
 from evlog.errors import ConfigError
-from evlog.output.params import MOST_TRACKED
+from evlog.output.output_params import MOST_TRACKED
 from evlog.yaml_file import load_yaml_file, parse_yaml
 
 BAD = [

@@ -9,6 +9,6 @@ opened and put in place together by :func:`~evlog.output.run_outputs.run_outputs
 its parameters here, so that the configuration can load them without the writers.
 """
 
-from evlog.output.params import Compression, OutputParams, TimelineParams
+from evlog.output.output_params import Compression, OutputParams, TimelineParams
 
 __all__ = ["Compression", "OutputParams", "TimelineParams"]

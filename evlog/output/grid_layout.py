@@ -1,6 +1,6 @@
 """The two cell layouts of ``/evlog/grid``: float32 masses (exact) or uint16 (compact).
 
-``output.grid_masses`` picks one for a run (:class:`~evlog.output.params.OutputParams`):
+``output.grid_masses`` picks one for a run (:class:`~evlog.output.output_params.OutputParams`):
 
 - ``float32`` (the default): 36-byte cells, the filter's masses exactly.
 - ``uint16`` (opt-in, lossy): 20-byte cells, each mass an integer ``q`` declared
@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from evlog.evidence import FILTER_SETS
 from evlog.output._pack import pack_grid, unpack_grid
 from evlog.output._quantize import MASS_SCALE, pack_grid_uint16, unpack_grid_uint16
-from evlog.output.params import GridMasses
+from evlog.output.output_params import GridMasses
 from evlog.output.run_messages import COMPACT_GRID_CELL, COMPACT_GRID_FIELDS, GRID_CELL, GRID_FIELDS
 from evlog.ros.message_types import RosMessage
 

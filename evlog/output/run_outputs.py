@@ -27,7 +27,7 @@ from evlog.measurements import GridGeometry, StaticMap
 from evlog.output.atomic import Input, atomic_outputs, open_output
 from evlog.output.csv_tables import FramesTable, TimelineTable
 from evlog.output.frame_record import FrameSink
-from evlog.output.params import OutputParams
+from evlog.output.output_params import OutputParams
 from evlog.output.run_writer import RunWriter
 
 __all__ = ["RUN_TABLES", "RunOutputs", "run_outputs"]

@@ -30,7 +30,7 @@ from evlog.output._pack import pack_planes
 from evlog.output.frame_record import FrameRecord, TrackedCells
 from evlog.output.grid_cdr import CdrLayout
 from evlog.output.grid_layout import grid_layout
-from evlog.output.params import OutputParams
+from evlog.output.output_params import OutputParams
 from evlog.output.run_messages import (
     FRAME_STATS_TYPE,
     GRID_TYPE,

@@ -12,7 +12,7 @@ cells each sensor can reach. Parameters are :class:`VideoParams`,
 
 from evlog.sensors.audio import AudioGrid, AudioModel
 from evlog.sensors.inverse_sensor_model import DepthReadingCounts
-from evlog.sensors.params import AudioParams, MapParams, VideoParams
+from evlog.sensors.model_params import AudioParams, MapParams, VideoParams
 from evlog.sensors.video import DetectionCounts, VideoDepthModel, VideoGrid
 from evlog.sensors.walls import cells_without_humans
 

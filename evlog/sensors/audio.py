@@ -31,7 +31,7 @@ from evlog.sensors.geometry import (
     farthest_corner,
     sector_bounds,
 )
-from evlog.sensors.params import AudioParams, MapParams
+from evlog.sensors.model_params import AudioParams, MapParams
 from evlog.sensors.walls import cells_without_humans
 
 __all__ = ["AudioGrid", "AudioModel"]

@@ -50,7 +50,7 @@ from evlog.sensors.inverse_sensor_model import (
     beam_table,
     depth_verdict,
 )
-from evlog.sensors.params import MapParams, VideoParams
+from evlog.sensors.model_params import MapParams, VideoParams
 from evlog.sensors.walls import cells_without_humans
 
 __all__ = ["DetectionCounts", "VideoDepthModel", "VideoGrid"]

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from evlog.errors import SensorError
 from evlog.measurements import GridGeometry, StaticMap
-from evlog.sensors.params import MapParams
+from evlog.sensors.model_params import MapParams
 
 __all__ = ["cells_without_humans"]
 

@@ -12,7 +12,7 @@ from evlog.evidence import CellReadings, PerceptionGrid
 from evlog.measurements import GridGeometry
 from evlog.output.frame_record import FrameCounts, FrameRecord
 from evlog.output.grid_cdr import CdrLayout
-from evlog.output.params import OutputParams
+from evlog.output.output_params import OutputParams
 from evlog.output.run_messages import (
     GRID_CELL,
     GRID_FIELDS,

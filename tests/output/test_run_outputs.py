@@ -12,7 +12,7 @@ from mcap.reader import make_reader
 
 from evlog.errors import OutputError
 from evlog.measurements import StaticMap
-from evlog.output.params import OutputParams
+from evlog.output.output_params import OutputParams
 from evlog.output.run_outputs import run_outputs
 from evlog.output.run_writer import TOPICS
 from evlog.runs.run_reader import read_run_info, run_frames

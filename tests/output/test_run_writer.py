@@ -20,7 +20,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosDurability
 
 from evlog.cli import cli
-from evlog.output.params import OutputParams
+from evlog.output.output_params import OutputParams
 from evlog.output.run_messages import TIMELINE_TYPE
 from evlog.output.run_outputs import run_outputs
 from evlog.output.run_writer import TOPICS

@@ -15,7 +15,7 @@ from mcap.reader import make_reader
 from evlog import __version__
 from evlog.errors import RecordingError
 from evlog.measurements import Pose2D, StaticMap
-from evlog.output.params import OutputParams
+from evlog.output.output_params import OutputParams
 from evlog.output.run_outputs import run_outputs
 from evlog.output.run_writer import TOPICS
 from evlog.runs.run_reader import (

@@ -16,7 +16,7 @@ from evlog.evidence.focal_sets import OMEGA, F
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, Pose2D
 from evlog.sensors.end_points import DEPTH_MODELS, DepthModel, end_point_cells
 from evlog.sensors.inverse_sensor_model import OCCUPIED, beam_table, sees
-from evlog.sensors.params import VideoParams
+from evlog.sensors.model_params import VideoParams
 from evlog.sensors.video import VideoDepthModel
 
 GEOMETRY = GridGeometry(80, 100, 0.1, -5.0, -4.0)

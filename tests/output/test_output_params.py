@@ -9,7 +9,7 @@ import pytest
 
 from evlog.config import load_config
 from evlog.errors import ConfigError
-from evlog.output.params import OutputParams, TimelineParams
+from evlog.output.output_params import OutputParams, TimelineParams
 
 
 def test_the_defaults_are_the_configs() -> None:
