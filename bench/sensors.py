@@ -43,7 +43,7 @@ from evlog.measurements import DepthScan, GridGeometry, HumanDetections, Pose2D,
 from evlog.recording.frames import frames
 from evlog.recording.reader import open_recording
 from evlog.sensors import AudioModel, AudioParams, VideoDepthModel
-from evlog.sensors._kernels import depth_window
+from evlog.sensors._depth_kernel import depth_window
 from evlog.sensors.geometry import (
     ANGLE_TOLERANCE,
     LENGTH_TOLERANCE,

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.errors import EvidenceError
-from evlog.evidence import _kernels
+from evlog.evidence import _cell_kernels
 from evlog.evidence.focal_sets import OMEGA, OMEGA_SIZE, F, H, O, omega_name
 from evlog.evidence.support import SimpleSupportGrid
 from evlog.evidence.validation import check_masses, sum_tolerance
@@ -145,8 +145,8 @@ def fuse_sensor_grids(
     )
     flat_planes = planes.reshape(len(PERCEPTION_SETS), -1)
     bad = -1
-    if not _kernels.fuse_sensor_sets(*grids, flat_planes, conflict.reshape(-1)):
-        bad = _kernels.fuse_simple(*grids, _SLOT, flat_planes, conflict.reshape(-1))
+    if not _cell_kernels.fuse_sensor_sets(*grids, flat_planes, conflict.reshape(-1)):
+        bad = _cell_kernels.fuse_simple(*grids, _SLOT, flat_planes, conflict.reshape(-1))
     if bad >= 0:
         cell = tuple(int(i) for i in np.unravel_index(bad, audio.shape))
         sets = (omega_name(int(audio.focal[cell])), omega_name(int(video.focal[cell])))

@@ -4,7 +4,7 @@ Each step predicts by discounting the previous estimate toward ignorance, eqs
 (7)-(12), corrects it with the refined perception grid by the conjunctive rule with
 conflict turned into information, eqs (13)-(15), and runs the staticity check, eqs
 (16)-(19). Spec section 5 fixes every detail; this module holds the state and the
-parameters, and :mod:`evlog.evidence._kernels` computes the step in one pass.
+parameters, and :mod:`evlog.evidence._cell_kernels` computes the step in one pass.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.errors import EvidenceError
-from evlog.evidence import _kernels
+from evlog.evidence import _cell_kernels
 from evlog.evidence.focal_sets import THETA, THETA_SIZE
 from evlog.evidence.perception import PerceptionGrid
 from evlog.evidence.readings import DECISION_MARGIN, LABEL_TIE_TOLERANCE
@@ -25,7 +25,7 @@ from evlog.settings import check_record, setting
 
 __all__ = ["FILTER_SETS", "CellReadings", "Decay", "EvidentialFilter", "FilterParams", "StepReport"]
 
-FILTER_SETS: Final = _kernels.FILTER_SETS
+FILTER_SETS: Final = _cell_kernels.FILTER_SETS
 
 Decay = Literal["per_frame", "per_second"]
 
@@ -188,7 +188,7 @@ class EvidentialFilter:
         cells = self._counter.size
         for start in range(0, cells, _CHUNK):
             stop = min(start + _CHUNK, cells)
-            _kernels.filter_step(
+            _cell_kernels.filter_step(
                 self._state,
                 self._counter,
                 perception,
@@ -242,7 +242,7 @@ class EvidentialFilter:
         label = np.empty(cells, np.uint8)
         decision = np.empty(cells, np.uint8)
         occupancy = np.empty(cells, np.int8)
-        _kernels.read_cells(
+        _cell_kernels.read_cells(
             self._state, LABEL_TIE_TOLERANCE, DECISION_MARGIN, label, decision, occupancy
         )
         return CellReadings(

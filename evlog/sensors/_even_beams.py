@@ -1,6 +1,6 @@
 """The depth grid of evenly spaced beams without trigonometry per cell (spec section 2).
 
-The same verdicts as :func:`~evlog.sensors._kernels.depth_window`, bit for bit, from
+The same verdicts as :func:`~evlog.sensors._depth_kernel.depth_window`, bit for bit, from
 cross products with the beams' arc edges; how, and why it is exact:
 docs/architecture.md#the-depth-grid-of-evenly-spaced-beams.
 """
@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog._compile import compiled
-from evlog.sensors._kernels import beam_of, index_constants, inline
+from evlog.sensors._depth_kernel import beam_of, index_constants, inline
 
 __all__ = ["ANGLE_BAND", "RANGE_BAND", "depth_window_even"]
 
@@ -246,7 +246,7 @@ def depth_window_even(  # noqa: C901, PLR0912, PLR0915 - one flat loop, the verd
 
     ``dx``: ``(w,)`` the window's columns' centre ``x`` minus the sensor's; ``dy``:
     ``(h,)`` its rows' ``y`` minus the sensor's. The other arguments are
-    :func:`~evlog.sensors._kernels.depth_window`'s. Writes ``focal``, ``mass`` and
+    :func:`~evlog.sensors._depth_kernel.depth_window`'s. Writes ``focal``, ``mass`` and
     ``in_view`` (``(h, w)``) of every cell decided, and the flat indices ``i * w + j``
     of the others in ``deferred[:count]`` (``deferred``: ``(h * w,)`` at least).
     """

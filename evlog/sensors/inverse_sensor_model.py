@@ -268,7 +268,7 @@ def view_mask(table: BeamTable, r: FloatArray, phi: FloatArray) -> NDArray[np.bo
     nearest beam is one of the scan's, ``k = round(phi / inc) <= n - 1``, i.e. ``phi``
     within half an increment past the last beam (always, over a full turn). The
     rule of every cell's centre (:func:`depth_verdict`; the compiled kernels state
-    it as :func:`~evlog.sensors._kernels.beam_of`) and of the simulator's ground
+    it as :func:`~evlog.sensors._depth_kernel.beam_of`) and of the simulator's ground
     truth (:func:`sees`).
     """
     in_view: NDArray[np.bool_] = r <= table.max_range + LENGTH_TOLERANCE

@@ -32,8 +32,8 @@ from evlog.errors import SensorError
 from evlog.evidence.focal_sets import OMEGA, OMEGA_SIZE, F, H
 from evlog.evidence.support import SimpleSupportGrid
 from evlog.measurements import DepthScan, GridGeometry, HumanDetections, StaticMap
+from evlog.sensors._depth_kernel import depth_window
 from evlog.sensors._even_beams import depth_window_even
-from evlog.sensors._kernels import depth_window
 from evlog.sensors.end_points import mark_end_points
 from evlog.sensors.geometry import (
     ANGLE_TOLERANCE,
@@ -207,7 +207,7 @@ class VideoDepthModel:
         ``first``: the first beam's world bearing. Evenly spaced beams or a single one
         go through the even-beam kernel (:func:`~evlog.sensors._even_beams.depth_window_even`:
         no trigonometry per cell), which leaves the cells a rounding error from a
-        boundary to :func:`~evlog.sensors._kernels.depth_window` on numpy's ``hypot``
+        boundary to :func:`~evlog.sensors._depth_kernel.depth_window` on numpy's ``hypot``
         and ``arctan2``; uneven beams go through :func:`depth_verdict`, each cell's
         range and bearing kept in the model's scratch while the sensor stays put. All
         decide alike to the bit.

@@ -11,7 +11,7 @@ from evlog.evidence import (
     FILTER_SETS,
     Decision,
     EvidentialFilter,
-    _kernels,
+    _cell_kernels,
     belief,
     decision,
     fuse_perception,
@@ -67,7 +67,7 @@ def test_the_compiled_readings_give_the_vectors_decisions_too() -> None:
 
     The cells are laid out as the filter's state (their focal sets are all among
     FILTER_SETS), in float32, and read by the kernel ``EvidentialFilter.readings``
-    runs, :func:`evlog.evidence._kernels.read_cells`, with the filter's tolerances.
+    runs, :func:`evlog.evidence._cell_kernels.read_cells`, with the filter's tolerances.
     A kernel tested directly, as its module says: no filter step reaches these states.
     """
     cells = _reading_cells()
@@ -77,7 +77,7 @@ def test_the_compiled_readings_give_the_vectors_decisions_too() -> None:
     label = np.empty(len(cells), np.uint8)
     decided = np.empty(len(cells), np.uint8)
     occupied = np.empty(len(cells), np.int8)
-    _kernels.read_cells(state, LABEL_TIE_TOLERANCE, DECISION_MARGIN, label, decided, occupied)
+    _cell_kernels.read_cells(state, LABEL_TIE_TOLERANCE, DECISION_MARGIN, label, decided, occupied)
     got = [Decision(int(d)).name.lower() for d in decided]
     assert got == [c["decision"] for c in cells]
     assert occupied.tolist() == [c["occupancy"] for c in cells]

@@ -2,7 +2,7 @@
 
 :func:`evlog.sensors._even_beams.depth_window_even` decides the cells of evenly
 spaced beams by cross products and squared ranges, and defers to
-:func:`evlog.sensors._kernels.depth_window` (numpy's ``hypot`` and ``arctan2``) the
+:func:`evlog.sensors._depth_kernel.depth_window` (numpy's ``hypot`` and ``arctan2``) the
 cells within its bands of a boundary. Here, on random scans (seeded and hypothesis),
 scenes made to put cells exactly on boundaries, and every frame of the sample
 recordings and the real bags:
@@ -40,8 +40,8 @@ from evlog.measurements import DepthScan, GridGeometry, HumanDetections, Pose2D
 from evlog.recording.frames import frames
 from evlog.recording.reader import open_recording
 from evlog.sensors import VideoDepthModel, VideoParams
+from evlog.sensors._depth_kernel import depth_window, index_constants
 from evlog.sensors._even_beams import ANGLE_BAND, RANGE_BAND, depth_window_even
-from evlog.sensors._kernels import depth_window, index_constants
 from evlog.sensors.geometry import ANGLE_TOLERANCE, LENGTH_TOLERANCE, CellCentres, sector_bounds
 from evlog.sensors.inverse_sensor_model import beam_table
 from tests.sensors.spec_reading import LaserBeams

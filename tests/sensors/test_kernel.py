@@ -1,6 +1,6 @@
 """The compiled depth verdict against its numpy form, bit for bit (spec section 2).
 
-:func:`evlog.sensors._kernels.depth_window` must decide every cell as
+:func:`evlog.sensors._depth_kernel.depth_window` must decide every cell as
 :func:`~evlog.sensors.inverse_sensor_model.depth_verdict` on numpy's ``hypot`` and
 ``arctan2`` does, boundaries included: scans on the cells' own bearings (a scene
 turned by 90 degrees), hits on cell edges, full turns, a single beam, invalid and
