@@ -41,7 +41,7 @@ def info(file: Path, config_file: Path | None, settings: tuple[str, ...]) -> Non
       evlog info field.mcap --config evlog.yaml || echo "field.mcap needs a look"
     """
     from evlog.config import load_config
-    from evlog.recording.info import format_summary, summarize
+    from evlog.recording.summary import format_summary, summarize
     from evlog.runs.origin import format_run_summary, run_origin
 
     config = load_config(config_file, settings)  # checked as process checks it

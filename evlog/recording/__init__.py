@@ -19,7 +19,6 @@ the reading statistics count it under.
 
 from evlog.recording._common import InvalidMessageError
 from evlog.recording.frames import FrameStream, frames
-from evlog.recording.info import RecordingSummary, format_summary, summarize
 from evlog.recording.map_input import load_map_yaml, recording_map
 from evlog.recording.options import RecordingOptions
 from evlog.recording.reader import (
@@ -31,6 +30,7 @@ from evlog.recording.reader import (
 )
 from evlog.recording.reading_stats import ReadingStats
 from evlog.recording.roles import Role, RoleAssignment, assign_roles, detect_roles
+from evlog.recording.summary import RecordingSummary, format_summary, summarize
 
 __all__ = [
     "FrameStream",

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, Final
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
-from evlog.recording.info import seconds_or_dash, text_table
+from evlog.recording.summary import seconds_or_dash, text_table
 
 if TYPE_CHECKING:
     from evlog.runs.run_reader import RunInfo

@@ -8,7 +8,7 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from evlog.cli import cli
-from tests.recording.test_info import recording
+from tests.recording.test_summary import recording
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
 

@@ -7,7 +7,7 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from evlog.cli import cli
-from evlog.recording.info import format_summary, summarize
+from evlog.recording.summary import format_summary, summarize
 from tests.recording.recordings import SEC, Spec, detections_3d, scan, tf, transform, write
 
 TF = "tf2_msgs/msg/TFMessage"
