@@ -47,8 +47,8 @@ from evlog.output.output_params import OutputParams
 from evlog.pipeline import RunSummary, process_recording
 from evlog.recording.frames import frames
 from evlog.recording.reader import open_recording
-from evlog.replay import replay
 from evlog.ros.typestore import ros2_msgdef, ros2_typestore
+from evlog.run_replay import replay
 
 CORRIDOR = Path(__file__).resolve().parents[1] / "sample_data" / "corridor.mcap"
 HOKUYO = Path(__file__).resolve().parents[2] / "shared" / "real" / "corridor_odom_hokuyo.bag"

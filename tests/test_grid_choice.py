@@ -26,7 +26,7 @@ from evlog.measurements import GridGeometry
 from evlog.pipeline import process_recording
 from evlog.recording.extent import FIRST_DEPTH_MESSAGES, Bounds, sensor_extent
 from evlog.recording.reader import Recording, open_recording
-from evlog.replay import replay
+from evlog.run_replay import replay
 from evlog.runs.run_reader import read_run_info
 from tests.recording.recordings import (
     SEC,

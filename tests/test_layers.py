@@ -21,7 +21,7 @@ LAYERS = [
     {"runs"},
     {"config", "grid_choice"},
     {"pipeline"},
-    {"replay", "batch", "simulate", "check", "export"},
+    {"run_replay", "batch", "simulate", "check", "export"},
     {"cli", "__main__"},
 ]
 ROOT = Path(evlog.__file__).parent

@@ -21,7 +21,7 @@ import pytest
 from evlog.config import load_config
 from evlog.errors import RecordingError
 from evlog.pipeline import Progress, StrictError, process_recording
-from evlog.replay import replay
+from evlog.run_replay import replay
 from tests.recording.damage import drive
 from tests.recording.recordings import Spec, write
 

@@ -13,7 +13,7 @@ from evlog.cli._options import config_options
 from evlog.cli.progress import human_bytes
 
 if TYPE_CHECKING:
-    from evlog.replay import FrameChange
+    from evlog.run_replay import FrameChange
 
 __all__ = ["TABLE_LIMIT", "replay_command", "shown_rows"]
 
@@ -95,7 +95,7 @@ def replay_command(
       evlog replay run.mcap -o run2.mcap --set filter.delta_t=3 --csv out/compare
     """
     from evlog.output.atomic import refuse_replacing_inputs
-    from evlog.replay import replay, replay_inputs, write_comparison
+    from evlog.run_replay import replay, replay_inputs, write_comparison
 
     read = replay_inputs(run, config_file, recording)
     if csv_dir is not None:  # written last: refused before the replay, not after it

@@ -1,7 +1,7 @@
 """How two estimates of one grid differ: changed labels and the largest mass gap.
 
 What ``evlog replay`` reports per frame when it compares a new run with the old one
-(:func:`evlog.replay.compare_runs`). One compiled pass over both estimates' mass
+(:func:`evlog.run_replay.compare_runs`). One compiled pass over both estimates' mass
 planes, GIL released, so that comparing costs little beside the filter step.
 """
 

@@ -15,7 +15,7 @@ from evlog.cli import cli
 from evlog.cli.replay import shown_rows
 from evlog.config import load_config
 from evlog.pipeline import process_recording
-from evlog.replay import FrameChange
+from evlog.run_replay import FrameChange
 
 
 def _changes(changed: set[int], frames: int = 600) -> list[FrameChange]:

@@ -23,7 +23,7 @@ from evlog.errors import ConfigError
 from evlog.evidence import estimate_difference
 from evlog.output.grid_layout import METADATA_KEY, QUANTIZATION_TOLERANCE
 from evlog.pipeline import process_recording
-from evlog.replay import compare_runs, replay
+from evlog.run_replay import compare_runs, replay
 from evlog.runs.run_reader import RunFrame, read_run_info, run_frames
 from tests.output.runs import copy_run
 

@@ -27,8 +27,8 @@ from evlog.output.csv_tables import (
     float64_text,
     seconds_text,
 )
-from evlog.replay import COMPARISON_COLUMNS
 from evlog.ros import ros2_typestore
+from evlog.run_replay import COMPARISON_COLUMNS
 from evlog.runs.run_reader import read_run_info, run_frames
 
 CELL = (36, 28)

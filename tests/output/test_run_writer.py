@@ -24,9 +24,9 @@ from evlog.output.output_params import OutputParams
 from evlog.output.run_messages import TIMELINE_TYPE
 from evlog.output.run_outputs import run_outputs
 from evlog.output.run_writer import TOPICS
-from evlog.replay import replay
 from evlog.ros.qos import QOS_KEY
 from evlog.ros.typestore import ros2_msgdef, ros2_typestore
+from evlog.run_replay import replay
 from evlog.runs.run_reader import read_run_info, run_frames
 from tests.output.records import CELLS, GEOMETRY, records
 from tests.output.runs import copy_run

@@ -14,7 +14,7 @@ from evlog.cli import cli
 from evlog.config import load_config
 from evlog.errors import ConfigError, RecordingError
 from evlog.pipeline import process_recording
-from evlog.replay import replay
+from evlog.run_replay import replay
 from evlog.runs.run_reader import read_run_info, run_frames, run_static_map
 from tests.output.runs import copy_run
 
@@ -164,7 +164,7 @@ def test_the_recomputed_estimate_compares_as_the_stored_grids_do(
     """
     recomputed = replay(run_dir / "run.mcap", tmp_path / "a.mcap", overrides=["filter.gamma=0.2"])
     assert recomputed.compared_with == "the run's estimate, recomputed from its perception grids"
-    monkeypatch.setattr("evlog.replay.__version__", "0.0.0+another")
+    monkeypatch.setattr("evlog.run_replay.__version__", "0.0.0+another")
     stored = replay(run_dir / "run.mcap", tmp_path / "b.mcap", overrides=["filter.gamma=0.2"])
     assert stored.compared_with == "the run's stored grids"
     assert recomputed.frames == stored.frames
@@ -206,7 +206,7 @@ def test_a_run_written_every_other_frame_is_compared_where_it_has_grids(
     recomputed = replay(
         tmp_path / "every2.mcap", tmp_path / "a.mcap", overrides=["filter.gamma=0.2"]
     )
-    monkeypatch.setattr("evlog.replay.__version__", "0.0.0+another")
+    monkeypatch.setattr("evlog.run_replay.__version__", "0.0.0+another")
     stored = replay(tmp_path / "every2.mcap", tmp_path / "b.mcap", overrides=["filter.gamma=0.2"])
     assert [c.frame for c in recomputed.frames] == list(range(0, 26, 2))
     assert recomputed.frames == stored.frames
