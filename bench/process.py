@@ -189,7 +189,7 @@ def report(path: Path, summary: RunSummary, read_seconds: float, scratch: Path) 
     writer = summary.writer_cpu
     real = summary.recording_seconds / summary.seconds
     print(f"process {path.name}: {n} frames, every grid written, defaults")
-    print(f"  {'; '.join(summary.choices)}")
+    print(f"  {'; '.join(summary.grid_notes)}")
     print(
         f"  evlog process       {summary.seconds:7.2f} s  {n / summary.seconds:6.1f} frames/s"
         f"  {real:5.1f}x real time  output {summary.output_bytes / 2**20:.1f} MiB"

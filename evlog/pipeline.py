@@ -146,8 +146,9 @@ class RunSummary:
     writer_cpu: dict[str, float] = field(default_factory=dict)
     """The writer thread's CPU seconds: ``total``, and of it ``zstd`` and ``crc32``
     (:attr:`RunWriter.cpu_seconds <evlog.output.run_writer.RunWriter.cpu_seconds>`)."""
-    choices: list[str] = field(default_factory=list)
-    """What evlog chose on its own beside the roles (the grid source), for the log."""
+    grid_notes: list[str] = field(default_factory=list)
+    """How the grid was chosen (its source, margin, an opt-in depth model); a replay
+    from the run's grids: the run's roles. The first lines of :attr:`chosen`."""
     examples: dict[str, str] = field(default_factory=dict)
     """Skip reason -> the first error behind it, where the reason is a class of errors."""
     totals: FrameCounts = field(default_factory=FrameCounts)
@@ -164,32 +165,16 @@ class RunSummary:
         return skipped
 
     @property
-    def invalid(self) -> Counter[tuple[str, str]]:
-        """(topic, reason) -> bad readings."""
-        return self.reading.invalid
-
-    @property
-    def damage(self) -> str | None:
-        """What is wrong with a damaged recording (read up to or around the damage)."""
-        return self.reading.damage
-
-    @property
-    def lost(self) -> dict[str, tuple[int, int]]:
-        """Topic -> ``(read, listed)`` where a damaged recording's index lists more."""
-        return self.reading.lost
-
-    @property
     def chosen(self) -> list[str]:
-        """What evlog chose on its own (grid, roles, world frame, clocks), for the log."""
+        """What evlog chose on its own: grid, roles, world frame, clocks (for the log)."""
         reading = self.reading
         roles = reading.roles
         chosen = [f"{role}: {how}" for role, how in roles.chosen.items()] if roles else []
-        # the world frame and why it was chosen, the clocks (from reading the frames)
-        return [*self.choices, *chosen, *reading.notes]
+        return [*self.grid_notes, *chosen, *reading.notes]
 
     @property
     def notes(self) -> list[str]:
-        """:attr:`chosen`, then what the whole run's readings showed (NaN shares)."""
+        """:attr:`chosen`, what the run's readings showed (NaN, no-return), the outputs'."""
         reading = self.reading
         nan = [
             nan_report(topic, beams, reading.nan_ranges[topic], reading.nan_is)
@@ -591,11 +576,11 @@ class _SensorModels:
         choice, static_map, roles = _grid_source(recording, config)
         geometry = choice.geometry
         grid.append(geometry)
-        summary.choices.append(choice.line)
+        summary.grid_notes.append(choice.line)
         if choice.margin is not None:
-            summary.choices.append(choice.margin)
+            summary.grid_notes.append(choice.margin)
         if config.video.depth_model != "spec":
-            summary.choices.append(
+            summary.grid_notes.append(
                 f"depth model: {config.video.depth_model} (video.depth_model; spec 1.1 is "
                 "'spec'), an opt-in variant of mapping practice"
             )

@@ -274,7 +274,7 @@ def _filter_only(
     baseline = _RunEstimate(info, old, config)
     summary = RunSummary(info.path, target if target is not None else Path(os.devnull))
     roles = run_roles_line(info.roles)  # the frames replayed are the run's, so its roles
-    summary.choices += [roles] if roles else []
+    summary.grid_notes += [roles] if roles else []
     cells = timeline_cells(info.geometry, config, str(info.path))
     changes: list[FrameChange] = []
     with run_outputs(

@@ -67,8 +67,8 @@ def label_at(run: Path, x: float, y: float) -> int:
 def test_nan_is_invalid_by_default_and_the_report_names_the_option(tmp_path: Path) -> None:
     summary = process(tmp_path, 30)
     nan = 30 * 12
-    assert summary.invalid[("/scan", "NaN range")] == nan
-    assert summary.invalid[("/scan", "range below range_min")] == 3 * 12
+    assert summary.reading.invalid[("/scan", "NaN range")] == nan
+    assert summary.reading.invalid[("/scan", "range below range_min")] == 3 * 12
     assert summary.totals.invalid_ranges == nan + 3 * 12
     assert summary.totals.no_return_ranges == 0
     [note] = [n for n in summary.notes if "NaN" in n]
@@ -81,8 +81,8 @@ def test_nan_is_invalid_by_default_and_the_report_names_the_option(tmp_path: Pat
 
 def test_nan_as_no_return_frees_the_space_and_leaves_error_codes_invalid(tmp_path: Path) -> None:
     summary = process(tmp_path, 30, "video.nan_is=no_return")
-    assert ("/scan", "NaN range") not in summary.invalid
-    assert summary.invalid[("/scan", "range below range_min")] == 3 * 12
+    assert ("/scan", "NaN range") not in summary.reading.invalid
+    assert summary.reading.invalid[("/scan", "range below range_min")] == 3 * 12
     assert summary.totals.invalid_ranges == 3 * 12
     assert summary.totals.no_return_ranges == 30 * 12
     [note] = [n for n in summary.notes if "NaN" in n]
@@ -101,7 +101,7 @@ def test_rare_nan_are_not_worth_a_line(tmp_path: Path) -> None:
     summary = process(tmp_path, 3)  # 3 of 61 beams: 4.9 %
     assert 3 / BEAMS <= NAN_REPORT_SHARE
     assert not [n for n in summary.notes if "NaN" in n]
-    assert summary.invalid[("/scan", "NaN range")] == 3 * 12
+    assert summary.reading.invalid[("/scan", "NaN range")] == 3 * 12
 
 
 @pytest.mark.parametrize(

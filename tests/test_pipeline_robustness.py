@@ -60,7 +60,7 @@ def test_bad_readings_are_in_the_summary_and_on_their_frames(tmp_path: Path) -> 
     summary = process(source, tmp_path / "run.mcap", csv_dir=tmp_path / "csv")
     assert summary.frames == 7
     assert summary.skipped == {"unusable depth message (bad angle_increment)": 1}
-    assert summary.invalid == {
+    assert summary.reading.invalid == {
         ("/scan", "NaN range"): 2,
         ("/scan", "negative range"): 1,
         ("/scan", "bad angle_increment"): 1,
@@ -108,9 +108,9 @@ def damaged_drive(tmp_path: Path) -> Path:
 def test_a_damaged_recording_is_processed_as_far_as_it_reads(tmp_path: Path) -> None:
     summary = process(damaged_drive(tmp_path), tmp_path / "run.mcap")
     assert 0 < summary.frames < 20
-    assert summary.damage is not None
-    assert "unreadable" in summary.damage
-    read, listed = summary.lost["/scan"]
+    assert summary.reading.damage is not None
+    assert "unreadable" in summary.reading.damage
+    read, listed = summary.reading.lost["/scan"]
     assert (read, listed) == (summary.frames, 20)
     problems = summary.problems()
     assert problems[0].startswith("damaged recording: chunk at byte")
@@ -130,7 +130,7 @@ def test_strict_writes_nothing_and_keeps_what_was_there(tmp_path: Path, existing
     ) as err:
         process(damaged_drive(tmp_path), target, csv_dir=csv_dir, strict=True, force=True)
     assert err.value.summary.frames > 0  # the whole report is there for the caller
-    assert err.value.summary.damage is not None
+    assert err.value.summary.reading.damage is not None
     if existing:
         assert target.read_bytes() == b"the previous run"
         assert (csv_dir / "frames.csv").read_text() == "previous\n"

@@ -83,10 +83,10 @@ def _warn_suffix(targets: Sequence[Path], output: str) -> None:
         )
 
 
-def _report_problems(summary: RunSummary, told: Collection[str] = ()) -> None:
-    """On stderr: the notes (but those ``told`` at the start), what was wrong, the totals."""
+def _report_problems(summary: RunSummary, said: Collection[str] = ()) -> None:
+    """On stderr: the notes (but those ``said`` at the start), what was wrong, the totals."""
     for note in summary.notes:
-        if note not in told:
+        if note not in said:
             click.echo(f"  {note}", err=True)
     for line in summary.problems():
         click.echo(f"  {line}", err=True)
@@ -101,12 +101,12 @@ def _report_problems(summary: RunSummary, told: Collection[str] = ()) -> None:
 
 
 def _report(
-    summary: RunSummary, *, quiet: bool, told: RunStart | None = None, compiling: float = 0.0
+    summary: RunSummary, *, quiet: bool, start: RunStart | None = None, compiling: float = 0.0
 ) -> None:
     """The closing line on stdout; before it, unless ``quiet``, the report on stderr.
 
     A batch's reports are headed by the input's name and world frame; a single
-    run told its choices at the start (``told``) and leaves them out here. The
+    run said its choices at its ``start`` and leaves them out here. The
     seconds spent ``compiling`` kernels (a first run, before ``make install`` or
     after an upgrade) are said, and left out of the rate.
     """
@@ -119,14 +119,14 @@ def _report(
             err=True,
         )
     if not quiet:
-        if told is None:
+        if start is None:
             world = summary.reading.world_frame
             click.echo(f"{summary.input}:" + (f" world frame {world!r}" if world else ""), err=True)
-        _report_problems(summary, told.notes if told is not None else ())
+        _report_problems(summary, start.notes if start is not None else ())
     skipped = sum(summary.skipped.values())
-    invalid = sum(summary.invalid.values())
+    invalid = sum(summary.reading.invalid.values())
     found = f", {invalid} invalid readings" if invalid else ""
-    found += ", damaged recording" if summary.damage else ""
+    found += ", damaged recording" if summary.reading.damage else ""
     hint = output_bound_hint(summary)
     if not quiet and hint is not None:
         click.echo(f"  {hint}", err=True)
@@ -328,10 +328,10 @@ def _process_one(
     from evlog._compile import compile_seconds
     from evlog.pipeline import StrictError, process_recording
 
-    told: list[RunStart] = []
+    started: list[RunStart] = []
 
     def start(info: RunStart) -> None:
-        told.append(info)
+        started.append(info)
         bar.total = info.total_frames
         if not quiet:
             for line in start_lines(source, info):
@@ -345,10 +345,10 @@ def _process_one(
                 strict=strict, progress=bar.update, on_start=start, inputs=read,
             )  # fmt: skip
     except StrictError as err:
-        _report_problems(err.summary, told[0].notes if told else ())
+        _report_problems(err.summary, started[0].notes if started else ())
         raise
     compiling = compile_seconds() - compiled_before
-    _report(summary, quiet=quiet, told=told[0] if told else None, compiling=compiling)
+    _report(summary, quiet=quiet, start=started[0] if started else None, compiling=compiling)
 
 
 def _process_batch(

@@ -115,7 +115,7 @@ def replay_command(
         else "from the original recording (sensor models changed)"
     )
     click.echo(f"replay of {run} {how}")
-    for line in result.summary.choices:  # the grid, the run's roles and world frame
+    for line in result.summary.grid_notes:  # the grid, the run's roles and world frame
         click.echo(f"  {line}")
     if result.changes:
         click.echo("changed:")

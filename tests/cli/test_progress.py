@@ -38,11 +38,11 @@ def test_an_enabled_bar_draws_on_stderr(capsys: pytest.CaptureFixture[str]) -> N
 
 
 def test_the_run_tells_its_start(recordings: dict[str, Path], tmp_path: Path) -> None:
-    told: list[RunStart] = []
+    started: list[RunStart] = []
     process_recording(
-        recordings["mcap"], tmp_path / "run.mcap", load_config(), on_start=told.append
+        recordings["mcap"], tmp_path / "run.mcap", load_config(), on_start=started.append
     )
-    (start,) = told
+    (start,) = started
     assert start.total_frames == 26  # the depth topic's count in the MCAP summary
     assert start.world_frame == "map"
     assert any(note.startswith("depth: /scan") for note in start.notes)
