@@ -1,11 +1,6 @@
-"""Exporting a run for plotting: timelines as CSV, grids as arrays, pictures.
+"""Exporting a run for plotting: timelines as CSV, grids as arrays, pictures, a layout.
 
-``evlog export`` reads a run MCAP (:mod:`evlog.runs.run_reader`) and writes one
-format into a folder: ``timeline.csv`` (:mod:`~evlog.export.tables`), ``grids.npz``
-(:mod:`~evlog.export.arrays`), max-mass label maps and per-cell mass plots as PNG,
-or the label maps as a GIF animation (:mod:`~evlog.export.pictures`, drawn by
-:mod:`~evlog.export.label_map` and :mod:`~evlog.export.cell_plot` in the colours of
-:mod:`~evlog.export.palette`).
+``evlog export``'s formats: docs/export_check.md#evlog-export-timelines-arrays-and-pictures.
 
 >>> from evlog.export import ExportFormat, ExportRequest, export_run, parse_frames
 >>> export_run(ExportRequest(Path("out/paper.run.mcap"), Path("out/pictures"),

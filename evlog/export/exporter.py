@@ -1,17 +1,20 @@
-"""``evlog export``: one run in, files for plotting out, put in place together."""
+"""``evlog export``: one run in, files for plotting out, put in place together.
+
+The formats and the pictures' framing: docs/export_check.md.
+"""
 
 from __future__ import annotations
 
 import enum
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Final
 
 from evlog.errors import ConfigError
-from evlog.export.arrays import write_npz
+from evlog.export.data_files import write_npz, write_timeline_csv
 from evlog.export.foxglove_layout import LAYOUT_FILE, write_foxglove_layout
-from evlog.export.framing import observed_extent
-from evlog.export.tables import write_timeline_csv
 from evlog.output.atomic import OutputSet, atomic_outputs
 from evlog.runs.grid_frames import (
     GridFrame,
@@ -20,10 +23,16 @@ from evlog.runs.grid_frames import (
     run_name,
     tracked_cells,
 )
-from evlog.runs.run_reader import RunInfo, read_run_info, run_static_map
+from evlog.runs.run_reader import RunInfo, read_run_info, run_frames, run_static_map
 from evlog.runs.selection import DEFAULT_FIELDS, FrameRange, chosen_cells
 
-__all__ = ["ExportFormat", "ExportRequest", "ExportResult", "export_run"]
+__all__ = [
+    "ExportFormat",
+    "ExportRequest",
+    "ExportResult",
+    "export_run",
+    "observed_extent",
+]
 
 
 class ExportFormat(enum.Enum):
@@ -59,7 +68,7 @@ class ExportRequest:
     """gif only: frames per second of the animation."""
     crop: tuple[float, float, float, float] | None = None
     """png and gif: the part of the world the label maps show, ``(x0, y0, x1, y1)``
-    in metres; None: what the run observed (:mod:`~evlog.export.framing`), or the
+    in metres; None: what the run observed (:func:`observed_extent`), or the
     whole grid with ``full``."""
     full: bool = False
     """png and gif: draw the whole grid, not only what the run observed."""
@@ -144,6 +153,54 @@ def _export_data(
         target = out / "grids.npz"
         result.frames = write_npz(outputs.path(target), frames, info, request.fields)
     result.files.append(target)
+
+
+MARGIN_M: Final = 1.0
+"""Metres added around what was observed (at least; 5 % of its span on big scenes)."""
+
+_NOT_THE_SCENE: Final = ("perception", "grid", "timeline", "frame_stats")
+
+
+def observed_extent(info: RunInfo) -> tuple[float, float, float, float] | None:
+    """``(x0, y0, x1, y1)`` metres: what the run observed, plus a margin, in the grid.
+
+    Snapped outwards to cell edges. None when the run stores no scene (runs made
+    before it did), or when what it observed is the whole grid anyway.
+    """
+    xs: list[float] = []
+    ys: list[float] = []
+    for frame in run_frames(info, skip=_NOT_THE_SCENE):
+        if frame.field_of_view is not None:
+            xs.extend(float(x) for x in frame.field_of_view[:, 0])
+            ys.extend(float(y) for y in frame.field_of_view[:, 1])
+        if frame.sensor is not None:
+            xs.append(frame.sensor.x)
+            ys.append(frame.sensor.y)
+    points = [(x, y) for x, y in zip(xs, ys, strict=True) if math.isfinite(x + y)]
+    if not points:
+        return None
+    g = info.geometry
+    res = g.resolution
+    grid = (g.origin_x, g.origin_y, g.origin_x + g.cols * res, g.origin_y + g.rows * res)
+    lo_x, hi_x = min(p[0] for p in points), max(p[0] for p in points)
+    lo_y, hi_y = min(p[1] for p in points), max(p[1] for p in points)
+    margin = max(MARGIN_M, 0.05 * max(hi_x - lo_x, hi_y - lo_y))
+
+    def snap(value: float, origin: float, *, up: bool) -> float:
+        cells = (value - origin) / res
+        return origin + (math.ceil(cells) if up else math.floor(cells)) * res
+
+    box = (
+        max(grid[0], snap(lo_x - margin, g.origin_x, up=False)),
+        max(grid[1], snap(lo_y - margin, g.origin_y, up=False)),
+        min(grid[2], snap(hi_x + margin, g.origin_x, up=True)),
+        min(grid[3], snap(hi_y + margin, g.origin_y, up=True)),
+    )
+    if box[0] >= box[2] or box[1] >= box[3]:
+        return None  # observed nothing inside the grid
+    if all(math.isclose(a, b, abs_tol=res / 2) for a, b in zip(box, grid, strict=True)):
+        return None
+    return box
 
 
 def _crop(

@@ -15,7 +15,7 @@ from PIL import Image
 
 from evlog.cli import cli
 from evlog.errors import ConfigError
-from evlog.export.framing import observed_extent
+from evlog.export.exporter import observed_extent
 from evlog.export.label_map import DPI, LabelMapFigure
 from evlog.measurements import GridGeometry
 from evlog.output import grid_layout

@@ -1,27 +1,6 @@
-"""``--format npz``: the chosen fields of the chosen frames, as numpy arrays.
+"""``--format csv`` and ``npz``: the chosen cells' timeline, the chosen frames' arrays.
 
-``grids.npz`` (read with ``numpy.load``) holds:
-
-=================  ===========================  ========================================
-key                shape, dtype                 content
-=================  ===========================  ========================================
-one per field      ``(k, rows, cols)``          ``m:<set>`` float32, ``bel:``/``pl:``
-(``m:Hs``, ...)                                 float64, ``label`` / ``decision`` uint8,
-                                                ``occupancy`` int8
-``frames``         ``(k,)`` int64               the frames' indices in the run
-``stamps``         ``(k,)`` int64               their stamps, nanoseconds
-``times``          ``(k,)`` float64             seconds since the run's first frame
-``fields``         ``(f,)`` str                 the field keys above, in order
-``sets``           ``(8,)`` str                 the focal sets' names, FILTER_SETS order
-``set_masks``      ``(8,)`` uint8               their bitmasks (what ``label`` holds)
-``resolution``     ``()`` float64               metres per cell
-``origin``         ``(2,)`` float64             ``x, y`` of the grid's corner (cell
-                                                ``(0, 0)``'s lower left), metres
-``frame_id``       ``()`` str                   the grid's frame
-=================  ===========================  ========================================
-
-Rows follow y and columns x (the OccupancyGrid convention). The archive is written
-with fixed member dates, so the same run gives the same bytes.
+What the files hold: docs/export_check.md#evlog-export-timelines-arrays-and-pictures.
 """
 
 from __future__ import annotations
@@ -35,11 +14,58 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.evidence import FILTER_SETS, theta_name
+from evlog.measurements import GridGeometry
+from evlog.output.csv_tables import TimelineTable
 from evlog.output.grid_fields import field_values
 from evlog.runs.grid_frames import GridFrame
 from evlog.runs.run_reader import RunInfo
 
-__all__ = ["write_npz"]
+__all__ = ["write_npz", "write_timeline_csv"]
+
+
+def _counters(frame: GridFrame, cells: Sequence[tuple[int, int]]) -> np.ndarray:
+    """``(k,)`` float64 staticity counters of ``cells`` from the frame's timeline."""
+    counters = np.full(len(cells), np.nan)
+    timeline = frame.source.timeline
+    if timeline is None:
+        return counters
+    tracked = {(int(c.row), int(c.col)): float(c.staticity_counter) for c in timeline.cells}
+    for i, cell in enumerate(cells):
+        counters[i] = tracked.get(cell, np.nan)
+    return counters
+
+
+def write_timeline_csv(
+    path: Path,
+    frames: Iterable[GridFrame],
+    geometry: GridGeometry,
+    cells: Sequence[tuple[int, int]],
+) -> int:
+    """Write at ``path`` the table of ``cells`` over ``frames``; the number of frames."""
+    rows = np.array([r for r, _ in cells], np.intp)
+    cols = np.array([c for _, c in cells], np.intp)
+    written = 0
+    with path.open("w", newline="", encoding="utf-8") as stream:
+        table: TimelineTable | None = None
+        for frame in frames:
+            if table is None:
+                # time_s is (stamp_ns - first) * 1e-9: rounding back is exact to
+                # within days of recording (float64 keeps 15 digits)
+                first = frame.stamp_ns - round(frame.time_s * 1e9)
+                table = TimelineTable(stream, geometry, cells, first_stamp_ns=first)
+            table.write_cells(
+                frame.index,
+                frame.stamp_ns,
+                frame.masses[:, rows, cols].T,
+                frame.label[rows, cols],
+                frame.decision[rows, cols],
+                _counters(frame, cells),
+            )
+            written += 1
+        if table is None:  # no frame: the header alone
+            TimelineTable(stream, geometry, cells)
+    return written
+
 
 _EPOCH: Final = (1980, 1, 1, 0, 0, 0)
 
