@@ -22,7 +22,7 @@ import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, DataEnd, Header, Message, Schema
-from mcap.writer import IndexType
+from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
 from tests.recording.recordings import (
@@ -114,10 +114,14 @@ def rewrite(
     change: Callable[[str, int, bytes], bytes] = lambda topic, index, data: data,
     *,
     summary: bool = True,
+    crcs: bool = True,
+    compression: str = "zstd",
 ) -> Path:
     """Copy an MCAP file message by message, ``change(topic, index on topic, data)``.
 
-    ``summary=False`` writes no summary section (a valid file, only less handy).
+    ``summary=False`` writes no summary section (a valid file, only less handy);
+    ``crcs=False`` writes no CRC (0 in the footer and the chunks: valid, as some
+    writers do); ``compression``: the chunks' (``zstd``, ``lz4``, ``none``).
     """
     counts: dict[str, int] = {}
     with source.open("rb") as inp, target.open("wb") as out:
@@ -133,7 +137,13 @@ def rewrite(
                 "use_summary_offsets": False,
             }
         )
-        writer = McapWriter(out, chunk_size=2048, **options)  # type: ignore[arg-type]
+        writer = McapWriter(
+            out,
+            chunk_size=2048,
+            compression=CompressionType[compression.upper()],
+            enable_crcs=crcs,
+            **options,  # type: ignore[arg-type]
+        )
         writer.start(profile=reader.get_header().profile)
         ids: dict[int, int] = {}
         for schema, channel, message in reader.iter_messages():

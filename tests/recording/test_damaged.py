@@ -9,6 +9,7 @@ Files that hold nothing readable are a :class:`RecordingError` naming the file.
 from __future__ import annotations
 
 import shutil
+import struct
 import subprocess
 import sys
 from collections import Counter
@@ -297,6 +298,62 @@ def test_one_damaged_byte_in_the_summarys_copy_of_a_schema_reads_the_data_sectio
     assert stamps(found) == stamps(whole)
 
 
+@pytest.mark.parametrize(
+    ("where", "letter", "what"),
+    [
+        (b"LaserScan", 5, "schema"),  # its name
+        (b"float32[] ranges", 7, "schema"),  # its definition, which then does not parse
+        (b"float32 range_max", 14, "schema"),  # its definition: a field of another name
+        (b"/scan", 2, "channel"),  # a channel's topic
+    ],
+)
+def test_a_damaged_summary_without_a_crc_is_found_by_the_data_sections_copies(
+    chunked: Path, where: bytes, letter: int, what: str
+) -> None:
+    # written without CRCs (the footer's is 0), the summary's copy of a schema or a
+    # channel differs from the data section's, which the messages were written after
+    plain = rewrite(chunked, chunked.with_name("plain.mcap"), crcs=False)
+    data = plain.read_bytes()
+    assert struct.unpack_from("<I", data, len(data) - 8 - 4)[0] == 0  # no summary CRC
+    whole, _ = read(plain)
+    at = data.find(where, summary_start(plain))
+    assert at > 0
+    changed = bytearray(data)
+    changed[at + letter] ^= 0x20  # a letter's case ('[' to '{'): the text stays UTF-8
+    found, stats = read(damaged(plain, bytes(changed)))
+    assert stats.damage is not None
+    assert stats.damage.startswith(f"the summary section is damaged (its copy of {what} ")
+    assert "differs from the data section's; the summary has no CRC), read from the data" in (
+        stats.damage
+    )
+    assert stamps(found) == stamps(whole)
+    assert len(found) == 20
+
+
+def test_a_damaged_data_section_copy_leaves_the_summarys_without_a_crc_standing(
+    chunked: Path,
+) -> None:
+    # the other way round: the data section's copy of the scan's schema no longer
+    # parses (in an uncompressed chunk, no CRC), the summary's does, and it is used
+    plain = rewrite(chunked, chunked.with_name("plain.mcap"), crcs=False, compression="none")
+    whole, _ = read(plain)
+    data = plain.read_bytes()
+    at = data.find(b"float32[] ranges")
+    assert 0 < at < summary_start(plain)
+    changed = bytearray(data)
+    changed[at + 7] ^= 0x20
+    found, stats = read(damaged(plain, bytes(changed)))
+    assert stats.damage is None
+    assert stamps(found) == stamps(whole)
+
+
+def test_an_intact_summary_without_a_crc_is_trusted(chunked: Path) -> None:
+    plain = rewrite(chunked, chunked.with_name("plain.mcap"), crcs=False)
+    found, stats = read(plain)
+    assert stats.damage is None
+    assert stamps(found) == stamps(read(chunked)[0])
+
+
 @pytest.mark.parametrize("compression", ["none", "lz4"])
 def test_a_ros1_bag_whose_index_copy_of_a_connection_record_is_damaged(
     tmp_path: Path, compression: str
@@ -315,6 +372,66 @@ def test_a_ros1_bag_whose_index_copy_of_a_connection_record_is_damaged(
     assert stats.damage is not None
     assert stats.damage.startswith("no usable index (its chunk infos count messages of connection")
     assert "read from the start" in stats.damage
+
+
+@pytest.mark.parametrize("compression", ["none", "lz4", "bz2"])
+def test_a_ros1_bag_whose_index_copy_of_a_definition_does_not_parse_reads_the_chunks(
+    tmp_path: Path, compression: str
+) -> None:
+    # rosbags refuses a bag whose index holds a definition that does not parse; the
+    # chunks hold the connection's other copy, whole
+    path = write(tmp_path, "ros1", drive(), chunk_size=2048, compression=compression)
+    whole, _ = read(path)
+    data = path.read_bytes()
+    at = data.index(b"float32[] ranges", bag_index_pos(path))
+    changed = bytearray(data)
+    changed[at + 7] ^= 0x20  # '[' to '{': the text stays UTF-8, and does not parse
+    found, stats = read(damaged(path, bytes(changed)))
+    assert stamps(found) == stamps(whole)
+    assert stats.damage is not None
+    assert stats.damage.startswith(
+        "no usable index (a message definition of its connection records does not parse), "
+        "read from the start; connection "
+    )
+    assert "('/scan'): 1 of its 2 copies hold a definition that does not parse" in stats.damage
+    assert "\n" not in stats.damage
+
+
+def test_a_ros1_bag_whose_index_copy_of_a_definition_differs_reads_the_chunks(
+    tmp_path: Path,
+) -> None:
+    # a field's name changed in the index's copy: it parses, but its md5sum no longer
+    # matches (rosbags checks it), so the chunks' copies are read
+    path = write(tmp_path, "ros1", drive(), chunk_size=2048, compression="lz4")
+    whole, _ = read(path)
+    data = bytearray(path.read_bytes())
+    data[data.index(b"float32 range_max", bag_index_pos(path)) + 14] ^= 0x20
+    found, stats = read(damaged(path, bytes(data)))
+    assert stamps(found) == stamps(whole)
+    assert stats.damage is not None
+    assert "no usable index (Message type 'sensor_msgs/msg/LaserScan' hash mismatch" in (
+        stats.damage
+    )
+
+
+def test_a_ros1_bag_whose_chunk_copy_of_a_definition_does_not_parse_reads_the_index_copy(
+    tmp_path: Path,
+) -> None:
+    # read from the start (its header's index_pos never written: 0), the chunk's copy
+    # of the scan's connection comes first and no longer parses; the index's is whole
+    path = write(tmp_path, "ros1", drive(), chunk_size=2048, compression="none")
+    whole, _ = read(path)
+    data = path.read_bytes()
+    index = bag_index_pos(path)
+    changed = bytearray(data)
+    changed[data.index(b"float32[] ranges") + 7] ^= 0x20
+    position = data.index(struct.pack("<Q", index), 13)
+    changed[position : position + 8] = bytes(8)
+    found, stats = read(damaged(path, bytes(changed)))
+    assert stamps(found) == stamps(whole)
+    assert stats.damage is not None
+    assert "no usable index" in stats.damage
+    assert "('/scan'): 1 of its 2 copies hold a definition that does not parse" in stats.damage
 
 
 def test_an_mcap_without_its_summary_section_is_read_whole(chunked: Path) -> None:

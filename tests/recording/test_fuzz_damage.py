@@ -1,8 +1,9 @@
 """Fuzzing the readers with random byte damage to real recordings.
 
-The sample recordings (``sample_data/``), many-chunk drives, a one-chunk MCAP (cuts in
-its zstd frame) and a ROS 2 bag folder (its storage or its ``metadata.yaml``) are
-truncated, have bytes flipped, runs of bytes zeroed or overwritten, at random; the
+The sample recordings (``sample_data/``), many-chunk drives, an MCAP without CRCs,
+a one-chunk MCAP (cuts in its zstd frame) and a ROS 2 bag folder (its storage or
+its ``metadata.yaml``) are truncated, have bytes flipped, runs of bytes zeroed or
+overwritten, a copy of a message definition changed, at random; the
 damaged copy is opened, summarized (``evlog info``) and read into frames. Either
 that works, or it raises evlog's own error (:class:`EvlogError`): never anything
 else, never a hang. Both outcomes are counted, and each must happen: a run in which
@@ -12,6 +13,7 @@ every example failed to open, or none did, would show nothing about the other.
 from __future__ import annotations
 
 import itertools
+import re
 import shutil
 import tempfile
 from collections import Counter
@@ -25,7 +27,7 @@ from hypothesis import strategies as st
 from evlog.errors import EvlogError
 from evlog.recording import frames, open_recording, summarize
 from tests.fuzzing import LONG, budget
-from tests.recording.damage import drive
+from tests.recording.damage import drive, rewrite
 from tests.recording.recordings import write
 
 pytestmark = [pytest.mark.fuzz, pytest.mark.filterwarnings("error::RuntimeWarning")]
@@ -52,6 +54,11 @@ def _drives() -> dict[str, bytes]:
             path = write(folder, fmt, drive(frames=8, beams=20), chunk_size=1024,
                          compression=compression, name=compression)  # fmt: skip
             out[f"drive-{fmt}-{compression}{path.suffix}"] = path.read_bytes()
+        # written without CRCs, uncompressed: the summary's copies of schemas and
+        # channels are checked against the data section's, both in plain bytes
+        path = write(folder, "mcap", drive(frames=8, beams=20), name="crc")
+        plain = rewrite(path, folder / "no-crc.mcap", crcs=False, compression="none")
+        out["drive-mcap-no-crc-none.mcap"] = plain.read_bytes()
         # one chunk of many zstd blocks: a cut inside it is inflated as a stream
         path = write(folder, "mcap", drive(frames=30, beams=400, noise=0.01), name="one")
         out["drive-mcap-one-chunk.mcap"] = path.read_bytes()
@@ -106,7 +113,8 @@ def damage(draw: st.DrawFn, size: int) -> list[tuple[str, int, int]]:
     """1 to 3 operations ``(kind, offset, length)`` on a file of ``size`` bytes."""
     ops = []
     for _ in range(draw(st.integers(1, 3))):
-        kind = draw(st.sampled_from(["truncate", "flip", "case", "zero", "garbage", "duplicate"]))
+        kinds = ["truncate", "flip", "case", "definition", "zero", "garbage", "duplicate"]
+        kind = draw(st.sampled_from(kinds))
         offset = draw(st.integers(0, max(size - 1, 0)))
         length = draw(st.one_of(st.integers(1, 8), st.integers(1, 4096)))
         ops.append((kind, offset, length))
@@ -124,6 +132,12 @@ def damaged(data: bytes, ops: list[tuple[str, int, int]], seed: int) -> bytes:
                 out[i] ^= 0xFF
         elif kind == "case":  # a letter's case: text stays text (a name, a YAML key)
             out[offset] ^= 0x20
+        elif kind == "definition":
+            # a letter's case in one copy of a message definition (an MCAP summary's or
+            # data section's, a ROS 1 bag's chunk's or index's): it may no longer parse
+            copies = [m.start() for m in re.finditer(rb"float32(\[\])? \w", out)]
+            if copies:
+                out[copies[where % len(copies)] + length % 9] ^= 0x20
         elif kind == "zero":
             out[offset : offset + length] = bytes(len(out[offset : offset + length]))
         elif kind == "garbage":

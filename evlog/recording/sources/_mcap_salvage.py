@@ -2,7 +2,8 @@
 
 Chunks are inflated in a stream, never past the size they declare; a chunk cut by
 the end of the file gives the records before the cut; bytes that hold no record are
-skipped at memory speed. See docs/robustness.md ("Damaged recordings").
+skipped at memory speed; a summary without a CRC is checked against the data
+section's copies. See docs/robustness.md ("Damaged recordings").
 """
 
 from __future__ import annotations
@@ -18,10 +19,18 @@ import numpy as np
 import zstandard
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
-from mcap.records import Chunk
+from mcap.records import Channel, Chunk, Schema
+from mcap.well_known import SchemaEncoding
+from rosbags.typesys import TypesysError
+
+from evlog.recording._common import ros2_typename
+from evlog.ros.typestore import types_from_definition
 
 if TYPE_CHECKING:
-    from collections.abc import Iterator
+    from collections.abc import Iterator, Mapping
+
+    from mcap.summary import Summary
+    from rosbags.interfaces.typing import Typesdict
 
 __all__ = [
     "CHUNK_LIMIT",
@@ -31,6 +40,8 @@ __all__ = [
     "plausible_header",
     "read_cut_chunk",
     "record_starts",
+    "schema_types",
+    "summary_disagreement",
     "whole_records",
 ]
 
@@ -277,3 +288,56 @@ def read_cut_chunk(fd: int, at: int, size: int) -> Chunk:
         uncompressed_crc=crc,
         uncompressed_size=declared,
     )
+
+
+def schema_types(schema: Schema) -> Typesdict:
+    """The parse trees of a ``ros1msg`` / ``ros2msg`` / ``ros2idl`` schema (none: other).
+
+    Raises:
+        TypesysError: its text does not parse.
+        UnicodeDecodeError: its text is no UTF-8.
+
+    """
+    if not schema.data or schema.encoding not in {
+        SchemaEncoding.ROS1,
+        SchemaEncoding.ROS2,
+        SchemaEncoding.ROS2IDL,
+    }:
+        return {}
+    typename = ros2_typename(schema.name) if schema.name else ""
+    idl = schema.encoding == SchemaEncoding.ROS2IDL
+    return types_from_definition(schema.data.decode(), typename, idl=idl)
+
+
+def _parses(schema: Schema) -> bool:
+    try:
+        schema_types(schema)
+    except (TypesysError, UnicodeDecodeError, ValueError):
+        return False
+    return True
+
+
+def summary_disagreement(
+    summary: Summary, schemas: Mapping[int, Schema], channels: Mapping[int, Channel]
+) -> str | None:
+    """Where a summary's copies differ from the data section's ``schemas`` and ``channels``.
+
+    The data section's copy is the one to read: the messages were written after it,
+    and in a chunk it is guarded by the chunk's compression or CRC. Where it is the
+    copy that is damaged (its definition does not parse, the summary's does), the
+    summary's stands. A record of the data section missing from a summary that holds
+    records of its kind counts too (a damaged id); None when every copy agrees.
+    """
+    for key, schema in sorted(schemas.items()):
+        copy = summary.schemas.get(key)
+        if copy is None and summary.schemas:
+            return f"it holds no copy of the data section's schema {key}"
+        if copy is not None and copy != schema and not (_parses(copy) and not _parses(schema)):
+            return f"its copy of schema {key} ({schema.name!r}) differs from the data section's"
+    for key, channel in sorted(channels.items()):
+        copy_of_channel = summary.channels.get(key)
+        if copy_of_channel is None and summary.channels:
+            return f"it holds no copy of the data section's channel {key}"
+        if copy_of_channel is not None and copy_of_channel != channel:
+            return f"its copy of channel {key} ({channel.topic!r}) differs from the data section's"
+    return None

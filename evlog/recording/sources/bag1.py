@@ -31,6 +31,8 @@ import os
 import re
 from typing import TYPE_CHECKING, NamedTuple
 
+from rosbags.typesys import TypesysError
+
 from evlog.errors import RecordingError
 from evlog.recording._common import ros2_typename
 from evlog.recording.sources import RawMessage
@@ -119,7 +121,11 @@ class Bag1Salvage:
         self._skipped: dict[tuple[int, int], tuple[int, str, bool]] = {}
         """``(compressed chunk or -1, offset)`` -> ``(bytes, where, to the end)`` of each
         damaged region skipped."""
+        self._copies: dict[int, list[_Connection]] = {}
+        """Every copy of each connection record read (a bag 2.0 holds each twice: in
+        its chunks, and in the index at its end), in file order."""
         self._connections: dict[int, _Connection] = {}
+        self._types: dict[int, Typesdict | TypesysError] = {}
         self._counts: dict[int, int] = {}
         self._file = path.open("rb")
         self._stat = os.fstat(self._file.fileno())
@@ -128,6 +134,8 @@ class Bag1Salvage:
         for conn, _, _ in self._messages():
             self._counts[conn] = self._counts.get(conn, 0) + 1
         self._check_unchanged()
+        for conn, copies in self._copies.items():
+            self._connections[conn], self._types[conn] = self._whole_copy(conn, copies)
         lost = sum(n for conn, n in self._counts.items() if conn not in self._connections)
         if lost:
             self._notes[f"{lost} messages of connections whose record was lost"] = None
@@ -160,11 +168,45 @@ class Bag1Salvage:
         return topics
 
     def definitions(self) -> Typesdict:
-        """The parse trees of the definitions the connection records carry."""
+        """The parse trees of the definitions the connection records carry.
+
+        Raises:
+            TypesysError: no copy of a connection record holds a definition that parses.
+
+        """
         types: Typesdict = {}
-        for connection in self._connections.values():
-            types.update(types_from_definition(connection.definition, connection.typename))
+        for conn_types in self._types.values():
+            if isinstance(conn_types, TypesysError):
+                raise conn_types
+            types.update(conn_types)
         return types
+
+    def _whole_copy(
+        self, conn: int, copies: list[_Connection]
+    ) -> tuple[_Connection, Typesdict | TypesysError]:
+        """The first copy of a connection record whose definition parses, and its types.
+
+        A copy whose definition does not parse (damaged) gives way to another, noted;
+        when none parses, the first copy and its error (:meth:`definitions` raises it).
+        """
+        parsed: dict[str, Typesdict | TypesysError] = {}
+        for copy in copies:
+            if copy.definition not in parsed:
+                try:
+                    parsed[copy.definition] = types_from_definition(copy.definition, copy.typename)
+                except TypesysError as err:
+                    parsed[copy.definition] = err
+        broken = [c for c in copies if isinstance(parsed[c.definition], TypesysError)]
+        whole = [c for c in copies if c not in broken]
+        if not whole:
+            return copies[0], parsed[copies[0].definition]
+        if broken:
+            self._notes[
+                f"connection {conn} ({whole[0].topic!r}): {len(broken)} of its {len(copies)} "
+                "copies hold a definition that does not parse (damaged), the one that "
+                "parses is read"
+            ] = None
+        return whole[0], parsed[whole[0].definition]
 
     def messages(self, topics: Collection[str]) -> Iterator[RawMessage]:
         """The raw messages of ``topics``, in file order."""
@@ -323,4 +365,6 @@ class Bag1Salvage:
         except (KeyError, UnicodeDecodeError):  # a missing field, or one that is no UTF-8
             self._notes["connection records that do not parse were skipped"] = None
             return
-        self._connections.setdefault(U32.unpack(record.fields[b"conn"])[0], connection)
+        copies = self._copies.setdefault(U32.unpack(record.fields[b"conn"])[0], [])
+        if connection not in copies:  # a copy in every chunk: once
+            copies.append(connection)

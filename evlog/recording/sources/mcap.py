@@ -17,7 +17,9 @@ Damage is read around, never through, and each thing read around is noted in
   (:mod:`~evlog.recording.sources._mcap_salvage`, which also bounds what a chunk
   may inflate to).
 
-Chunk CRCs are checked, so that a flipped bit cannot turn into plausible values.
+Chunk CRCs are checked, so that a flipped bit cannot turn into plausible values; so
+is the summary's, and a summary written without one is checked against the data
+section's schemas and channels.
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ from mcap.opcode import Opcode
 from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, DataEnd, Footer, McapRecord, Message, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
-from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.well_known import MessageEncoding
 
 from evlog.errors import RecordingError
 from evlog.recording._common import describe_error, ros2_typename
@@ -50,9 +52,10 @@ from evlog.recording.sources._mcap_salvage import (
     plausible_header,
     read_cut_chunk,
     record_starts,
+    schema_types,
+    summary_disagreement,
     whole_records,
 )
-from evlog.ros.typestore import types_from_definition
 
 if TYPE_CHECKING:
     from collections.abc import Collection, Iterator
@@ -246,10 +249,17 @@ class McapSource:
             return None
         if summary is None:
             return None  # a valid file may have no summary: read from the start
-        if not self._summary_crc_matches():
+        crc = self._summary_crc_matches()
+        if crc is False:
             self._note(
                 "the summary section is damaged (its CRC does not match), read from the "
                 "data section"
+            )
+            return None
+        if crc is None and (disagreement := self._disagreement(summary)):
+            self._note(
+                f"the summary section is damaged ({disagreement}; the summary has no CRC), "
+                "read from the data section"
             )
             return None
         known = set(summary.channels)
@@ -264,23 +274,49 @@ class McapSource:
             return None
         return summary
 
-    def _summary_crc_matches(self) -> bool:
-        """Whether the summary section's bytes match the CRC its footer holds (0: none).
+    def _summary_crc_matches(self) -> bool | None:
+        """Whether the summary section's bytes match the CRC its footer holds.
 
-        The footer's CRC covers the summary section and the footer's first two fields;
-        a summary's copy of a schema or channel that one flipped byte changed would
+        None when there is no CRC to check (0: the file was written without). The
+        footer's CRC covers the summary section and the footer's first two fields; a
+        summary's copy of a schema or channel that one flipped byte changed would
         otherwise shadow the data section's intact one.
         """
         footer = os.pread(self._stream.fileno(), _FOOTER.size, self._size - _FOOTER.size)
         opcode, _, start, _, crc, _ = _FOOTER.unpack_from(footer)
         end = self._size - len(_MAGIC) - 4  # up to the footer's CRC field
-        if opcode != Opcode.FOOTER or crc == 0 or not 0 < start < end:
+        if opcode != Opcode.FOOTER or not 0 < start < end:
             return True
+        if crc == 0:
+            return None
         computed = 0
         for at in range(start, end, 1 << 20):
             piece = os.pread(self._stream.fileno(), min(1 << 20, end - at), at)
             computed = zlib.crc32(piece, computed)
         return bool(computed == crc)
+
+    def _disagreement(self, summary: Summary) -> str | None:
+        """How a summary without a CRC disagrees with the data section, or None.
+
+        The summary repeats the data section's schemas and channels; without a CRC, a
+        damaged copy is found by reading the data section's own copies, from the
+        start until it has defined every one the summary holds (usually its first
+        chunk; the whole file when the summary holds an id the data section does not
+        define). The data section's copies are the ones the messages were written
+        after, so they are read (:func:`~evlog.recording.sources._mcap_salvage.\
+summary_disagreement` says where the summary's copy is the damaged one).
+        """
+        wanted = summary.schemas.keys(), summary.channels.keys()
+        defined = 0
+        for _ in self._linear_messages():
+            if len(self._schemas) + len(self._channels) == defined:
+                continue
+            defined = len(self._schemas) + len(self._channels)
+            if wanted[0] <= self._schemas.keys() and wanted[1] <= self._channels.keys():
+                break
+        found = summary_disagreement(summary, self._schemas, self._channels)
+        self._schemas, self._channels = {}, {}
+        return found
 
     def _scan(self) -> None:
         """Learn channels and counts from the data section (no summary to tell)."""
@@ -310,14 +346,7 @@ class McapSource:
         """The parse trees of the ``ros1msg`` / ``ros2msg`` / ``ros2idl`` schemas embedded."""
         types: Typesdict = {}
         for schema in self._schemas.values():
-            if not schema.data:
-                continue
-            if schema.encoding in {SchemaEncoding.ROS1, SchemaEncoding.ROS2}:
-                types.update(types_from_definition(schema.data.decode(), _typename(schema)))
-            elif schema.encoding == SchemaEncoding.ROS2IDL:
-                types.update(
-                    types_from_definition(schema.data.decode(), _typename(schema), idl=True)
-                )
+            types.update(schema_types(schema))
         return types
 
     def messages(self, topics: Collection[str]) -> Iterator[RawMessage]:

@@ -79,8 +79,12 @@ def _reason(err: BaseException) -> str:
     """Why rosbags refused: its message, or the kind of check that failed.
 
     A bare assert in rosbags' index reader (its records disagree with the index)
-    says nothing itself.
+    says nothing itself; a definition that does not parse is said in one line.
     """
+    if isinstance(err, TypesysError) or str(err).startswith("Could not parse"):
+        # rosbags (its AnyReaderError, or the TypesysError it wraps) quotes the whole
+        # definition, over many lines
+        return "a message definition of its connection records does not parse"
     return str(err) or f"rosbags' index check failed: {type(err).__name__}"
 
 
