@@ -21,6 +21,7 @@ from mcap_ros2.decoder import DecoderFactory
 from evlog.config import load_config
 from evlog.evidence import theta_name
 from evlog.pipeline import process_recording
+from tests.foreign_grid import whole_cells, whole_grid
 
 WALL_IN_VIEW = [(40, c) for c in range(22, 32)]
 HALF_VIEW_DEG = 22.5
@@ -59,11 +60,12 @@ def labels(
     out = tmp_path_factory.mktemp("golden") / "paper.run.mcap"
     process_recording(source, out, load_config())
     frames = []
+    whole = whole_grid(out)  # each message a window of it, pasted as a foreign reader does
     with out.open("rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, _, _, grid in reader.iter_decoded_messages(topics=["/evlog/grid"]):
-            data = np.frombuffer(bytes(grid.data), np.uint8).reshape(-1, grid.cell_stride)
-            frames.append(data[:, 32].reshape(-1, grid.column_count))
+            data = whole_cells(grid, whole)
+            frames.append(data[:, 32].reshape(whole["rows"], whole["cols"]))
     names = np.vectorize(lambda mask: theta_name(int(mask)))
     return np.asarray(names(np.array(frames)))
 

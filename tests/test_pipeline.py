@@ -20,6 +20,7 @@ from evlog.output.run_messages import FILTER_SET_NAMES
 from evlog.pipeline import process_recording
 from evlog.ros import file_digest
 from evlog.ros.typestore import ros2_typestore
+from tests.foreign_grid import grid_window, whole_cells, whole_grid
 
 CELL = (36, 20)
 
@@ -30,13 +31,17 @@ def run(source: Path, target: Path, *settings: str, csv_dir: Path | None = None)
 
 
 def grids(path: Path, topic: str) -> list[tuple[int, np.ndarray, Any]]:
-    """(log time, data as (cells, stride) bytes, message) of every Grid on ``topic``."""
+    """(log time, data as (cells, stride) bytes, message) of every Grid on ``topic``.
+
+    Each message's window pasted into the run's whole grid (the run's ``grid``
+    metadata), as a reader that is not evlog's does it.
+    """
     out = []
+    whole = whole_grid(path)
     with path.open("rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, _, message, grid in reader.iter_decoded_messages(topics=[topic]):
-            data = np.frombuffer(bytes(grid.data), np.uint8).reshape(-1, grid.cell_stride)
-            out.append((message.log_time, data, grid))
+            out.append((message.log_time, whole_cells(grid, whole), grid))
     return out
 
 
@@ -55,8 +60,8 @@ def test_grid_equals_the_filter_driven_with_the_written_perception(paper_run: Pa
     perception = grids(paper_run, "/evlog/perception")
     estimate = grids(paper_run, "/evlog/grid")
     assert len(perception) == len(estimate) == 26
-    cols = perception[0][2].column_count
-    rows = perception[0][1].shape[0] // cols
+    whole = whole_grid(paper_run)
+    rows, cols = whole["rows"], whole["cols"]
     f = EvidentialFilter((rows, cols), decay="per_second")  # the run's default decay
     for (stamp, p_data, _), (stamp2, g_data, grid) in zip(perception, estimate, strict=True):
         assert stamp == stamp2
@@ -70,13 +75,17 @@ def test_grid_equals_the_filter_driven_with_the_written_perception(paper_run: Pa
 
 def test_rosbags_anyreader_decodes_every_message(paper_run: Path) -> None:
     counts: dict[str, int] = {}
+    whole = whole_grid(paper_run)
     with AnyReader([paper_run], default_typestore=ros2_typestore()) as reader:
         for connection, _, raw in reader.messages():
             # rosbags types deserialize as object: the classes are generated at run time
             message: Any = reader.deserialize(raw, connection.msgtype)
             counts[connection.topic] = counts.get(connection.topic, 0) + 1
-            if connection.topic == "/evlog/occupancy":
-                assert (message.info.width, len(message.data)) == (50, 2500)
+            if connection.topic == "/evlog/occupancy":  # a window of the 50 x 50 grid
+                row, col, rows, cols = grid_window(message, whole, 1)
+                assert len(message.data) == rows * cols
+                assert 0 <= row < row + rows <= 50
+                assert 0 <= col < col + cols <= 50
     assert counts == {
         "/evlog/grid": 26,
         "/evlog/perception": 26,
@@ -94,7 +103,7 @@ def test_metadata_names_version_config_and_inputs(
 ) -> None:
     with paper_run.open("rb") as stream:
         records = {m.name: m.metadata for m in make_reader(stream).iter_metadata()}
-    assert set(records["evlog"]) == {"version", "config", "inputs", "roles"}
+    assert set(records["evlog"]) == {"version", "config", "inputs", "roles", "grid"}
     assert "gamma: 0.4" in records["evlog"]["config"]
     inputs = json.loads(records["evlog"]["inputs"])
     path = recordings["mcap"]

@@ -19,7 +19,9 @@ from evlog._compile import compiled
 
 __all__ = [
     "pack_grid",
+    "pack_grid_window",
     "pack_planes",
+    "pack_planes_window",
     "unpack_grid",
     "unpack_planes",
 ]
@@ -47,6 +49,51 @@ def pack_grid(
         raw[i, 33] = decision[i]
         raw[i, 34] = np.uint8(occupancy[i])
         raw[i, 35] = 0
+
+
+@compiled
+def pack_grid_window(
+    planes: NDArray[np.float32],
+    label: NDArray[np.uint8],
+    decision: NDArray[np.uint8],
+    occupancy: NDArray[np.int8],
+    row: int,
+    col: int,
+    width: int,
+    floats: NDArray[np.float32],
+    raw: NDArray[np.uint8],
+) -> None:
+    """:func:`pack_grid` of a window of the grid, row-major.
+
+    ``planes`` ``(8, rows, cols)`` and the readings ``(rows, cols)``: the window's cells,
+    ``width`` to a row from ``(row, col)``, go into ``floats`` ``(n, 9)`` and ``raw``
+    ``(n, 36)``.
+    """
+    for i in range(raw.shape[0]):
+        r = row + i // width
+        c = col + i % width
+        for k in range(8):
+            floats[i, k] = planes[k, r, c]
+        raw[i, 32] = label[r, c]
+        raw[i, 33] = decision[r, c]
+        raw[i, 34] = np.uint8(occupancy[r, c])
+        raw[i, 35] = 0
+
+
+@compiled
+def pack_planes_window(
+    planes: NDArray[np.float32], row: int, col: int, width: int, cells: NDArray[np.float32]
+) -> None:
+    """:func:`pack_planes` of a window of ``planes`` ``(k, rows, cols)``.
+
+    The window's cells, ``width`` to a row from ``(row, col)``, into ``cells``
+    ``(n, k)``, row-major.
+    """
+    for i in range(cells.shape[0]):
+        r = row + i // width
+        c = col + i % width
+        for k in range(planes.shape[0]):
+            cells[i, k] = planes[k, r, c]
 
 
 @compiled

@@ -52,6 +52,19 @@ class CdrLayout:
         self.prefix = prefix
         self.size = size
 
+    @classmethod
+    def of_size(cls, empty: RosMessage, typename: str, size: int) -> CdrLayout:
+        """The layout of ``empty`` (the message with no cells) holding ``size`` bytes of them.
+
+        Cheaper than serializing a template with its cells, for a window's layout made
+        at each frame: the cells are a ``uint8[]`` / ``int8[]`` that ends the message, so
+        they add their bytes after the sequence's length and no padding.
+        """
+        layout = cls(empty, typename, 0)
+        layout.prefix = layout.prefix[:-4] + struct.pack("<I", size)
+        layout.size = size
+        return layout
+
     def buffer(self, stamp_ns: int) -> tuple[memoryview, NDArray[np.uint8]]:
         """A fresh message stamped ``stamp_ns``, and the view its cells are packed into.
 

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.evidence import FILTER_SETS
-from evlog.output._pack import pack_grid, unpack_grid
+from evlog.output._pack import pack_grid, pack_grid_window, unpack_grid
 from evlog.output._quantize import MASS_SCALE, pack_grid_uint16, unpack_grid_uint16
 from evlog.output.output_params import GridMasses
 from evlog.output.run_messages import COMPACT_GRID_CELL, COMPACT_GRID_FIELDS, GRID_CELL, GRID_FIELDS
@@ -93,6 +93,39 @@ class GridLayout:
             pack_grid_uint16(planes, label, decision, occupancy, raw.view(np.uint16), raw)
         else:
             pack_grid(planes, label, decision, occupancy, raw.view(np.float32), raw)
+
+    def pack_window(
+        self,
+        planes: NDArray[np.float32],
+        readings: tuple[NDArray[np.uint8], NDArray[np.uint8], NDArray[np.int8]],
+        window: tuple[int, int, int, int],
+        cells: NDArray[np.uint8],
+    ) -> None:
+        """Pack a window of ``planes`` ``(8, R, C)`` and the readings into ``cells``.
+
+        ``window``: ``(row, col, rows, cols)``; ``readings``: label, decision and
+        occupancy ``(R, C)``. ``cells``: the window's bytes, row-major.
+        """
+        row, col, rows, cols = window
+        n = rows * cols
+        raw = cells.reshape(n, self.cell.itemsize)
+        if self.masses == "float32":
+            label, decision, occupancy = readings
+            pack_grid_window(
+                planes, label, decision, occupancy, row, col, cols, raw.view(np.float32), raw
+            )
+            return
+        rows_, cols_ = slice(row, row + rows), slice(col, col + cols)
+        flat = np.ascontiguousarray(planes[:, rows_, cols_]).reshape(planes.shape[0], n)
+        label, decision, occupancy = readings
+        pack_grid_uint16(
+            flat,
+            np.ascontiguousarray(label[rows_, cols_]).reshape(n),
+            np.ascontiguousarray(decision[rows_, cols_]).reshape(n),
+            np.ascontiguousarray(occupancy[rows_, cols_]).reshape(n),
+            raw.view(np.uint16),
+            raw,
+        )
 
     def unpack(
         self,

@@ -91,6 +91,19 @@ class OutputParams:
     while ``/evlog/perception`` and the layers stay exact, so that replay re-runs the
     filter exactly."""
 
+    windows: bool = field(
+        default=True,
+        metadata=setting(
+            "output.windows",
+            "each grid message covers the window of its cells that are not vacuous "
+            "(false: the whole grid)",
+        ),
+    )
+    """Write each ``/evlog/grid``, ``/evlog/occupancy`` and ``/evlog/perception`` as the
+    bounding box of its cells that are not exactly vacuous (:mod:`evlog.output.windows`):
+    the same grids to every reader that places a Grid by its own pose and size, for
+    the bytes of the cells seen. ``false``: every message covers the whole grid."""
+
     def __post_init__(self) -> None:
         check_record(self, ConfigError)
 

@@ -26,7 +26,7 @@ from evlog import __version__
 from evlog.errors import OutputError
 from evlog.measurements import GridGeometry, StaticMap
 from evlog.output import chunk_codec
-from evlog.output._pack import pack_planes
+from evlog.output._pack import pack_planes_window
 from evlog.output.frame_record import FrameRecord, TrackedCells
 from evlog.output.grid_cdr import CdrLayout
 from evlog.output.grid_layout import grid_layout
@@ -49,6 +49,13 @@ from evlog.output.scene import (
     field_of_view_message,
     map_message,
     pose_message,
+)
+from evlog.output.windows import (
+    GRID_METADATA_KEY,
+    Window,
+    estimate_window,
+    geometry_record,
+    perception_window,
 )
 from evlog.ros.message_types import RosMessage
 from evlog.ros.qos import qos_metadata
@@ -156,30 +163,13 @@ class RunWriter:
             self._channels[layer] = (channel, typename)
         # output.grid_masses: float32 cells, or uint16 ones (lossy, said in the metadata)
         self._grid = grid_layout(params.grid_masses)
-        self._writer.add_metadata(METADATA_NAME, dict(metadata) | self._grid.metadata)
+        # the full grid: each grid message covers a window of it (evlog.output.windows)
+        whole = {GRID_METADATA_KEY: geometry_record(geometry, frame_id)}
+        self._writer.add_metadata(METADATA_NAME, dict(metadata) | self._grid.metadata | whole)
         self._cells = geometry.rows * geometry.cols
-        # the grids' CDR is made in place: the prefix once, the cells packed after it
-        self._layouts = {
-            "grid": CdrLayout(
-                grid_message(
-                    np.zeros(self._cells, self._grid.cell), self._grid.fields, geometry, frame_id, 0
-                ),
-                GRID_TYPE,
-                self._cells * self._grid.cell.itemsize,
-            ),
-            "perception": CdrLayout(
-                grid_message(
-                    np.zeros(self._cells, PERCEPTION_CELL), PERCEPTION_FIELDS, geometry, frame_id, 0
-                ),
-                GRID_TYPE,
-                self._cells * PERCEPTION_CELL.itemsize,
-            ),
-            "occupancy": CdrLayout(
-                occupancy_message(np.zeros(geometry.shape, np.int8), geometry, frame_id, 0),
-                OCCUPANCY_TYPE,
-                self._cells,
-            ),
-        }
+        # the grids' CDR is made in place: a window's prefix, the cells packed after it
+        self._layouts: dict[str, tuple[Window, CdrLayout]] = {}
+        self._whole = Window.whole(geometry)
         self.messages = 0
         self.grids_written = 0
         """Frames whose ``/evlog/grid`` was written (``output.every``)."""
@@ -277,29 +267,52 @@ class RunWriter:
         if record.perception_cdr is not None:
             self._write("perception", record.perception_cdr, record.stamp_ns)
             return
-        message, cells = self._layouts["perception"].buffer(record.stamp_ns)
-        pack_planes(
-            record.perception.planes.reshape(len(PERCEPTION_FIELDS), -1),
-            cells.view(np.float32).reshape(self._cells, -1),
-        )
+        planes = record.perception.planes
+        window = perception_window(planes) if self.params.windows else self._whole
+        message, cells = self._layout("perception", window).buffer(record.stamp_ns)
+        floats = cells.view(np.float32).reshape(window.cells, len(PERCEPTION_FIELDS))
+        pack_planes_window(planes, window.row, window.col, window.cols, floats)
         self._write("perception", message, record.stamp_ns)
 
     def _write_estimate(self, record: FrameRecord) -> None:
-        """``/evlog/grid`` (and ``/evlog/occupancy``) for a frame."""
+        """``/evlog/grid`` (and ``/evlog/occupancy``) for a frame.
+
+        The window of its cells that are not vacuous (:func:`~evlog.output.windows.
+        estimate_window`).
+        """
         planes, readings, stamp_ns = record.planes, record.readings, record.stamp_ns
-        message, cells = self._layouts["grid"].buffer(stamp_ns)
-        self._grid.pack(
-            planes.reshape(planes.shape[0], -1),
-            readings.label.reshape(-1),
-            readings.decision.reshape(-1),
-            readings.occupancy.reshape(-1),
-            cells,
-        )
+        window = estimate_window(planes) if self.params.windows else self._whole
+        message, cells = self._layout("grid", window).buffer(stamp_ns)
+        layers = readings.label, readings.decision, readings.occupancy
+        self._grid.pack_window(planes, layers, window, cells)
         self._write("grid", message, stamp_ns)
         if "occupancy" in self._channels:
-            message, cells = self._layouts["occupancy"].buffer(stamp_ns)
-            cells[:] = readings.occupancy.reshape(-1).view(np.uint8)
+            message, cells = self._layout("occupancy", window).buffer(stamp_ns)
+            part = readings.occupancy[
+                window.row : window.row + window.rows, window.col : window.col + window.cols
+            ]
+            cells.reshape(window.rows, window.cols)[...] = part.view(np.uint8)
             self._write("occupancy", message, stamp_ns)
+
+    def _layout(self, layer: str, window: Window) -> CdrLayout:
+        """The CDR layout of ``layer``'s message over ``window`` (the last one kept)."""
+        kept = self._layouts.get(layer)
+        if kept is not None and kept[0] == window:
+            return kept[1]
+        geometry = window.geometry(self.geometry)
+        if layer == "occupancy":
+            empty = occupancy_message(np.zeros((0, 0), np.int8), geometry, self.frame_id, 0)
+            layout = CdrLayout.of_size(empty, OCCUPANCY_TYPE, window.cells)
+        else:
+            cell, fields = (
+                (PERCEPTION_CELL, PERCEPTION_FIELDS)
+                if layer == "perception"
+                else (self._grid.cell, self._grid.fields)
+            )
+            empty = grid_message(np.zeros(0, cell), fields, geometry, self.frame_id, 0)
+            layout = CdrLayout.of_size(empty, GRID_TYPE, window.cells * cell.itemsize)
+        self._layouts[layer] = (window, layout)
+        return layout
 
     def _write_timeline(self, frame: int, stamp_ns: int, tracked: TrackedCells) -> None:
         """``/evlog/timeline``: the tracked cells at this frame."""

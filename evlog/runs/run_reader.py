@@ -37,6 +37,13 @@ from evlog.output.grid_layout import GridLayout, grid_layout, layout_of
 from evlog.output.run_messages import PERCEPTION_CELL
 from evlog.output.run_writer import METADATA_NAME, READINGS_METADATA_NAME, TOPICS
 from evlog.output.scene import polygon_points, sensor_pose, static_map_of
+from evlog.output.windows import (
+    GRID_METADATA_KEY,
+    VACUOUS_DECISION,
+    VACUOUS_LABEL,
+    VACUOUS_OCCUPANCY,
+    Window,
+)
 from evlog.ros.digest import file_digest
 from evlog.ros.message_types import RosMessage
 from evlog.ros.typestore import (
@@ -206,19 +213,27 @@ def read_run_info(path: Path) -> RunInfo:
             schema.encoding == "ros2msg" and bytes(schema.data) == _own_definition(schema.name)
             for schema in summary.schemas.values()
         )
-        first = next(_decoded(path, [TOPICS["perception"], TOPICS["grid"]]), None)
-    if first is None:
+        record = metadata[METADATA_NAME]
+        whole = _grid_record(record.get(GRID_METADATA_KEY))
+        first = None
+        if whole is None:  # runs written before the metadata held the grid: its first message
+            first = next(_decoded(path, [TOPICS["perception"], TOPICS["grid"]]), None)
+    if whole is None and first is None:
         raise RecordingError(f"{path}: the run holds no grid")
-    record = metadata[METADATA_NAME]
-    grid = first[2]
-    rows = len(grid.data) // (grid.cell_stride * grid.column_count)
-    geometry = GridGeometry(
-        rows,
-        int(grid.column_count),
-        float(grid.cell_size.x),
-        float(grid.pose.position.x),
-        float(grid.pose.position.y),
-    )
+    if whole is not None:
+        geometry, frame_id = whole
+    else:
+        assert first is not None
+        grid = first[2]
+        rows = len(grid.data) // (grid.cell_stride * grid.column_count)
+        geometry = GridGeometry(
+            rows,
+            int(grid.column_count),
+            float(grid.cell_size.x),
+            float(grid.pose.position.x),
+            float(grid.pose.position.y),
+        )
+        frame_id = str(grid.frame_id)
     return RunInfo(
         path=path,
         version=record.get("version", "?"),
@@ -226,7 +241,7 @@ def read_run_info(path: Path) -> RunInfo:
         inputs=json.loads(record.get("inputs", "[]")),
         roles=_roles(record.get("roles")),
         geometry=geometry,
-        frame_id=str(grid.frame_id),
+        frame_id=frame_id,
         frames=counts.get(TOPICS["perception"], 0),
         grids=counts.get(TOPICS["grid"], 0),
         messages=counts,
@@ -236,6 +251,22 @@ def read_run_info(path: Path) -> RunInfo:
             for key, value in metadata.get(READINGS_METADATA_NAME, {}).items()
         },
     )
+
+
+def _grid_record(text: str | None) -> tuple[GridGeometry, str] | None:
+    """The run's full grid and frame from its ``grid`` metadata; None when absent."""
+    if not text:
+        return None
+    try:
+        grid = json.loads(text)
+        origin_x, origin_y = (float(v) for v in grid["origin"])
+        geometry = GridGeometry(
+            int(grid["rows"]), int(grid["cols"]), float(grid["resolution"]), origin_x, origin_y
+        )
+        return geometry, str(grid["frame_id"])
+    except (ValueError, KeyError, TypeError) as err:
+        key = GRID_METADATA_KEY
+        raise RecordingError(f"the run's {key!r} metadata is not a grid ({err})") from err
 
 
 @cache
@@ -300,14 +331,87 @@ def _decoded(
             raise RecordingError(f"{path}: damaged run file ({err})") from err
 
 
-def _cells(grid: RosMessage, dtype: np.dtype[np.void], shape: tuple[int, int]) -> NDArray[np.void]:
-    data = np.asarray(grid.data, dtype=np.uint8)
-    if grid.cell_stride != dtype.itemsize or data.size != dtype.itemsize * shape[0] * shape[1]:
+def _cells(grid: RosMessage, dtype: np.dtype[np.void], geometry: GridGeometry) -> Window:
+    """Where the Grid message ``grid`` of ``dtype`` cells lies in the run's grid.
+
+    A window of it (:mod:`evlog.output.windows`): its origin is a cell's corner of the
+    run's grid, its size what its ``column_count`` and its data say; a full-size grid
+    (every run written before windows) is the whole.
+    """
+    size = len(grid.data)
+    cols = int(grid.column_count)
+    if grid.cell_stride != dtype.itemsize or cols < 1 or size % (dtype.itemsize * cols):
         raise RecordingError(
-            f"a grid of {grid.cell_stride}-byte cells does not match evlog's layout "
-            f"({dtype.itemsize} bytes, {shape[0]} x {shape[1]} cells)"
+            f"a grid of {grid.cell_stride}-byte cells, {cols} to a row and {size} bytes, "
+            f"does not match evlog's layout ({dtype.itemsize} bytes a cell)"
         )
-    return data.view(dtype)
+    rows = size // (dtype.itemsize * cols)
+    res = geometry.resolution
+    col = round((float(grid.pose.position.x) - geometry.origin_x) / res)
+    row = round((float(grid.pose.position.y) - geometry.origin_y) / res)
+    if not (row >= 0 and row + rows <= geometry.rows and col >= 0 and col + cols <= geometry.cols):
+        raise RecordingError(
+            f"a grid of {rows} x {cols} cells at row {row}, column {col} does not lie "
+            f"within the run's {geometry.rows} x {geometry.cols} grid"
+        )
+    return Window(row, col, rows, cols)
+
+
+def _perception_of(message: RosMessage, geometry: GridGeometry) -> PerceptionGrid:
+    """A ``/evlog/perception`` message as the run's whole grid: its window pasted in.
+
+    The cells outside the message's window are vacuous, m(Omega) = 1.
+    """
+    window = _cells(message, PERCEPTION_CELL, geometry)
+    planes = np.empty((len(PERCEPTION_SETS), *geometry.shape), np.float32)
+    data = np.asarray(message.data, dtype=np.uint8)
+    floats = data.view(np.float32).reshape(window.cells, len(PERCEPTION_SETS))
+    if window == Window.whole(geometry):  # every run written before windows
+        unpack_planes(floats, planes.reshape(len(PERCEPTION_SETS), -1))
+        return PerceptionGrid(planes)
+    planes[:-1] = 0.0
+    planes[-1] = 1.0
+    rows, cols = _spans(window)
+    planes[:, rows, cols] = floats.T.reshape(len(PERCEPTION_SETS), window.rows, window.cols)
+    return PerceptionGrid(planes)
+
+
+def _estimate_of(
+    message: RosMessage, geometry: GridGeometry
+) -> tuple[NDArray[np.float32], NDArray[np.uint8], NDArray[np.uint8], NDArray[np.int8]]:
+    """A ``/evlog/grid`` message as the run's whole grid: masses and readings.
+
+    float32 or uint16 masses (``output.grid_masses``), as the Grid's fields say; the
+    cells outside the message's window are vacuous: m(Theta) = 1, label Theta,
+    decision unknown, occupancy -1.
+    """
+    layout = layout_of(message.fields)
+    window = _cells(message, layout.cell, geometry)
+    data = np.asarray(message.data, dtype=np.uint8)
+    shape = geometry.shape
+    masses = np.empty((len(FILTER_SETS), *shape), np.float32)
+    label = np.empty(shape, np.uint8)
+    decision = np.empty(shape, np.uint8)
+    occupancy = np.empty(shape, np.int8)
+    if window == Window.whole(geometry):  # every run written before windows
+        layout.unpack(
+            data,
+            masses.reshape(len(FILTER_SETS), -1),
+            label.reshape(-1),
+            decision.reshape(-1),
+            occupancy.reshape(-1),
+        )
+        return masses, label, decision, occupancy
+    masses[:-1] = 0.0
+    masses[-1] = 1.0
+    label[...] = VACUOUS_LABEL
+    decision[...] = VACUOUS_DECISION
+    occupancy[...] = VACUOUS_OCCUPANCY
+    part = _window_arrays(layout, data, window)
+    rows, cols = _spans(window)
+    masses[:, rows, cols], label[rows, cols], decision[rows, cols] = part[:3]
+    occupancy[rows, cols] = part[3]
+    return masses, label, decision, occupancy
 
 
 def run_frames(
@@ -323,38 +427,18 @@ def run_frames(
     ``start_ns``, ``end_ns``: only the frames stamped in ``[start_ns, end_ns)``, found
     through the file's index (:func:`_decoded`).
     """
-    shape = info.geometry.shape
+    geometry = info.geometry
     pending: dict[str, RosMessage] = {}
     current: int | None = None
-
-    cells = shape[0] * shape[1]
 
     def frame() -> RunFrame:
         perception = masses = label = decision = occupancy = None
         perception_cdr = None
         if "perception" in pending:
-            packed = _cells(pending["perception"], PERCEPTION_CELL, shape)
-            planes = np.empty((len(PERCEPTION_SETS), *shape), np.float32)
-            unpack_planes(
-                packed.view(np.float32).reshape(cells, -1), planes.reshape(len(PERCEPTION_SETS), -1)
-            )
-            perception = PerceptionGrid(planes)
+            perception = _perception_of(pending["perception"], geometry)
             perception_cdr = raw.get("perception")
         if "grid" in pending:
-            # float32 or uint16 masses (output.grid_masses), as the Grid's fields say
-            layout = layout_of(pending["grid"].fields)
-            packed = _cells(pending["grid"], layout.cell, shape)
-            masses = np.empty((len(FILTER_SETS), *shape), np.float32)
-            label = np.empty(shape, np.uint8)
-            decision = np.empty(shape, np.uint8)
-            occupancy = np.empty(shape, np.int8)
-            layout.unpack(
-                packed.view(np.uint8).reshape(-1),
-                masses.reshape(len(FILTER_SETS), -1),
-                label.reshape(-1),
-                decision.reshape(-1),
-                occupancy.reshape(-1),
-            )
+            masses, label, decision, occupancy = _estimate_of(pending["grid"], geometry)
         return RunFrame(
             stamp_ns=current or 0,
             perception=perception,
@@ -386,6 +470,32 @@ def run_frames(
             raw[layer] = data
     if pending:
         yield frame()
+
+
+def _spans(window: Window) -> tuple[slice, slice]:
+    """The window's rows and columns in the run's grid."""
+    return (
+        slice(window.row, window.row + window.rows),
+        slice(window.col, window.col + window.cols),
+    )
+
+
+def _window_arrays(
+    layout: GridLayout, data: NDArray[np.uint8], window: Window
+) -> tuple[NDArray[np.float32], NDArray[np.uint8], NDArray[np.uint8], NDArray[np.int8]]:
+    """A Grid window's masses ``(8, rows, cols)`` and label, decision, occupancy."""
+    n = window.cells
+    masses = np.empty((len(FILTER_SETS), n), np.float32)
+    label, decision = np.empty(n, np.uint8), np.empty(n, np.uint8)
+    occupancy = np.empty(n, np.int8)
+    layout.unpack(data, masses, label, decision, occupancy)
+    shape = (window.rows, window.cols)
+    return (
+        masses.reshape(len(FILTER_SETS), *shape),
+        label.reshape(shape),
+        decision.reshape(shape),
+        occupancy.reshape(shape),
+    )
 
 
 def run_static_map(info: RunInfo) -> StaticMap | None:

@@ -26,6 +26,7 @@ def copy_run(
     config: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
     also: Callable[[Any], None] | None = None,
     version: str | None = None,
+    drop_metadata: tuple[str, ...] = (),
 ) -> Path:
     """``run`` copied to ``target``: every schema, channel, metadata record and message.
 
@@ -34,7 +35,8 @@ def copy_run(
     effective config of the ``evlog`` metadata record (the grids stay the run's);
     ``also`` is called with mcap's writer once the run's channels are declared (to
     declare more); ``version`` replaces the evlog version the metadata names (a run of
-    another evlog). Returns ``target``.
+    another evlog); ``drop_metadata``: keys left out of the ``evlog`` metadata record (a
+    run of an evlog that did not write them). Returns ``target``.
     """
     with run.open("rb") as source, target.open("wb") as sink:
         reader = make_reader(source)
@@ -61,6 +63,8 @@ def copy_run(
                 data["config"] = yaml.safe_dump(config(yaml.safe_load(data["config"])))
             if version is not None and record.name == "evlog":
                 data["version"] = version
+            if record.name == "evlog":
+                data = {k: v for k, v in data.items() if k not in drop_metadata}
             writer.add_metadata(record.name, data)
         for _, channel, message in reader.iter_messages(log_time_order=False):
             writer.add_message(

@@ -25,6 +25,7 @@ from evlog.output.grid_layout import METADATA_KEY, QUANTIZATION_TOLERANCE
 from evlog.pipeline import process_recording
 from evlog.run_replay import compare_runs, replay
 from evlog.runs.run_reader import RunFrame, read_run_info, run_frames
+from tests.foreign_grid import grid_window, pasted, whole_grid
 from tests.output.runs import copy_run
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -79,7 +80,7 @@ def test_the_compact_grid_declares_uint16_fields_and_says_so(runs: dict[str, Pat
     with runs["float32"].open("rb") as stream:
         plain = {m.name: m.metadata for m in make_reader(stream).iter_metadata()}["evlog"]
     assert METADATA_KEY not in plain  # the default run's metadata is as before
-    assert [sorted(plain)] == [["config", "inputs", "roles", "version"]]
+    assert [sorted(plain)] == [["config", "grid", "inputs", "roles", "version"]]
 
 
 def test_the_compact_run_is_smaller(runs: dict[str, Path]) -> None:
@@ -125,6 +126,7 @@ def test_independent_readers_decode_the_compact_grid(runs: dict[str, Path]) -> N
         reader2 = make_reader(stream, decoder_factories=[DecoderFactory()])
         others = [g for _, _, _, g in reader2.iter_decoded_messages(topics=["/evlog/grid"])]
     assert len(decoded) == len(others) == len(ours)
+    whole = whole_grid(runs["uint16"])
     for grid, other, frame in zip(decoded, others, ours, strict=True):
         assert bytes(grid.data) == bytes(other.data)
         fields = {f.name: (f.offset, f.type) for f in grid.fields}
@@ -140,10 +142,16 @@ def test_independent_readers_decode_the_compact_grid(runs: dict[str, Path]) -> N
         names = [n for n in fields if n.startswith("m:")]
         words = np.stack([cells[n].astype(np.int64) for n in names])
         assert (words.sum(axis=0) == 65535).all()
-        rows, cols = frame.masses.shape[1:] if frame.masses is not None else (0, 0)
-        masses = (words / 65535).astype(np.float32).reshape(len(names), rows, cols)
+        # a window of the run's grid; every cell outside it vacuous (m(Theta) = 1)
+        window = grid_window(grid, whole, grid.cell_stride)
+        masses = np.stack(
+            [
+                pasted((w / 65535).astype(np.float32), window, whole, name == "m:Theta")
+                for w, name in zip(words, names, strict=True)
+            ]
+        )
         np.testing.assert_array_equal(masses, frame.masses)
-        np.testing.assert_array_equal(cells["label"].reshape(rows, cols), frame.label)
+        np.testing.assert_array_equal(pasted(cells["label"], window, whole, 31), frame.label)
 
 
 def test_replay_of_a_compact_run_writes_the_exact_grids(

@@ -121,3 +121,25 @@ def test_the_run_writer_writes_what_rosbags_serializes() -> None:
         assert _serialized(decoded, schema.name) == message.data
         seen += 1
     assert seen == 9
+
+
+@pytest.mark.parametrize("geometry", GEOMETRIES)
+@pytest.mark.parametrize("frame_id", FRAME_IDS)
+def test_a_layout_made_from_the_message_without_cells_is_the_same(
+    geometry: GridGeometry, frame_id: str
+) -> None:
+    """A window's layout is made from its message with no cells (no copy of the cells)."""
+    n = geometry.rows * geometry.cols
+    for cell, fields in ((GRID_CELL, GRID_FIELDS), (PERCEPTION_CELL, PERCEPTION_FIELDS)):
+        full = grid_message(np.zeros(n, cell), fields, geometry, frame_id, 0)
+        empty = grid_message(np.zeros(0, cell), fields, geometry, frame_id, 0)
+        size = n * cell.itemsize
+        assert CdrLayout.of_size(empty, GRID_TYPE, size).prefix == (
+            CdrLayout(full, GRID_TYPE, size).prefix
+        )
+    zeros = np.zeros(geometry.shape, np.int8)
+    full = occupancy_message(zeros, geometry, frame_id, 0)
+    empty = occupancy_message(np.zeros((0, 0), np.int8), geometry, frame_id, 0)
+    assert CdrLayout.of_size(empty, OCCUPANCY_TYPE, n).prefix == (
+        CdrLayout(full, OCCUPANCY_TYPE, n).prefix
+    )

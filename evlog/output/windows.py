@@ -1,0 +1,153 @@
+"""Grid messages that cover only the cells that say something: windows of the run's grid.
+
+Every cell outside a message's window is exactly vacuous, so a reader that pastes the
+window into a vacuous grid gets the full grid back, bit for bit. See docs/outputs.md.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Final, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from evlog._compile import compiled
+from evlog.evidence.focal_sets import THETA
+from evlog.measurements import GridGeometry
+
+__all__ = [
+    "GRID_METADATA_KEY",
+    "VACUOUS_DECISION",
+    "VACUOUS_LABEL",
+    "VACUOUS_OCCUPANCY",
+    "Window",
+    "estimate_window",
+    "geometry_record",
+    "perception_window",
+]
+
+GRID_METADATA_KEY: Final = "grid"
+"""The key of the run's ``evlog`` metadata that holds the full grid (JSON): its rows,
+columns, resolution, origin and frame, and what its messages' windows mean."""
+
+VACUOUS_LABEL: Final = THETA
+"""The label of a vacuous cell: Theta, the set that holds all its mass."""
+VACUOUS_DECISION: Final = 0
+"""The decision of a vacuous cell: unknown."""
+VACUOUS_OCCUPANCY: Final = -1
+"""The occupancy of a vacuous cell: unknown (m(Theta) = 1 > 0.5)."""
+
+_ONE: Final = int(np.float32(1.0).view(np.uint32))
+"""The bits of float32 1.0: a vacuous cell's mass on its last set (Omega, Theta)."""
+
+
+class Window(NamedTuple):
+    """The rows ``[row, row + rows)`` and columns ``[col, col + cols)`` of a grid."""
+
+    row: int
+    col: int
+    rows: int
+    cols: int
+
+    @classmethod
+    def whole(cls, geometry: GridGeometry) -> Window:
+        """Every cell of ``geometry``."""
+        return cls(0, 0, geometry.rows, geometry.cols)
+
+    @property
+    def cells(self) -> int:
+        """How many cells the window holds."""
+        return self.rows * self.cols
+
+    def geometry(self, grid: GridGeometry) -> GridGeometry:
+        """The window as a grid of its own: its origin is the corner of its first cell."""
+        return GridGeometry(
+            self.rows,
+            self.cols,
+            grid.resolution,
+            grid.origin_x + self.col * grid.resolution,
+            grid.origin_y + self.row * grid.resolution,
+        )
+
+
+def _window(bounds: tuple[int, int, int, int]) -> Window:
+    """The window of ``(first row, end row, first col, end col)``; no cell: 1 x 1 at (0, 0).
+
+    A message with no cell at all is not a grid every viewer takes, so an empty window
+    is written as the grid's first cell, which is vacuous then too.
+    """
+    first_row, end_row, first_col, end_col = bounds
+    if end_row <= first_row:
+        return Window(0, 0, 1, 1)
+    return Window(first_row, first_col, end_row - first_row, end_col - first_col)
+
+
+@compiled
+def _bounds(planes: NDArray[np.uint32]) -> tuple[int, int, int, int]:
+    """The bounding box of the cells of ``planes`` ``(k, rows, cols)`` that are not vacuous.
+
+    Vacuous, bitwise: the last plane's bits are float32 1.0 and every other plane's 0
+    (so -0.0 and subnormal masses count as evidence). Returns ``(first row, end row,
+    first col, end col)``, end row = first row when every cell is vacuous.
+    """
+    k, rows, cols = planes.shape
+    last = k - 1
+    first_row, end_row, first_col, end_col = rows, 0, cols, 0
+    bits = np.empty(cols, np.uint32)
+    for r in range(rows):
+        # each cell's bits, or-ed plane by plane (loops the compiler vectorizes): 0
+        # only where the cell is vacuous
+        for c in range(cols):
+            bits[c] = planes[last, r, c] ^ _ONE
+        for p in range(last):
+            for c in range(cols):
+                bits[c] |= planes[p, r, c]
+        left = 0
+        while left < cols and bits[left] == 0:
+            left += 1
+        if left == cols:
+            continue
+        right = cols - 1
+        while bits[right] == 0:
+            right -= 1
+        first_row = min(first_row, r)
+        end_row = r + 1
+        first_col = min(first_col, left)
+        end_col = max(end_col, right + 1)
+    if end_row == 0:
+        return 0, 0, 0, 0
+    return first_row, end_row, first_col, end_col
+
+
+def perception_window(planes: NDArray[np.float32]) -> Window:
+    """The window of a perception grid ``(4, rows, cols)``: its cells not exactly m(Omega) = 1."""
+    return _window(_bounds(planes.view(np.uint32)))
+
+
+def estimate_window(planes: NDArray[np.float32]) -> Window:
+    """The window of the filter's estimate ``(8, rows, cols)``: its cells not exactly m(Theta) = 1.
+
+    A vacuous cell's label, decision and occupancy are those of m(Theta) = 1 (Theta,
+    unknown, -1): they depend on the masses only.
+    """
+    return _window(_bounds(planes.view(np.uint32)))
+
+
+def geometry_record(geometry: GridGeometry, frame_id: str) -> str:
+    """The run's full grid as its ``evlog`` metadata holds it (:data:`GRID_METADATA_KEY`)."""
+    return json.dumps(
+        {
+            "rows": geometry.rows,
+            "cols": geometry.cols,
+            "resolution": geometry.resolution,
+            "origin": [geometry.origin_x, geometry.origin_y],
+            "frame_id": frame_id,
+            "windows": (
+                "each /evlog/grid, /evlog/occupancy and /evlog/perception message covers "
+                "a window of this grid (its own origin and size); every cell outside it "
+                "is vacuous: m(Theta) = 1, label Theta, decision 0, occupancy -1; "
+                "m(Omega) = 1 in /evlog/perception"
+            ),
+        }
+    )
