@@ -157,6 +157,7 @@ def per_cell_kernel(
             r,
             bearing,
             table.z,
+            table.free_limit,
             math.remainder(first, math.tau),
             -table.lead - ANGLE_TOLERANCE,
             float(table.step or 0.0),

@@ -142,6 +142,12 @@ class DepthScan:
     """Start of the field of view in the sensor frame (the scan's ``angle_min``)."""
     angle_max: float
     """End of the field of view in the sensor frame (the scan's ``angle_max``)."""
+    clear_to: FloatArray | None = None
+    """``(n,)`` or None: per beam with no return, how far its line of sight is known to
+    be clear, metres: free up to it, unknown beyond (a cloud's bin whose points all lie
+    outside the height band: clear to the nearest of them). ``+inf``: no limit but
+    ``max_range`` (REP 117's no return). Read for no-return beams only; None: every
+    no-return beam is clear to ``max_range``."""
 
 
 @dataclass(frozen=True, slots=True)

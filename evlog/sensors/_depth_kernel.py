@@ -76,6 +76,7 @@ def depth_window(
     r: NDArray[np.float64],
     bearing: NDArray[np.float64],
     z: NDArray[np.float64],
+    free_limit: NDArray[np.float64],
     start: float,
     low: float,
     step: float,
@@ -92,13 +93,14 @@ def depth_window(
     """Decide each cell of a window (the module table of ``inverse_sensor_model``).
 
     ``r``, ``bearing``: ``(h, w)`` each cell centre's range and world-frame bearing
-    (``np.arctan2``) from the sensor. ``start``: the first beam's world bearing
-    wrapped by ``math.remainder``; ``low``: ``-lead - ANGLE_TOLERANCE``, the wrap's
-    lower end. ``step``: the beams' increment (``0`` for a single beam);
-    ``reach_limit``: ``reach + ANGLE_TOLERANCE`` (single beam, inclusive) or ``reach
-    - ANGLE_TOLERANCE`` (exclusive); ``range_limit``: ``max_range +
-    LENGTH_TOLERANCE``; ``half_cell``: ``res / 2 + LENGTH_TOLERANCE``. ``mass_of``:
-    mass per focal bitmask. Writes ``focal``, ``mass`` and ``in_view`` (``(h, w)``).
+    (``np.arctan2``) from the sensor. ``z``, ``free_limit``: ``(n,)`` the
+    :class:`~evlog.sensors.inverse_sensor_model.BeamTable`'s. ``start``: the first
+    beam's world bearing wrapped by ``math.remainder``; ``low``: ``-lead -
+    ANGLE_TOLERANCE``, the wrap's lower end. ``step``: the beams' increment (``0``
+    for a single beam); ``reach_limit``: ``reach + ANGLE_TOLERANCE`` (single beam,
+    inclusive) or ``reach - ANGLE_TOLERANCE`` (exclusive); ``range_limit``:
+    ``max_range + LENGTH_TOLERANCE``; ``half_cell``: ``res / 2 + LENGTH_TOLERANCE``.
+    ``mass_of``: mass per focal bitmask. Writes ``focal``, ``mass`` and ``in_view`` (``(h, w)``).
     """
     h, w = r.shape
     n = z.size
@@ -121,7 +123,8 @@ def depth_window(
                 d = rr - z[k]
                 if abs(d) <= half_cell:
                     f = np.uint8(3)
-                elif d < -half_cell:
+                elif d < -half_cell and rr <= free_limit[k]:
+                    # before the hit; no return clear only to c: up to c
                     f = np.uint8(4)
             focal[i, j] = f
             mass[i, j] = mass_of[f]

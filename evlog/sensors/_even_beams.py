@@ -191,14 +191,16 @@ def _run_length(low_slack: float, high_slack: float, low_y: float, high_y: float
 
 @inline
 def _squared_thresholds(
-    z: NDArray[np.float64], half_cell: float
+    z: NDArray[np.float64], free_limit: NDArray[np.float64], half_cell: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Per beam, the squared ranges where its verdict changes, each widened by the band.
 
     ``(free_in, free_out, hit_in, hit_out)``: ``r^2 < free_in`` is surely free
     (``r < z - res/2``), ``r^2 <= free_out`` undecided, ``r^2 < hit_in`` surely the hit,
-    ``r^2 <= hit_out`` undecided, beyond occluded. No return (``z = +inf``): free; an
-    invalid reading (NaN): vacuous (every threshold ``-1``).
+    ``r^2 <= hit_out`` undecided, beyond occluded. No return (``z = +inf``): free, or,
+    clear only to ``c`` (``free_limit = c + tolerance``), free up to it and vacuous
+    beyond (no hit: ``hit_in = hit_out = free_out``); an invalid reading (NaN):
+    vacuous (every threshold ``-1``).
     """
     n = z.size
     free_in = np.empty(n, dtype=np.float64)
@@ -211,7 +213,13 @@ def _squared_thresholds(
             free_in[k] = free_out[k] = hit_in[k] = hit_out[k] = -1.0
             continue
         if math.isinf(zk):
-            free_in[k] = free_out[k] = hit_in[k] = hit_out[k] = math.inf
+            limit = free_limit[k]
+            if math.isinf(limit):
+                free_in[k] = free_out[k] = hit_in[k] = hit_out[k] = math.inf
+            else:
+                # r <= c: F; beyond: vacuous (as range_limit's band, the cut's own)
+                free_in[k] = (limit * (1.0 - RANGE_BAND)) ** 2
+                free_out[k] = hit_in[k] = hit_out[k] = (limit * (1.0 + RANGE_BAND)) ** 2
             continue
         eta = RANGE_BAND * (zk + half_cell)
         before = zk - half_cell
@@ -228,6 +236,7 @@ def depth_window_even(  # noqa: C901, PLR0912, PLR0915 - one flat loop, the verd
     dx: NDArray[np.float64],
     dy: NDArray[np.float64],
     z: NDArray[np.float64],
+    free_limit: NDArray[np.float64],
     start: float,
     low: float,
     step: float,
@@ -270,7 +279,7 @@ def depth_window_even(  # noqa: C901, PLR0912, PLR0915 - one flat loop, the verd
     rq = _pseudo_edges(edges, ux, uy)
     q0 = _pseudo_angle(ux[0], uy[0])
     bucket = _buckets(rq)
-    free_in, free_out, hit_in, hit_out = _squared_thresholds(z, half_cell)
+    free_in, free_out, hit_in, hit_out = _squared_thresholds(z, free_limit, half_cell)
     range_in = (range_limit * (1.0 - RANGE_BAND)) ** 2
     range_out = (range_limit * (1.0 + RANGE_BAND)) ** 2
     vacuous = mass_of[7]

@@ -12,11 +12,16 @@ hit, ``|r - z| <= res/2``                      {H,O}
 hit, ``r < z - res/2``                         F
 hit, ``r > z + res/2`` (occluded)              Omega (vacuous)
 no hit (``r <= max_range``)                    F
+no hit, clear only to ``c`` (``r <= c``)       F
+no hit, clear only to ``c`` (``r > c``)        Omega (vacuous)
 =============================================  ===========================
 
 A reading is a hit when ``range_min <= z <= range_max``; ``+inf`` or above
 ``range_max`` is no return (``z = max_range``, no hit); NaN, negative or below
-``range_min`` is invalid.
+``range_min`` is invalid. A no-return beam whose line of sight is known clear only to
+``c`` (:attr:`~evlog.measurements.DepthScan.clear_to`: a cloud's bin whose points all
+lie outside the height band) is the spec's no-return beam cut at ``c`` instead of
+``max_range``: free up to ``c``, no hit, unknown beyond.
 
 The field of view (spec 1.1): each beam covers half an angle increment on either
 side. With ``n`` beams ``inc`` apart, ``phi`` is measured from the first beam and
@@ -111,6 +116,11 @@ class BeamTable:
     max_range: float
     step: float | None
     """The increment of evenly spaced beams (index arithmetic); None: search."""
+    free_limit: FloatArray
+    """``(n,)`` float64 per beam, the range past which its cells are not free,
+    :data:`~evlog.sensors.geometry.LENGTH_TOLERANCE` included: ``c + tolerance`` for
+    a no-return beam clear only to ``c``; ``+inf`` for every other beam (a hit's ``z``
+    and ``max_range`` bound those)."""
 
     @property
     def full_circle(self) -> bool:
@@ -190,6 +200,18 @@ def beam_table(scan: DepthScan, max_range: float) -> tuple[BeamTable, DepthReadi
     no_return = valid & (ranges > scan.range_max)
     hit = valid & ~no_return
     z = np.where(hit, ranges, np.where(no_return, np.inf, np.nan))
+    free_limit = np.full(ranges.shape, np.inf)
+    if scan.clear_to is not None:
+        clear_to = np.asarray(scan.clear_to, dtype=np.float64)
+        if clear_to.shape != ranges.shape:
+            raise SensorError(
+                f"a depth scan's clear_to needs one range per beam, got shape "
+                f"{clear_to.shape} for {ranges.size} beams"
+            )
+        cut = no_return & (clear_to < np.inf)
+        if np.any(np.isnan(clear_to[no_return])) or np.any(clear_to[cut] < 0.0):
+            raise SensorError("a depth scan's clear_to must be ranges >= 0 or +inf")
+        free_limit[cut] = clear_to[cut] + LENGTH_TOLERANCE
 
     lead, trail = view_edges(scan)
     directions = angles - angles[0]
@@ -200,6 +222,7 @@ def beam_table(scan: DepthScan, max_range: float) -> tuple[BeamTable, DepthReadi
         reach=float(directions[-1]) + trail,
         max_range=max_range,
         step=_even_step(directions),
+        free_limit=free_limit,
     )
     counts = DepthReadingCounts(
         beams=int(ranges.size),
@@ -310,11 +333,13 @@ def depth_verdict(
     """
     in_view = view_mask(table, r, phi)
     half_cell = resolution / 2.0 + LENGTH_TOLERANCE
+    beam = nearest_beam(table, phi)
     # d = r - z: the centre before the hit (d < -res/2), at it, or behind it
     # (d > res/2); -inf for no return (before it); NaN for an invalid reading.
-    d = r - table.z[nearest_beam(table, phi)]
+    d = r - table.z[beam]
     occupied = (np.abs(d) <= half_cell) & in_view
-    free = (d < -half_cell) & in_view
+    # no return clear only to c: free up to c, vacuous beyond
+    free = (d < -half_cell) & (r <= table.free_limit[beam]) & in_view
     # Omega = 7; minus 3 gives F = 4, minus 4 gives {H,O} = 3 (the two exclude each other).
     focal = np.full(r.shape, OMEGA, dtype=np.uint8)
     focal -= free.view(np.uint8) * np.uint8(OMEGA - F)

@@ -227,6 +227,7 @@ class VideoDepthModel:
             return in_view
         arguments = (
             table.z,
+            table.free_limit,
             math.remainder(first, math.tau),
             -table.lead - ANGLE_TOLERANCE,
             0.0 if single else float(table.step or 0.0),

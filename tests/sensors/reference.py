@@ -41,11 +41,11 @@ def _nearest_beam(phi: float, directions: list[float], *, full_circle: bool) -> 
     return max((s, i) for i, s in candidates)[1]
 
 
-def _depth_verdict(r: float, z: float, scan: DepthScan, half: float) -> int:
+def _depth_verdict(r: float, z: float, clear: float, scan: DepthScan, half: float) -> int:
     if math.isnan(z) or z < 0 or z < scan.range_min:
         return OMEGA  # invalid reading: vacuous
-    if z > scan.range_max:  # no return: free up to max_range
-        return F
+    if z > scan.range_max:  # no return: free up to max_range, or only up to clear
+        return F if r <= clear + LENGTH_TOLERANCE else OMEGA
     if abs(r - z) <= half:
         return H | O
     return F if r < z else OMEGA
@@ -92,8 +92,10 @@ def reference_video(
             elif not full_circle and phi >= directions[-1] + trail - ANGLE_TOLERANCE:
                 continue
             in_view[row, col] = True
-            z = float(scan.ranges[_nearest_beam(phi, directions, full_circle=full_circle)])
-            focal[row, col] = _depth_verdict(r, z, scan, half)
+            k = _nearest_beam(phi, directions, full_circle=full_circle)
+            z = float(scan.ranges[k])
+            clear = math.inf if scan.clear_to is None else float(scan.clear_to[k])
+            focal[row, col] = _depth_verdict(r, z, clear, scan, half)
     for x, y in humans.positions:
         if not (math.isfinite(x) and math.isfinite(y)):
             continue

@@ -43,7 +43,7 @@ from evlog.sensors import VideoDepthModel, VideoParams
 from evlog.sensors._depth_kernel import depth_window, index_constants
 from evlog.sensors._even_beams import ANGLE_BAND, RANGE_BAND, depth_window_even
 from evlog.sensors.geometry import ANGLE_TOLERANCE, LENGTH_TOLERANCE, CellCentres, sector_bounds
-from evlog.sensors.inverse_sensor_model import beam_table
+from evlog.sensors.inverse_sensor_model import BeamTable, beam_table
 from tests.sensors.spec_reading import LaserBeams
 from tests.sensors.spec_reading import _video_cell as spec_video_cell
 from tests.sensors.test_kernel import numpy_grid, random_scan
@@ -87,6 +87,7 @@ def compare(geometry: GridGeometry, scan: DepthScan, max_range: float) -> Compar
     half_cell = geometry.resolution / 2.0 + LENGTH_TOLERANCE
     arguments = (
         table.z,
+        table.free_limit,
         start,
         low,
         step,
@@ -127,7 +128,7 @@ def compare(geometry: GridGeometry, scan: DepthScan, max_range: float) -> Compar
         phi = np.where(phi >= low + math.tau, phi - math.tau, phi)
         assert np.all(
             _near_an_edge(phi, low, step, reach_limit)
-            | _near_a_range(r[i, j], phi, table.z, step, range_limit, half_cell, low)
+            | _near_a_range(r[i, j], phi, table, step, range_limit, half_cell)
             | (r[i, j] < 1e-100)
         ), "a deferred cell is not within the bands of a boundary"
     return Compared(count, h * w)
@@ -150,14 +151,15 @@ def _near_an_edge(
 def _near_a_range(
     r: NDArray[np.float64],
     phi: NDArray[np.float64],
-    z: NDArray[np.float64],
+    table: BeamTable,
     step: float,
     range_limit: float,
     half_cell: float,
-    low: float,
 ) -> NDArray[np.bool_]:
-    """Ranges within 2.5 bands of ``max_range`` or of ``z -+ res/2`` of a beam near ``phi``."""
+    """Ranges within 2.5 bands of ``max_range``, of ``z -+ res/2`` or of the cut of a
+    no-return beam clear only so far, for a beam near ``phi``."""
     band = 2.5 * RANGE_BAND
+    z = table.z
     near = np.abs(r - range_limit) <= band * range_limit
     if step > 0.0:
         centre = np.floor(phi / step + 0.5).astype(np.intp)
@@ -169,6 +171,9 @@ def _near_a_range(
         for edge in (zk - half_cell, zk + half_cell):
             with np.errstate(invalid="ignore"):
                 near |= np.abs(r - edge) <= band * (zk + half_cell)
+        cut = table.free_limit[k]
+        with np.errstate(invalid="ignore"):
+            near |= np.abs(r - cut) <= band * cut
     return near
 
 
@@ -235,6 +240,29 @@ def test_cells_on_range_thresholds_are_deferred_and_decided_alike(ulps: int) -> 
     assert _exact_in_both(geometry, scan, _ulps(4.0 - LENGTH_TOLERANCE, ulps)) >= 3
 
 
+@pytest.mark.parametrize("ulps", [-2, -1, 0, 1, 2])
+def test_cells_on_the_cut_of_a_beam_clear_only_so_far_are_decided_alike(ulps: int) -> None:
+    # No-return beams of a full turn, each clear only to 3 m (a cloud's bins whose
+    # points all lie outside the band): the centres 3 m out along the axes lie on the
+    # cut, moved by a few units in the last place. Free up to it, vacuous beyond.
+    geometry = GridGeometry(21, 21, 1.0, -10.0, -10.0)
+    angles: NDArray[np.float64] = 0.123 + math.radians(1.0) * np.arange(360, dtype=np.float64)
+    ranges = np.full(angles.size, math.inf)
+    clear_to = np.full(angles.size, _ulps(3.0 - LENGTH_TOLERANCE, ulps))
+    first, last = float(angles[0]), float(angles[-1])
+    scan = DepthScan(Pose2D(0.5, 0.5, 0.0), angles, ranges, 0.0, 10.0, first, last, clear_to)
+    assert _exact_in_both(geometry, scan, 10.0) >= 4
+    focal = VideoDepthModel(geometry, VideoParams(max_range=10.0)).grid(scan, NOBODY).grid.focal
+    own = geometry.cell_of(0.5, 0.5)
+    assert own is not None
+    # 2 m along +x: free; 4 m: beyond the cut, vacuous (not free up to max_range)
+    assert focal[own[0], own[1] + 2] == 4
+    assert focal[own[0], own[1] + 4] == 7
+    # on the cut: free when the cut (the tolerance included) reaches the centre
+    reached = float(clear_to[0]) + LENGTH_TOLERANCE >= 3.0
+    assert focal[own[0], own[1] + 3] == (4 if reached else 7)
+
+
 def _ulps(value: float, count: int) -> float:
     """``value`` moved by ``count`` units in the last place."""
     for _ in range(abs(count)):
@@ -269,8 +297,23 @@ def even_scans(draw: st.DrawFn) -> tuple[GridGeometry, DepthScan, float]:
     )
     ranges = np.array(draw(st.lists(reading, min_size=n, max_size=n)))
     trail = draw(st.sampled_from([0.0, inc / 2, inc]))
+    clear_to = None
+    if draw(st.booleans()):  # no-return beams clear only so far, some on cell edges
+        cut = st.one_of(
+            st.just(math.inf),
+            st.floats(0.0, 12.0),
+            st.integers(0, 48).map(lambda q: q * resolution / 2),
+        )
+        clear_to = np.array(draw(st.lists(cut, min_size=n, max_size=n)))
     scan = DepthScan(
-        Pose2D(x, y, yaw), angles, ranges, 0.0, 12.0, angle_min, float(angles[-1]) + trail
+        Pose2D(x, y, yaw),
+        angles,
+        ranges,
+        0.0,
+        12.0,
+        angle_min,
+        float(angles[-1]) + trail,
+        clear_to,
     )
     max_range = draw(st.one_of(st.floats(0.01, 12.0), st.integers(1, 48).map(lambda q: q / 4)))
     return geometry, scan, max_range

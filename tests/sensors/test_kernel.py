@@ -4,8 +4,9 @@
 :func:`~evlog.sensors.inverse_sensor_model.depth_verdict` on numpy's ``hypot`` and
 ``arctan2`` does, boundaries included: scans on the cells' own bearings (a scene
 turned by 90 degrees), hits on cell edges, full turns, a single beam, invalid and
-no-return readings, and a sensor that stays put between frames (the cached ranges
-and bearings) while it turns and its readings change.
+no-return readings (clear to max_range, or only to a range of their own), and a
+sensor that stays put between frames (the cached ranges and bearings) while it turns
+and its readings change.
 """
 
 from __future__ import annotations
@@ -68,7 +69,13 @@ def random_scan(rng: np.random.Generator, pose: Pose2D, grid_aligned: bool) -> D
     ranges[(special >= 0.05) & (special < 0.1)] = np.inf
     ranges[(special >= 0.1) & (special < 0.13)] = -1.0
     angle_max = float(angles[-1]) + float(rng.choice([0.0, inc / 2, inc]))
-    return DepthScan(pose, angles, ranges, 0.1, 10.0, angle_min, angle_max)
+    # no-return beams clear only so far (a cloud's bins whose points all lie outside
+    # the band), some of them on cell edges and centres; +inf: up to max_range
+    clear_to = rng.uniform(0.0, 12.0, n)
+    if grid_aligned:
+        clear_to = np.round(clear_to * 8.0) / 8.0
+    clear_to[rng.random(n) < 0.3] = np.inf
+    return DepthScan(pose, angles, ranges, 0.1, 10.0, angle_min, angle_max, clear_to)
 
 
 @pytest.mark.parametrize("seed", range(12))

@@ -70,8 +70,19 @@ def scans(draw: st.DrawFn, geometry: GridGeometry) -> DepthScan:
         st.sampled_from([math.inf, -math.inf, math.nan, -1.0]),
     )
     ranges = np.array(draw(st.lists(reading, min_size=angles.size, max_size=angles.size)))
+    clear_to = None
+    if draw(st.booleans()):  # no-return beams clear only so far (a cloud's out-of-band bins)
+        cut = st.one_of(st.just(math.inf), st.floats(0.0, 1.3 * range_max))
+        clear_to = np.array(draw(st.lists(cut, min_size=angles.size, max_size=angles.size)))
     return DepthScan(
-        Pose2D(x, y, yaw), angles, ranges, range_min, range_max, angle_min, angle_min + span
+        Pose2D(x, y, yaw),
+        angles,
+        ranges,
+        range_min,
+        range_max,
+        angle_min,
+        angle_min + span,
+        clear_to,
     )
 
 
@@ -155,6 +166,7 @@ def test_turning_the_scene_by_90_degrees_turns_the_grids(scene: Scene) -> None:
         s.range_max,
         s.angle_min,
         s.angle_max,
+        s.clear_to,
     )
     p = scene.humans.positions
     turned_humans = HumanDetections(np.column_stack((cx - (p[:, 1] - cy), cy + (p[:, 0] - cx))))
