@@ -43,8 +43,14 @@ def centre(row: int, col: int) -> tuple[float, float]:
 
 
 @pytest.fixture(scope="module", params=["laser+vision", "cloud+people", "cloud+legs"])
+def variant(request: pytest.FixtureRequest) -> str:
+    """The input: the bundled sample, or the scene recorded by a PointCloud2 lidar."""
+    return str(request.param)
+
+
+@pytest.fixture(scope="module")
 def labels(
-    request: pytest.FixtureRequest,
+    variant: str,
     recordings: dict[str, Path],
     paper_variants: dict[str, dict[str, Path]],
     tmp_path_factory: pytest.TempPathFactory,
@@ -53,9 +59,9 @@ def labels(
 
     On the bundled sample (LaserScan, vision_msgs detections) and on the same scene
     recorded as a PointCloud2 lidar with people_msgs detections (People from a
-    tracker, PositionMeasurementArray from leg_detector): the statements hold for each.
+    tracker, PositionMeasurementArray from leg_detector): the statements hold for each,
+    but where the lidar sees less than the laser (:func:`test_t5`).
     """
-    variant = str(request.param)
     source = recordings["mcap"] if variant == "laser+vision" else paper_variants[variant]["mcap"]
     out = tmp_path_factory.mktemp("golden") / "paper.run.mcap"
     process_recording(source, out, load_config())
@@ -88,13 +94,22 @@ def test_t0(labels: np.ndarray) -> None:
     assert t0[45, 25] == "Theta"  # behind the wall
 
 
-def test_t5(labels: np.ndarray) -> None:
+def test_t5(labels: np.ndarray, variant: str) -> None:
     t5 = labels[5]
     # "the human has entered the cone of vision ... filling cells that were
     # previously considered free, thus the presence of belief functions with maximal
     # belief on Hm."
     assert abs(bearing_left(*person(5))) <= HALF_VIEW_DEG
-    assert t5[36, 21] == "Hm"
+    if variant == "laser+vision":
+        assert labels[4][36, 21] == "F"
+        assert t5[36, 21] == "Hm"
+    else:
+        # The lidar's layers see nothing at that bearing within range (no wall there):
+        # its bins hold only a floor point 1.5 m out, below the height band, which
+        # proves the view clear to 1.5 m and says nothing past it. The person's cell,
+        # 2.3 m out, was never seen free: the person's H meets the cones' {Hs,Hm}.
+        assert labels[4][36, 21] != "F"
+        assert t5[36, 21] == "Hs+Hm"
     # "The temporal discounting leaves a part of previous audio cones on the left
     # (hypothesis {Hs, Hm})": cells out of view and out of the current cone.
     cone = bearing_left(*person(5))

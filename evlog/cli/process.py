@@ -95,7 +95,8 @@ def _report_problems(summary: RunSummary, said: Collection[str] = ()) -> None:
         click.echo(
             f"  depth readings: {totals.depth_beams} beams, {totals.invalid_ranges} "
             f"invalid (NaN, negative, below range_min), {totals.no_return_ranges} without "
-            "a return (+inf or beyond range_max: free up to the range)",
+            "a return (+inf or beyond range_max: free up to the range, or only up to a "
+            "cloud's points outside its band)",
             err=True,
         )
 

@@ -65,6 +65,10 @@ class BeamReading:
     angle_max: float
     optical: bool
     """True for a camera optical frame (forward is ``+z``), False for ``+x`` forward."""
+    clear_to: FloatArray | None = None
+    """``(n,)`` or None: how far each no-return beam is known clear
+    (:attr:`evlog.measurements.DepthScan.clear_to`: a cloud's bins whose points all
+    lie outside the band)."""
 
 
 @dataclass(frozen=True, slots=True)

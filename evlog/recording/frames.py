@@ -36,6 +36,7 @@ from evlog.recording.clocks import Clocks
 from evlog.recording.dropouts import log_dropouts
 from evlog.recording.options import RecordingOptions
 from evlog.recording.placer import Placer
+from evlog.recording.point_cloud import log_clouds
 from evlog.recording.poses import frame_name
 from evlog.recording.reading_stats import ReadingStats
 from evlog.recording.roles import POINT_CLOUD, assign_roles
@@ -219,6 +220,7 @@ class FrameStream:
         finally:
             stats.close()
             log_dropouts(stats.dropouts)
+            log_clouds(stats.cloud_bins)
             _damage_report(recording, topics, stats, undecodable)
 
 

@@ -470,6 +470,7 @@ class Placer:
             beams.range_max,
             beams.angle_min,
             beams.angle_max,
+            beams.clear_to,
         )
         issues = FrameIssues(time_gap=motion.time_gap, pose_jump=motion.pose_jump)
         humans, issues = self._humans(pairing, depth, issues)

@@ -21,9 +21,10 @@ Python loop per point):
   skipped; a nearly planar cloud (every height within :data:`PLANAR_SPREAD_M`: a
   projected laser scan) keeps every point in range, whatever the band;
 - bins: the plane is cut in bins of ``angle_increment`` (rounded to divide a turn),
-  each bin's range is the nearest kept point in it; a bin with none is ``+inf``: no
-  return (free up to ``range_max`` for the inverse sensor model, REP 117); the bins
-  whose points all lie outside the band are counted for the report;
+  each bin's range is the nearest kept point in it; a bin with no point at all is
+  ``+inf``: no return (free up to ``range_max`` for the inverse sensor model, REP
+  117); a bin whose points in range all lie outside the band is no return clear only
+  to the nearest of them (``clear_to``: free up to it, unknown beyond), and counted;
 - span: a full turn, unless the bearings of the cloud's finite points (in the band
   or not) leave a gap wider than :data:`FULL_TURN_GAP_DEG` (a camera, a lidar with a
   limited field of view); the scan then covers the smallest arc holding them all,
@@ -36,6 +37,7 @@ the same inverse sensor model applies. See docs/recordings.md, "Point clouds".
 from __future__ import annotations
 
 import json
+import logging
 import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
@@ -63,11 +65,14 @@ __all__ = [
     "cloud_scan",
     "clouds_record",
     "is_optical_frame",
+    "log_clouds",
     "point_cloud_beams",
     "project",
 ]
 
 FloatArray = NDArray[np.float64]
+
+_log = logging.getLogger(__name__)
 
 FULL_TURN_GAP_DEG = 30.0
 """A gap wider than this between the bearings of a cloud's points ends its span."""
@@ -191,9 +196,10 @@ class CloudBins:
     bins: int
     """Bins of the virtual scan's span."""
     empty: int
-    """Bins with no point at all (no return)."""
+    """Bins with no point in the band (no return): none at all, or only outside it."""
     out_of_band: int
-    """Bins whose points all lie above or below the band (no return, counted)."""
+    """Of those, bins whose points in range all lie above or below the band (no
+    return clear only to the nearest of them)."""
     planar: bool
     """The cloud was planar: read as a scan, whatever the band."""
 
@@ -238,27 +244,43 @@ def cloud_report(topic: str, tally: CloudTally) -> list[str]:
             f"{100 * PLANAR_SPREAD_M:g} cm), read as scans whatever inputs.cloud.min_height "
             "and inputs.cloud.max_height"
         )
+    out_of_band = 100 * tally.out_of_band / tally.bins if tally.bins else 0.0
+    how = "free up to the nearest of them, unknown beyond (not up to inputs.cloud.range_max)"
     if tally.bins and tally.empty > EMPTY_REPORT_SHARE * tally.bins:
-        share = f"{topic}: {100 * tally.empty / tally.bins:.1f} % of the clouds' bins hold no point"
+        share = (
+            f"{topic}: {100 * tally.empty / tally.bins:.1f} % of the clouds' bins hold no "
+            "point in the band"
+        )
         if tally.planar == tally.clouds:
-            advice = (
-                "no return, free up to inputs.cloud.range_max (a cloud carries no range "
-                "limit: set it to the sensor's reach)"
+            lines.append(
+                f"{share}: no return, free up to inputs.cloud.range_max (a cloud carries "
+                "no range limit: set it to the sensor's reach)"
             )
         else:
-            advice = (
-                "free up to inputs.cloud.range_max: if the cloud's points lie outside the "
-                "band (inputs.cloud.min_height, inputs.cloud.max_height, metres above the "
-                "ground where TF gives it), set the band where the obstacles are"
+            lines.append(
+                f"{share}; {out_of_band:.1f} % hold points only above or below it, {how}: "
+                "if obstacles lie outside the band, set "
+                "inputs.cloud.min_height and inputs.cloud.max_height (metres above the "
+                "ground where TF gives the sensor's height, else in the cloud's frame)"
             )
-        lines.append(f"{share}, {advice}")
-    if tally.bins and tally.out_of_band > NOTE_SHARE * tally.bins:
+    elif tally.bins and tally.out_of_band > NOTE_SHARE * tally.bins:
         lines.append(
-            f"{topic}: {100 * tally.out_of_band / tally.bins:.1f} % of the clouds' bins hold "
-            "points only above or below the band: no return, free up to "
-            "inputs.cloud.range_max; if obstacles are there, widen the band"
+            f"{topic}: {out_of_band:.1f} % of the clouds' bins hold points only above or "
+            f"below the band: {how}; if obstacles are there, widen the band"
         )
     return lines
+
+
+def log_clouds(tallies: Mapping[str, CloudTally]) -> None:
+    """A debug line per cloud topic: its clouds, level frame and bins."""
+    for topic, t in sorted(tallies.items()):
+        _log.debug(
+            "%s: %d clouds (%d planar) projected in %s: %d bins, %d with no point in the "
+            "band, %d of them with points only outside it (free up to the nearest, unknown "
+            "beyond)",
+            topic, t.clouds, t.planar, repr(t.level) if t.level else "their own frame",
+            t.bins, t.empty, t.out_of_band,
+        )  # fmt: skip
 
 
 NOTE_SHARE = 0.05
@@ -375,7 +397,7 @@ def project(
         InvalidMessageError: the cloud has no point with finite coordinates.
 
     """
-    angles, ranges, low, high, _ = _virtual_scan(points, options)
+    angles, ranges, _, low, high, _ = _virtual_scan(points, options)
     return angles, ranges, low, high
 
 
@@ -393,7 +415,12 @@ def _scan_bins(bearings: FloatArray, bins: int) -> int:
 
 def _virtual_scan(
     points: CloudPoints, options: CloudOptions
-) -> tuple[FloatArray, FloatArray, float, float, CloudBins]:
+) -> tuple[FloatArray, FloatArray, FloatArray, float, float, CloudBins]:
+    """:func:`project`'s scan, how far each bin is clear, and what the bins held.
+
+    ``(angles, ranges, clear_to, angle_min, angle_max, bins)``; ``clear_to`` is
+    ``+inf`` but where a bin's points all lie outside the band: the nearest of them.
+    """
     bins = options.bins
     increment = math.tau / bins
     forward, left, up = points.forward, points.left, points.up
@@ -425,21 +452,22 @@ def _virtual_scan(
     nearest = np.full(bins + 1, np.inf)
     with np.errstate(invalid="ignore"):  # NaN points meet in the dropped bin
         np.minimum.at(nearest, np.where(keep, index, bins), squared)
-    # bins holding points in range, none of them in the band (counted for the report)
-    seen = np.bincount(np.where(in_range, index, bins), minlength=bins + 1)[:bins] > 0
+    # bins holding points in range, none of them in the band: the nearest such point
+    # proves the line of sight clear to it, and says nothing past it
+    outside = np.full(bins + 1, np.inf)
+    with np.errstate(invalid="ignore"):
+        np.minimum.at(outside, np.where(in_range & ~keep, index, bins), squared)
     first, count = _span(occupied, math.floor(math.radians(FULL_TURN_GAP_DEG) / increment))
     taken = (first + np.arange(count)) % bins
     start = -math.pi + first * increment
     angles = start + (np.arange(count, dtype=np.float64) + 0.5) * increment
     ranges = np.sqrt(nearest[taken])
-    # bins holding points in range, none in the band: counted; still no return (free
-    # up to range_max: "free up to the nearest of them" needs a beam kind the
-    # inverse sensor model does not have, and unknown would lose what they clear)
-    out_of_band = seen[taken] & np.isinf(ranges)
-    counted = CloudBins(
-        count, int(np.isinf(ranges).sum()), int(out_of_band.sum()), planar=bool(planar)
-    )
-    return angles, ranges, start, start + count * increment, counted
+    no_return = np.isinf(ranges)
+    out_of_band = no_return & np.isfinite(outside[taken])
+    # no return, clear only to the nearest point outside the band; +inf: to range_max
+    clear_to = np.where(out_of_band, np.sqrt(outside[taken]), np.inf)
+    counted = CloudBins(count, int(no_return.sum()), int(out_of_band.sum()), planar=bool(planar))
+    return angles, ranges, clear_to, start, start + count * increment, counted
 
 
 def cloud_scan(
@@ -455,7 +483,8 @@ def cloud_scan(
             no finite point.
 
     """
-    angles, ranges, low, high, counted = _virtual_scan(cloud_points(msg, placement), options)
+    points = cloud_points(msg, placement)
+    angles, ranges, clear_to, low, high, counted = _virtual_scan(points, options)
     frame = str(msg.header.frame_id) if placement is None else placement.frame
     beams = BeamReading(
         frame,
@@ -467,6 +496,7 @@ def cloud_scan(
         low,
         high,
         optical=placement is None and is_optical_frame(frame),
+        clear_to=clear_to if counted.out_of_band else None,
     )
     return beams, counted
 

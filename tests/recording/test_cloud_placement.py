@@ -15,11 +15,13 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from evlog.measurements import Frame
+from evlog.evidence.focal_sets import OMEGA, F, H, O
+from evlog.measurements import Frame, GridGeometry, HumanDetections
 from evlog.output.scene import field_of_view
 from evlog.recording import ReadingStats, frames, open_recording
 from evlog.recording.point_cloud import CloudOptions, cloud_report, cloud_scan
 from evlog.ros.typestore import ros2_typestore
+from evlog.sensors import VideoDepthModel, VideoParams
 from tests.recording import recordings as rec
 from tests.recording.recordings import Spec, write
 
@@ -114,6 +116,34 @@ def test_a_lidar_2_m_up_keeps_the_wall_and_leaves_the_ground_out(
     assert any("projected in 'base_footprint' from the sensor's position" in n for n in stats.notes)
 
 
+@pytest.mark.parametrize("height", [2.0, 0.5], ids=["2 m up", "0.5 m up"])
+def test_bins_seeing_only_the_ground_are_free_up_to_it_and_unknown_beyond(
+    tmp_path: Path, height: float
+) -> None:
+    """The ground, 1 m out at the nearest, proves the view clear that far and says
+    nothing past it: free up to 1 m, not up to inputs.cloud.range_max (30 m)."""
+    points = wall_and_ground(height)
+    made, _ = read(recording(tmp_path, [points] * 2, "lidar", static=mount(0, z=height)))
+    depth = made[-1].depth
+    assert depth.clear_to is not None
+    ground_only = np.isposinf(depth.ranges) & np.isfinite(depth.clear_to)
+    assert ground_only.mean() > 0.9
+    assert depth.clear_to[ground_only] == pytest.approx(np.ones(int(ground_only.sum())), abs=0.01)
+    geometry = GridGeometry(160, 160, 0.1, depth.pose.x - 8.0, depth.pose.y - 8.0)
+    focal = VideoDepthModel(geometry, VideoParams()).grid(depth, HumanDetections()).grid.focal
+
+    def seen(x: float, y: float) -> int:
+        cell = geometry.cell_of(depth.pose.x + x, depth.pose.y + y)
+        assert cell is not None
+        return int(focal[cell])
+
+    assert seen(0.0, 0.75) == F  # before the ground's nearest point: free
+    assert seen(0.0, 3.0) == OMEGA  # past it: unknown, not free to range_max
+    assert seen(-3.0, 0.0) == OMEGA
+    assert seen(4.0, 0.0) == F  # before the wall, 5 m ahead
+    assert seen(5.0, 0.0) == H | O
+
+
 def test_without_the_height_the_band_misses_the_wall(tmp_path: Path) -> None:
     """Measured in the sensor's frame (TF not used: a fixed sensor), the wall is below
     the band and every bin holds points only outside it: no return, and said."""
@@ -122,7 +152,9 @@ def test_without_the_height_the_band_misses_the_wall(tmp_path: Path) -> None:
     ranges = made[-1].depth.ranges
     assert np.isposinf(ranges).all()
     lines = cloud_report("/points", stats.cloud_bins["/points"])
-    assert any("only above or below the band" in line for line in lines)
+    (line,) = [n for n in lines if "no point in the band" in n]
+    assert "only above or below it, free up to the nearest of them, unknown beyond" in line
+    assert "inputs.cloud.min_height" in line
 
 
 def test_a_camera_cloud_looking_along_y_has_its_view_along_y(tmp_path: Path) -> None:
@@ -167,3 +199,22 @@ def test_a_cloud_with_most_bins_empty_is_warned_of() -> None:
     stats.cloud_bins["/points"] += bins
     (line,) = [n for n in cloud_report("/points", stats.cloud_bins["/points"]) if "no point" in n]
     assert "inputs.cloud.min_height" in line
+
+
+def test_a_cloud_with_a_few_bins_out_of_the_band_says_how_they_are_read() -> None:
+    """A ring of wall 0.5 m high over 300 degrees, the ground 1 m out in the other 60."""
+    bearings = np.radians(np.arange(0.125, 360.0, 0.25))
+    wall = bearings < math.radians(300.0)
+    radius = np.where(wall, 3.0, 1.0)
+    height = np.where(wall, 0.5, -1.0)
+    points = np.column_stack([radius * np.cos(bearings), radius * np.sin(bearings), height])
+    msg = rec.build(ros2_typestore(), CLOUD, rec.point_cloud(0, "lidar", points))
+    beams, bins = cloud_scan(msg, CloudOptions())
+    assert bins.out_of_band == bins.empty == 240
+    assert beams.clear_to is not None
+    assert np.isfinite(beams.clear_to).sum() == 240
+    stats = ReadingStats()
+    stats.cloud_bins["/points"] += bins
+    (line,) = cloud_report("/points", stats.cloud_bins["/points"])
+    assert line.startswith("/points: 16.7 % of the clouds' bins hold points only above or below")
+    assert "free up to the nearest of them, unknown beyond" in line

@@ -28,14 +28,18 @@ def msg(fields: dict[str, Any], *, ros1: bool = False) -> Any:
 
 def reference_scan(
     points: np.ndarray, options: CloudOptions, *, optical: bool = False
-) -> tuple[list[float], list[float], float, float]:
+) -> tuple[list[float], list[float], list[float], float, float]:
     """The virtual scan, one point at a time: obviously right, slow.
 
-    The cloud must not be planar (heights spread over more than PLANAR_SPREAD_M).
+    ``(angles, ranges, clear_to, angle_min, angle_max)``; ``clear_to``: a bin with no
+    point in the band is clear up to its nearest point in range (outside the band),
+    ``+inf`` when it has none. The cloud must not be planar (heights spread over more
+    than PLANAR_SPREAD_M).
     """
     bins = round(360.0 / options.angle_increment_deg)
     width = 2 * math.pi / bins
     nearest = [math.inf] * bins
+    outside = [math.inf] * bins
     occupied = [False] * bins
     seen = [False] * bins
     for x, y, z in points.tolist():
@@ -50,6 +54,8 @@ def reference_scan(
         seen[index] = seen[index] or in_range
         if in_band and in_range:
             nearest[index] = min(nearest[index], distance)
+        elif in_range:
+            outside[index] = min(outside[index], distance)
     full = [i for i in range(bins) if occupied[i]]
     gaps = [(full[(k + 1) % len(full)] - full[k] - 1) % bins for k in range(len(full))]
     if len(full) == 1:
@@ -61,8 +67,11 @@ def reference_scan(
         first, count = full[(widest + 1) % len(full)], bins - gaps[widest]
     angles = [-math.pi + (first + k + 0.5) * width for k in range(count)]
     ranges = [nearest[(first + k) % bins] for k in range(count)]
+    clear_to = [
+        outside[(first + k) % bins] if math.isinf(ranges[k]) else math.inf for k in range(count)
+    ]
     start = -math.pi + first * width
-    return angles, ranges, start, start + count * width
+    return angles, ranges, clear_to, start, start + count * width
 
 
 def random_cloud(rng: np.random.Generator, n: int, spread: float) -> np.ndarray:
@@ -89,9 +98,11 @@ def test_the_virtual_scan_agrees_with_the_per_point_reference(
     fields = rec.point_cloud(5, "lidar", points, dtype=dtype, point_step=step, rows=rows)
     beams = point_cloud_beams(msg(fields), options)
     stored = points.astype(np.dtype(dtype).newbyteorder("=")).astype(np.float64)
-    angles, ranges, low, high = reference_scan(stored, options)
+    angles, ranges, clear_to, low, high = reference_scan(stored, options)
     assert beams.angles.tolist() == pytest.approx(angles, abs=1e-12)
     assert beams.ranges.tolist() == pytest.approx(ranges, rel=1e-12, nan_ok=True)
+    got = beams.clear_to if beams.clear_to is not None else np.full(len(angles), np.inf)
+    assert got.tolist() == pytest.approx(clear_to, rel=1e-12)
     assert (beams.angle_min, beams.angle_max) == pytest.approx((low, high))
     assert np.all(np.diff(beams.angles) > 0)
     assert (beams.range_min, beams.range_max) == (options.range_min, options.range_max)
@@ -99,7 +110,7 @@ def test_the_virtual_scan_agrees_with_the_per_point_reference(
 
 def test_a_wall_ahead_a_floor_and_a_ceiling_by_hand() -> None:
     """A 360-degree lidar: a wall 2 m ahead, the floor and the ceiling out of the band."""
-    bearings = np.radians(np.arange(-180.0, 180.0, 0.5))
+    bearings = np.radians(np.arange(-180.0, 180.0, 0.5) + 0.125)  # bins' centres
     wall = np.stack([np.full(801, 2.0), np.linspace(-0.5, 0.5, 801), np.full(801, 0.5)], axis=1)
     floor = np.stack([np.cos(bearings), np.sin(bearings), np.full(bearings.size, -0.3)], axis=1)
     ceiling = 0.8 * floor + [0.0, 0.0, 2.7]
@@ -111,9 +122,17 @@ def test_a_wall_ahead_a_floor_and_a_ceiling_by_hand() -> None:
     ahead = np.abs(beams.angles) < math.atan2(0.45, 2.0)
     expected = np.hypot(2.0, 2.0 * np.tan(beams.angles[ahead]))
     assert beams.ranges[ahead] == pytest.approx(expected, rel=2e-3)
-    # elsewhere only floor and ceiling: out of the band, so no return
+    # elsewhere only floor and ceiling: out of the band, so no return, clear only to
+    # the nearest of them (the ceiling's points, 0.8 m out), unknown beyond; the bins
+    # between their bearings (0.5 degrees apart) hold no point: no return, clear
     beside = np.abs(beams.angles) > math.atan2(0.55, 2.0)
     assert np.isposinf(beams.ranges[beside]).all()
+    assert beams.clear_to is not None
+    clear = beams.clear_to[beside]
+    ceiling_seen = np.abs(clear - 0.8) < 1e-6
+    assert ceiling_seen.sum() > 0.49 * beside.sum()  # every other bin
+    assert np.isposinf(clear[~ceiling_seen]).all()
+    assert np.isposinf(beams.clear_to[ahead]).all()
     assert beams.stamp_ns == 9
     assert beams.frame_id == "velodyne"
     assert not beams.optical
