@@ -60,19 +60,19 @@ class Run:
     summary: RunSummary
     info: RunInfo
     scans: int
-    """``/scan`` messages in the bag."""
+    """Depth messages in the bag (``/scan`` unless another topic is named)."""
     last_scan: BeamReading
     """The scan of the latest header stamp: the last frame's."""
     by_stamp: dict[int, BeamReading] = field(default_factory=dict)
     """Every scan, by header stamp (for the last grid written with ``output.every``)."""
 
 
-def run(source: Path, folder: Path, *settings: str) -> Run:
+def run(source: Path, folder: Path, *settings: str, topic: str = "/scan") -> Run:
     needs(source)
     target = folder / f"{source.stem}.run.mcap"
     summary = process_recording(source, target, load_config(overrides=list(settings)))
     with open_recording(source) as recording:
-        scans = [laser_scan_beams(m.message) for m in recording.messages(["/scan"])]
+        scans = [laser_scan_beams(m.message) for m in recording.messages([topic])]
     last = max(scans, key=lambda beams: beams.stamp_ns)
     by_stamp = {beams.stamp_ns: beams for beams in scans}
     return Run(summary, read_run_info(target), len(scans), last, by_stamp)
@@ -243,6 +243,47 @@ def test_neato_last_grid_agrees_with_the_last_scan(neato: Run) -> None:
     valid, share = agreement(neato)
     assert valid > 100
     assert share >= AGREEMENT
+
+
+@pytest.fixture(scope="module")
+def neato_stable(tmp_path_factory: pytest.TempPathFactory) -> Run:
+    """The Neato's /stable_scan, named: the copy of /scan the rule passes over."""
+    folder = tmp_path_factory.mktemp("neato_stable")
+    return run(NEATO, folder, "inputs.depth=/stable_scan", topic="/stable_scan")
+
+
+def test_neato_named_stable_scan_is_taken_and_agrees_with_its_scans(neato_stable: Run) -> None:
+    (depth,) = [n for n in neato_stable.summary.notes if n.startswith("depth: ")]
+    assert depth == "depth: /stable_scan (inputs.depth)"
+    assert neato_stable.info.roles["depth"] == "/stable_scan"
+    # its first two scans precede the first pose sample
+    assert neato_stable.summary.frames == neato_stable.scans - 2
+    valid, share = agreement(neato_stable)
+    assert valid > 100
+    assert share >= AGREEMENT
+
+
+@pytest.mark.slow
+def test_neato_projected_cloud_without_a_pose_is_read_as_a_scan_and_warned_of(
+    tmp_path: Path,
+) -> None:
+    """``inputs.pose: ""`` on the cloud in odom: a fixed sensor at odom's origin (the
+    user's word). Its points at z = 0 are read as the scan they are, not dropped as
+    below the band, and the bins it leaves empty (a planar cloud has no range limit)
+    are warned of, naming the setting."""
+    needs_folder(NEATO)
+    settings = ["inputs.depth=/projected_stable_scan", 'inputs.pose=""']
+    target = tmp_path / "neato_cloud_fixed.run.mcap"
+    summary = process_recording(NEATO, target, load_config(overrides=settings))
+    assert summary.frames == 172
+    notes = summary.notes
+    assert any("172 of 172 clouds planar" in n for n in notes)
+    (empty,) = [n for n in notes if "hold no point in the band" in n]
+    assert "free up to inputs.cloud.range_max" in empty
+    assert "set it to the sensor's reach" in empty
+    clouds = read_run_info(target).readings["clouds"]["/projected_stable_scan"]
+    assert clouds["planar"] == clouds["clouds"] == 172
+    assert clouds["empty"] > 0.5 * clouds["bins"]
 
 
 RPLIDAR = REAL / "rplidar_inf_dropouts.bag"

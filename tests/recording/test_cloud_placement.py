@@ -116,14 +116,19 @@ def test_a_lidar_2_m_up_keeps_the_wall_and_leaves_the_ground_out(
     assert any("projected in 'base_footprint' from the sensor's position" in n for n in stats.notes)
 
 
-@pytest.mark.parametrize("height", [2.0, 0.5], ids=["2 m up", "0.5 m up"])
+@pytest.mark.parametrize(
+    ("height", "yaw", "roll"),
+    [(2.0, 0.0, 0.0), (0.5, 0.0, 0.0), (1.2, 0.7, math.pi)],
+    ids=["2 m up", "0.5 m up", "1.2 m up, turned, upside-down"],
+)
 def test_bins_seeing_only_the_ground_are_free_up_to_it_and_unknown_beyond(
-    tmp_path: Path, height: float
+    tmp_path: Path, height: float, yaw: float, roll: float
 ) -> None:
     """The ground, 1 m out at the nearest, proves the view clear that far and says
     nothing past it: free up to 1 m, not up to inputs.cloud.range_max (30 m)."""
-    points = wall_and_ground(height)
-    made, _ = read(recording(tmp_path, [points] * 2, "lidar", static=mount(0, z=height)))
+    points = rotate(wall_and_ground(height), yaw, roll)
+    static = mount(0, yaw, roll, z=height)
+    made, _ = read(recording(tmp_path, [points] * 2, "lidar", static=static))
     depth = made[-1].depth
     assert depth.clear_to is not None
     ground_only = np.isposinf(depth.ranges) & np.isfinite(depth.clear_to)
