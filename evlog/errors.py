@@ -9,6 +9,7 @@ __all__ = [
     "ConfigError",
     "EvidenceError",
     "EvlogError",
+    "InputChoiceError",
     "OutputError",
     "RecordingError",
     "SensorError",
@@ -37,3 +38,13 @@ class SensorError(EvlogError, ValueError):
 
 class OutputError(EvlogError):
     """An output that cannot be written: unwritable folder, full disk, existing file."""
+
+
+class InputChoiceError(ConfigError, RecordingError):
+    """A recording whose inputs need a setting to choose or correct a topic.
+
+    Several topics can play a role, or an ``inputs.*`` key names a topic that the
+    recording lacks or that cannot play it. A usage error (exit 2, as a
+    :class:`ConfigError`): the recording is fine, the command needs the setting its
+    message names.
+    """

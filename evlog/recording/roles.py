@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Final
 
 import numpy as np
 
-from evlog.errors import RecordingError
+from evlog.errors import InputChoiceError, RecordingError
 from evlog.recording.scan_poses import SCAN_MATCH, matchable, sensor_motion
 
 if TYPE_CHECKING:
@@ -119,6 +119,9 @@ class RoleAssignment:
     """Topic -> why evlog does not use it."""
     problems: dict[str, str] = field(default_factory=dict)
     """Role -> what is wrong (ambiguous or missing); empty when usable."""
+    needs_setting: frozenset[str] = frozenset()
+    """The roles of :attr:`problems` that a setting solves: several topics can play
+    the role, or ``inputs.ROLE`` names a topic that is absent or of another type."""
     left_out_map: str | None = None
     """The map topic left out because its frame is not the grid's (:meth:`without_map`)."""
 
@@ -301,6 +304,9 @@ def _choose(
         problem = _explicit(recording, role, configured)
         if problem:
             out["problems"][role.value] = problem
+            info = recording.topics.get(configured)
+            if info is None or info.decodable:  # absent, or of a type the role does not take
+                out["needs_setting"][role.value] = problem
             return None
         out["chosen"][role.value] = f"{configured} (inputs.{role.value})"
         return configured
@@ -323,7 +329,7 @@ def _choose(
         return ranked[0]
     if len(found) > 1:
         listed = ", ".join(found)
-        out["problems"][role.value] = (
+        out["problems"][role.value] = out["needs_setting"][role.value] = (
             f"several topics can be the {role.value} input: {listed}; name one with the "
             f"config key inputs.{role.value} (e.g. --set inputs.{role.value}={found[0]})"
         )
@@ -379,7 +385,7 @@ def _still(tf: tuple[str, ...]) -> str:
 
 def detect_roles(recording: Recording, options: RecordingOptions) -> RoleAssignment:
     """The role of every topic; problems are reported in the result, never raised."""
-    out: dict[str, dict[str, str]] = {"chosen": {}, "problems": {}}
+    out: dict[str, dict[str, str]] = {"chosen": {}, "problems": {}, "needs_setting": {}}
     depth = _choose(recording, Role.DEPTH, options, out)
     humans = _choose(recording, Role.HUMANS, options, out)
     sound = _choose(recording, Role.SOUND, options, out)
@@ -420,6 +426,7 @@ def detect_roles(recording: Recording, options: RecordingOptions) -> RoleAssignm
         out["chosen"],
         {},
         out["problems"],
+        needs_setting=frozenset(out["needs_setting"]),
     )
     for topic, info in recording.topics.items():
         if assignment.role_of(topic) is None:
@@ -431,13 +438,18 @@ def assign_roles(recording: Recording, options: RecordingOptions) -> RoleAssignm
     """The roles, usable for frames.
 
     Raises:
-        RecordingError: a role is ambiguous, missing, or misconfigured; the message
-            names the file, the topics and the config key.
+        InputChoiceError: every problem is one a setting solves (several topics can
+            play a role, or ``inputs.ROLE`` names an absent topic or one of another
+            type): a usage error, exit 2.
+        RecordingError: a role has no topic, or its topic's type has no definition;
+            the message names the file, the topics and the config key.
 
     """
     assignment = detect_roles(recording, options)
     if assignment.problems:
         details = "; ".join(assignment.problems.values())
+        if assignment.needs_setting == assignment.problems.keys():  # a usage error
+            raise InputChoiceError(f"{recording.path}: {details}")
         raise RecordingError(f"{recording.path}: {details}")
     return fixed_or_moving(recording, assignment, options)
 

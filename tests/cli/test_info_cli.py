@@ -8,8 +8,10 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from evlog.cli import cli
+from tests.recording.recordings import Spec, write
 from tests.recording.test_summary import recording
 
+STRING = "std_msgs/msg/String"
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
 
 
@@ -68,3 +70,25 @@ def test_bad_settings_are_refused_like_process_refuses_them(tmp_path: Path) -> N
     code, _, err = invoke("info", path, "--config", bad)
     assert code == 2
     assert str(bad) in err
+
+
+def test_process_exits_2_when_a_setting_must_choose_the_topic(tmp_path: Path) -> None:
+    """Two people topics, or a named topic the recording lacks: a usage error, whose
+    message names the key; a recording with no depth topic stays a failure (exit 1)."""
+    path = recording(tmp_path, two_people=True)
+    out = tmp_path / "run.mcap"
+    code, _, err = invoke("process", path, "-o", out)
+    assert code == 2, err
+    assert "several topics can be the humans input: /people, /people2" in err
+    assert "--set inputs.humans=/people" in err
+    code, _, err = invoke("process", path, "-o", out, "--set", "inputs.humans=/people")
+    assert code == 0, err
+    code, _, err = invoke("process", path, "-o", out, "--force", "--set", "inputs.depth=/lidar")
+    assert code == 2, err
+    assert "inputs.depth names topic '/lidar', which the recording does not hold" in err
+    code, _, err = invoke("process", path, "-o", out, "--force", "--set", "inputs.depth=/chatter")
+    assert code == 2, err
+    no_depth = write(tmp_path, "mcap", [Spec("/chatter", STRING, 2, {"data": "x"})], name="bare")
+    code, _, err = invoke("process", no_depth, "-o", out, "--force")
+    assert code == 1, err
+    assert "no depth topic" in err
