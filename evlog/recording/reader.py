@@ -42,7 +42,7 @@ from evlog.recording.sources.bag1 import Bag1Salvage, check_bag_version
 from evlog.recording.sources.mcap import McapSource, mcap_profile
 from evlog.recording.sources.rosbags import RosbagsRefusedError, RosbagsSource
 from evlog.ros.message_types import RosMessage
-from evlog.ros.typestore import ros1_typestore, ros2_typestore, typestore_with
+from evlog.ros.typestore import ros1_typestore, ros2_typestore, typestore_for
 
 if TYPE_CHECKING:
     from collections import Counter
@@ -263,9 +263,10 @@ def _open_bag1(path: Path) -> Recording:
 
 
 def _open_source(path: Path, source: RawSource, fmt: RecordingFormat) -> Recording:
-    base = ros1_typestore() if source.ros1 else ros2_typestore()
+    base = ros1_typestore if source.ros1 else ros2_typestore  # for what the file lacks
+    listed = source.topics()
     try:
-        typestore = typestore_with(base, source.definitions())
+        typestore = typestore_for((t for t, _, _ in listed.values()), source.definitions(), base)
     except (TypesysError, ValueError) as err:
         source.close()
         raise RecordingError(f"{path}: embedded message definitions do not parse: {err}") from err
@@ -274,7 +275,7 @@ def _open_source(path: Path, source: RawSource, fmt: RecordingFormat) -> Recordi
         raise
     topics = {
         name: TopicInfo(name, typename, count, embedded, typename in typestore.fielddefs)
-        for name, (typename, count, embedded) in sorted(source.topics().items())
+        for name, (typename, count, embedded) in sorted(listed.items())
     }
     return Recording(path, fmt, topics, typestore, source)
 

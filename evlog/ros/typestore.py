@@ -16,10 +16,12 @@ The schema folder is ``evlog/_schemas`` in an installed wheel (pyproject's
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from rosbags.interfaces import Nodetype
 from rosbags.typesys import (
     Stores,
     TypesysError,
@@ -31,7 +33,7 @@ from rosbags.typesys import (
 from evlog.errors import RecordingError
 
 if TYPE_CHECKING:
-    from rosbags.interfaces.typing import Typesdict
+    from rosbags.interfaces.typing import FieldDesc, Typesdict
     from rosbags.typesys.store import Typestore
 
 __all__ = [
@@ -43,6 +45,7 @@ __all__ = [
     "schema_dir",
     "schema_typenames",
     "types_from_definition",
+    "typestore_for",
     "typestore_with",
 ]
 
@@ -142,6 +145,55 @@ def typestore_with(base: Typestore, definitions: Typesdict) -> Typestore:
     except TypesysError as err:
         raise RecordingError(f"message definitions cannot be compiled: {err}") from err
     return typestore
+
+
+def typestore_for(
+    typenames: Iterable[str], definitions: Typesdict, base: Callable[[], Typestore]
+) -> Typestore:
+    """A new type store of ``typenames`` and of every type their fields use.
+
+    Each type is taken from ``definitions`` (a recording's embedded ones) where it is
+    there, else from ``base()``, as :func:`typestore_with` takes them; a name that
+    neither holds is left out. ``base`` is called only for a type that
+    ``definitions`` lack: a recording that embeds the definitions of its topics (an
+    MCAP file with ``ros2msg`` schemas, as ROS 2 and evlog write them) needs no
+    distribution's type store, whose loading is most of ``evlog info``'s time.
+
+    Raises:
+        RecordingError: the definitions cannot be compiled.
+
+    """
+    used: Typesdict = {}
+    known: Typesdict | None = None
+    pending = list(typenames)
+    while pending:
+        name = pending.pop()
+        if name in used:
+            continue
+        tree = definitions.get(name)
+        if tree is None:
+            known = base().fielddefs if known is None else known
+            tree = known.get(name)
+        if tree is None:
+            continue
+        used[name] = tree
+        pending += filter(None, (_named(node) for _, node in tree[1]))
+    typestore = get_typestore(Stores.EMPTY)
+    fresh = {name: tree for name, tree in used.items() if name not in typestore.fielddefs}
+    try:
+        typestore.register(fresh)
+    except TypesysError as err:
+        raise RecordingError(f"message definitions cannot be compiled: {err}") from err
+    return typestore
+
+
+def _named(node: FieldDesc) -> str:
+    """The message type a field names (its array's or sequence's element's), or "" (a base type)."""
+    if node[0] == Nodetype.NAME:
+        return node[1]
+    if node[0] in {Nodetype.ARRAY, Nodetype.SEQUENCE}:
+        return _named(node[1][0])
+    return ""
 
 
 def types_from_definition(text: str, typename: str, *, idl: bool = False) -> Typesdict:

@@ -113,6 +113,21 @@ def test_commands_that_need_no_kernel_do_not_load_numba(
     assert "numba" not in loaded, args
 
 
+def test_info_on_an_mcap_with_its_schemas_builds_no_distributions_type_store() -> None:
+    """The file's ros2msg schemas define its topics' types: rosbags' humble store (the
+    most of ``info``'s time to build) is left unloaded; a bag, which embeds no
+    definitions in this sample, loads it."""
+    script = (
+        "import sys\n"
+        + invoking("info", str(EXPECT.parent / "{name}"))
+        + "print(any(m.startswith('rosbags.typesys.stores.ros') for m in sys.modules))"
+    )
+    _, printed = run_python(script.format(name="paper.mcap"))
+    assert printed.rsplit("\n", 1)[-1] == "False"
+    _, printed = run_python(script.format(name="paper_ros2"))
+    assert printed.rsplit("\n", 1)[-1] == "True"  # the probe sees a store being loaded
+
+
 @pytest.mark.parametrize("args", [("--version",), ("--help",), *((c, "--help") for c in COMMANDS)])
 def test_version_and_help_load_no_heavy_library(args: tuple[str, ...]) -> None:
     loaded, printed = run_python(invoking(*args))

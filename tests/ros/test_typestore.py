@@ -27,6 +27,7 @@ from evlog.ros import (
     schema_typenames,
     typestore_with,
 )
+from evlog.ros.typestore import typestore_for
 from evlog.simulate.message_builder import NUMPY_TYPES
 
 if TYPE_CHECKING:
@@ -232,6 +233,33 @@ def test_file_definitions_replace_shipped_ones() -> None:
     assert "sensor_msgs/msg/LaserScan" in typestore.fielddefs
     shipped = [name for name, _ in ros2_typestore().fielddefs["odas_ros_msgs/msg/OdasSsl"][1]]
     assert shipped == ["x", "y", "z", "e"]
+
+
+def test_a_recordings_store_holds_its_types_from_the_file_else_from_the_base() -> None:
+    """The file's definitions win; what they lack comes from the base, which is built
+    only then; types no topic uses are left out, names nobody knows too."""
+    text = "float64 x\nfloat64 y\nfloat64 z\nfloat64 e\nfloat64 extra\n"
+    own = get_types_from_msg(text, "odas_ros_msgs/msg/OdasSsl")
+    asked: list[int] = []
+
+    def base() -> Typestore:
+        asked.append(1)
+        return ros2_typestore()
+
+    alone = typestore_for(["odas_ros_msgs/msg/OdasSsl"], own, base)
+    assert asked == []  # the file defines all it uses
+    fields = [name for name, _ in alone.fielddefs["odas_ros_msgs/msg/OdasSsl"][1]]
+    assert fields == ["x", "y", "z", "e", "extra"]
+    assert "sensor_msgs/msg/LaserScan" not in alone.fielddefs
+    wanted = ["sensor_msgs/msg/LaserScan", "tf2_msgs/msg/TFMessage", "no_such_msgs/msg/Thing"]
+    scans = typestore_for(wanted, own, base)
+    assert asked == [1]
+    for used in ("std_msgs/msg/Header", "geometry_msgs/msg/TransformStamped",
+                 "geometry_msgs/msg/Vector3"):  # fmt: skip
+        assert used in scans.fielddefs  # the types the topics' fields use, and theirs
+    assert "odas_ros_msgs/msg/OdasSsl" not in scans.fielddefs
+    assert "sensor_msgs/msg/Image" not in scans.fielddefs
+    assert "no_such_msgs/msg/Thing" not in scans.fielddefs
 
 
 def test_unknown_type_is_a_recording_error() -> None:
