@@ -42,8 +42,10 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
-# make test leaves out the tests marked slow (more than about 15 s each); each path
-# they cover keeps a fast test in make test. make test-all runs them too.
+# make test leaves out the tests marked slow (tests/conftest.py's SLOW and PROPERTIES,
+# and @pytest.mark.slow); each path they cover keeps a fast test in make test, and every
+# fault of docs/robustness.md one (tests/test_slow_marks.py). make test-all runs them
+# too; CI runs make test-all.
 pytest: $(STAMP)
 	$(BIN)/pytest -q -m "not slow"
 
@@ -80,9 +82,10 @@ bench: $(STAMP)
 	$(BIN)/python -m bench
 
 # Long fuzzing: the tests marked fuzz (random messages through the adapters and
-# frames, random damage to recordings through the readers) with the hypothesis
-# profile "fuzz": 2000 random examples each (EVLOG_FUZZ_EXAMPLES=N to change), the
-# sample recordings damaged too. make test runs them with a few fixed examples.
+# frames, random damage to recordings through the readers, and the slow property tests
+# of tests/conftest.py's PROPERTIES) with the hypothesis profile "fuzz": random
+# examples, 2000 for each fuzz test (EVLOG_FUZZ_EXAMPLES=N to change), the sample
+# recordings damaged too. make test runs the fuzz tests with a few fixed examples.
 fuzz: $(STAMP)
 	HYPOTHESIS_PROFILE=fuzz $(BIN)/pytest -q -m fuzz -p no:cacheprovider
 
