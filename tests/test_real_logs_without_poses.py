@@ -29,6 +29,7 @@ from evlog.recording import RecordingOptions, assign_roles, open_recording
 from evlog.recording.depth import laser_scan_beams
 from evlog.recording.scan_poses import scan_trajectory
 from evlog.runs.run_reader import read_run_info, run_frames
+from tests.odometry.motion_errors import motion_errors
 from tests.test_real_logs import CORRIDOR, LEGS, REAL, needs
 
 RPLIDAR = REAL / "rplidar_inf_dropouts.bag"
@@ -77,13 +78,6 @@ def odometry(source: Path) -> tuple[NDArray[np.int64], FloatArray]:
     return np.asarray(stamps), np.asarray(poses)
 
 
-def relative(a: FloatArray, b: FloatArray) -> FloatArray:
-    """The motion from poses ``a`` to ``b`` (rows of x, y, yaw), in ``a``'s frame."""
-    c, s = np.cos(a[:, 2]), np.sin(a[:, 2])
-    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-    return np.stack([c * dx + s * dy, -s * dx + c * dy, b[:, 2] - a[:, 2]], axis=1)
-
-
 def pose_errors(
     stamps: NDArray[np.int64], found: FloatArray, mount_yaw: float = 0.0
 ) -> tuple[float, float]:
@@ -99,13 +93,7 @@ def pose_errors(
         axis=1,
     )
     truth[:, 2] += mount_yaw
-    later = np.searchsorted(stamps, stamps + 1_000_000_000)
-    keep = later < stamps.size
-    i, j = np.nonzero(keep)[0], later[keep]
-    a, b = relative(found[i], found[j]), relative(truth[i], truth[j])
-    moved = np.hypot(a[:, 0] - b[:, 0], a[:, 1] - b[:, 1])
-    turned = np.degrees(np.abs(np.angle(np.exp(1j * (a[:, 2] - b[:, 2])))))
-    return float(np.median(moved)), float(np.median(turned))
+    return motion_errors(stamps, found, truth)
 
 
 @pytest.fixture(scope="module")

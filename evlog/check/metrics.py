@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from evlog.cell_classes import CellClass, footprint
 from evlog.check.expectations import DECISIONS, MetricExpectation
 from evlog.check.grid_checks import place_cells
-from evlog.check.outcome import FrameView, Outcome
+from evlog.check.outcome import FrameView, Outcome, bounds, share_outcome
 from evlog.check.recorded_truth import AgentTruth
 from evlog.evidence import Decision
 from evlog.evidence.focal_sets import HS
@@ -91,33 +91,12 @@ class ClassScore:
         """The score against ``min`` / ``max``."""
         e = self.expectation
         base = self.decided if e.metric == "precision" else self.actual
-        threshold = _range(e.minimum, e.maximum)
         what = f"cells decided {e.klass}" if e.metric == "precision" else f"{e.klass} cells"
         scope = f"{e.cells} cells" + (f" of {e.place}" if e.place is not None else "")
-        if base == 0:
-            return Outcome(
-                e.name,
-                passed=False,
-                measured=f"undefined: no {what}",
-                threshold=threshold,
-                detail=f"{self.frames} frames with ground truth, {scope}",
-            )
-        score = self.hits / base
-        passed = (e.minimum is None or score >= e.minimum - 1e-12) and (
-            e.maximum is None or score <= e.maximum + 1e-12
-        )
-        return Outcome(
-            e.name, passed, f"{score:.3f} ({self.hits} of {base} {what})", threshold,
+        return share_outcome(
+            e.name, self.hits, base, what, (e.minimum, e.maximum), bounds(e.minimum, e.maximum),
             f"{self.frames} frames with ground truth, {scope}",
         )  # fmt: skip
-
-
-def _range(low: float | None, high: float | None) -> str:
-    if high is None:
-        return f">= {low:g}"
-    if low is None:
-        return f"<= {high:g}"
-    return f"{low:g}..{high:g}"
 
 
 def _delay_threshold(e: MetricExpectation) -> str:

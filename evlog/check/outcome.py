@@ -13,7 +13,7 @@ from evlog.check.recorded_truth import TruthFrame
 from evlog.measurements import GridGeometry
 from evlog.runs.grid_frames import GridFrame
 
-__all__ = ["Check", "FrameView", "Outcome", "polygon_mask"]
+__all__ = ["Check", "FrameView", "Outcome", "bounds", "polygon_mask", "share_outcome"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -26,6 +26,43 @@ class Outcome:
     threshold: str
     detail: str = ""
     """More on the measure (which frame, which agent, counts), for reports."""
+
+
+def bounds(low: float | None, high: float | None) -> str:
+    """A figure's allowed range as a report shows it: ``>= 0.5``, ``<= 0.2``, ``0.5..0.9``."""
+    if high is None:
+        return f">= {low:g}"
+    if low is None:
+        return f"<= {high:g}"
+    return f"{low:g}..{high:g}"
+
+
+def share_outcome(
+    name: str,
+    hits: int,
+    base: int,
+    what: str,
+    limits: tuple[float | None, float | None],
+    threshold: str,
+    detail: str,
+) -> Outcome:
+    """The share ``hits`` of ``base`` ``what`` against ``limits`` (min, max; None: none).
+
+    Undefined, and failed, when there is nothing to count (``base`` 0); the limits hold
+    give or take 1e-12, so that a share written in the file as its decimal passes.
+    """
+    if base == 0:
+        return Outcome(
+            name,
+            passed=False,
+            measured=f"undefined: no {what}",
+            threshold=threshold,
+            detail=detail,
+        )
+    score = hits / base
+    low, high = limits
+    passed = (low is None or score >= low - 1e-12) and (high is None or score <= high + 1e-12)
+    return Outcome(name, passed, f"{score:.3f} ({hits} of {base} {what})", threshold, detail)
 
 
 def polygon_mask(geometry: GridGeometry, corners: NDArray[np.float64]) -> NDArray[np.bool_]:

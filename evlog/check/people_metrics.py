@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.check.expectations import MetricExpectation
-from evlog.check.outcome import FrameView, Outcome
+from evlog.check.outcome import FrameView, Outcome, bounds, share_outcome
 from evlog.check.people_truth import AnnotatedPeople, PeopleSource
 from evlog.evidence.focal_sets import THETA_F, THETA_MOBILE
 from evlog.measurements import GridGeometry
@@ -54,14 +54,6 @@ def disc(
     if own is not None and r0 <= own[0] < r1 and c0 <= own[1] < c1:
         mask[own[0] - r0, own[1] - c0] = True
     return slice(r0, r1), slice(c0, c1), mask
-
-
-def _range(low: float | None, high: float | None) -> str:
-    if high is None:
-        return f">= {low:g}"
-    if low is None:
-        return f"<= {high:g}"
-    return f"{low:g}..{high:g}"
 
 
 class PeopleScore:
@@ -201,7 +193,7 @@ class PeopleScore:
     def outcome(self) -> Outcome:
         """The figure against ``min`` / ``max`` (a check without them always passes)."""
         e = self.expectation
-        threshold = "" if e.minimum is None and e.maximum is None else _range(e.minimum, e.maximum)
+        threshold = "" if e.minimum is None and e.maximum is None else bounds(e.minimum, e.maximum)
         if self._far is not None:
             hits, base, _, detail = self._static_counts()
             what = "occupied cell-frames of static structure"
@@ -214,16 +206,4 @@ class PeopleScore:
             )
             if e.metric == "control_mobile":
                 detail += f"; offset {self.source.control_offset:g} m"
-        if base == 0:
-            return Outcome(
-                e.name,
-                passed=False,
-                measured=f"undefined: no {what}",
-                threshold=threshold,
-                detail=detail,
-            )
-        score = hits / base
-        passed = (e.minimum is None or score >= e.minimum - 1e-12) and (
-            e.maximum is None or score <= e.maximum + 1e-12
-        )
-        return Outcome(e.name, passed, f"{score:.3f} ({hits} of {base} {what})", threshold, detail)
+        return share_outcome(e.name, hits, base, what, (e.minimum, e.maximum), threshold, detail)

@@ -5,7 +5,6 @@ See docs/export_check.md, "Checks against annotated people".
 
 from __future__ import annotations
 
-import bisect
 import csv
 import math
 from collections import defaultdict
@@ -17,6 +16,7 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
+from evlog.check.stamped import nearest
 from evlog.errors import RecordingError
 from evlog.recording import open_recording
 from evlog.recording._common import InvalidMessageError
@@ -93,12 +93,7 @@ class AnnotatedPeople:
 
     def near(self, stamp_ns: int, tolerance_s: float) -> AnnotatedInstant | None:
         """The instant nearest ``stamp_ns`` within ``tolerance_s``, or None."""
-        i = bisect.bisect_left(self.instants, stamp_ns, key=lambda a: a.stamp_ns)
-        nearby = [self.instants[j] for j in (i - 1, i) if 0 <= j < len(self.instants)]
-        best = min(nearby, key=lambda a: abs(a.stamp_ns - stamp_ns), default=None)
-        if best is None or abs(best.stamp_ns - stamp_ns) > tolerance_s * 1e9:
-            return None
-        return best
+        return nearest(self.instants, stamp_ns, tolerance_s)
 
     def all_positions(self) -> NDArray[np.float64]:
         """``(n, 2)`` every placed position of every instant."""

@@ -11,7 +11,6 @@ the ground truth at its stamp (the depth stamps jitter about the true times).
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -22,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.cell_classes import decode_runs
+from evlog.check.stamped import nearest
 from evlog.errors import RecordingError
 from evlog.measurements import GridGeometry
 from evlog.recording import open_recording
@@ -86,12 +86,7 @@ class GroundTruth:
 
     def near(self, stamp_ns: int, tolerance_s: float) -> TruthFrame | None:
         """The frame nearest ``stamp_ns`` within ``tolerance_s``, or None."""
-        i = bisect.bisect_left(self.frames, stamp_ns, key=lambda f: f.stamp_ns)
-        nearby = [self.frames[j] for j in (i - 1, i) if 0 <= j < len(self.frames)]
-        best = min(nearby, key=lambda f: abs(f.stamp_ns - stamp_ns), default=None)
-        if best is None or abs(best.stamp_ns - stamp_ns) > tolerance_s * 1e9:
-            return None
-        return best
+        return nearest(self.frames, stamp_ns, tolerance_s)
 
     def check_grid(self, geometry: GridGeometry) -> None:
         """Raise unless the ground truth lies on the run's grid ``geometry``."""

@@ -70,7 +70,9 @@ def test_a_signal_stops_the_run_and_leaves_nothing(
     assert everything(tmp_path) == []
 
 
-def test_sigterm_stops_every_worker_of_a_batch(tmp_path: Path) -> None:
+def _started_batch(tmp_path: Path) -> tuple[subprocess.Popen[str], Path]:
+    """``process --jobs 2`` of three copies of the corridor into ``runs/``, once it has
+    started writing: the child and the runs' folder."""
     inputs = []
     for name in ("a", "b", "c"):
         inputs.append(tmp_path / f"{name}.mcap")
@@ -82,6 +84,11 @@ def test_sigterm_stops_every_worker_of_a_batch(tmp_path: Path) -> None:
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     _wait_for_scratch(runs.parent, child)
+    return child, runs
+
+
+def test_sigterm_stops_every_worker_of_a_batch(tmp_path: Path) -> None:
+    child, runs = _started_batch(tmp_path)
     child.send_signal(signal.SIGTERM)
     _, err = child.communicate(timeout=60)
     assert child.returncode == 143, err
@@ -144,17 +151,7 @@ def _running(pid: int) -> bool:
 
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs /proc")
 def test_the_workers_of_a_killed_batch_stop_without_writing(tmp_path: Path) -> None:
-    inputs = []
-    for name in ("a", "b", "c"):
-        inputs.append(tmp_path / f"{name}.mcap")
-        inputs[-1].write_bytes((SAMPLES / "corridor.mcap").read_bytes())
-    runs = tmp_path / "runs"
-    child = subprocess.Popen(
-        [sys.executable, "-m", "evlog", "process", *map(str, inputs), "-o", str(runs),
-         "--jobs", "2", "-q"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
-    _wait_for_scratch(runs.parent, child)
+    child, runs = _started_batch(tmp_path)
     workers = _children(child.pid)
     assert len(workers) >= 2, workers
     child.send_signal(signal.SIGKILL)  # no time to stop its workers

@@ -11,30 +11,12 @@ from numpy.typing import NDArray
 from evlog.measurements import Pose2D, wrap_angle
 from evlog.odometry import ScanMatcher, scan_points
 from evlog.odometry._icp import scan_normals
+from tests.odometry.motion_errors import motion_errors
 from tests.odometry.rooms import Laser, cast, trajectory
 
 FloatArray = NDArray[np.float64]
 
 AT_THE_CENTRE = Pose2D(0.0, 0.0, 0.0)
-
-
-def relative(a: FloatArray, b: FloatArray) -> FloatArray:
-    """The motion from poses ``a`` to ``b`` (rows of x, y, yaw), in ``a``'s frame."""
-    c, s = np.cos(a[:, 2]), np.sin(a[:, 2])
-    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-    turn = np.angle(np.exp(1j * (b[:, 2] - a[:, 2])))
-    return np.stack([c * dx + s * dy, -s * dx + c * dy, turn], axis=1)
-
-
-def errors(stamps: NDArray[np.int64], found: FloatArray, truth: FloatArray) -> tuple[float, float]:
-    """Median translation (m) and rotation (deg) error of the motions over 1 s windows."""
-    later = np.searchsorted(stamps, stamps + 1_000_000_000)
-    keep = later < stamps.size
-    i, j = np.nonzero(keep)[0], later[keep]
-    a, b = relative(found[i], found[j]), relative(truth[i], truth[j])
-    moved = np.hypot(a[:, 0] - b[:, 0], a[:, 1] - b[:, 1])
-    turned = np.degrees(np.abs(np.angle(np.exp(1j * (a[:, 2] - b[:, 2])))))
-    return float(np.median(moved)), float(np.median(turned))
 
 
 def match_all(
@@ -74,7 +56,7 @@ def _compose(a: Pose2D, b: Pose2D) -> tuple[float, float, float]:
 
 def test_matched_motion_follows_the_true_one() -> None:
     stamps, found, truth, matcher = match_all(Laser(), 10.0)
-    moved, turned = errors(stamps, found, truth)
+    moved, turned = motion_errors(stamps, found, truth)
     assert moved < 0.01
     assert turned < 0.2
     assert matcher.failed == 0
@@ -84,7 +66,7 @@ def test_matched_motion_follows_the_true_one() -> None:
 
 def test_half_the_scan_rate_still_matches() -> None:
     stamps, found, truth, matcher = match_all(Laser(), 5.0)
-    moved, turned = errors(stamps, found, truth)
+    moved, turned = motion_errors(stamps, found, truth)
     assert moved < 0.01
     assert turned < 0.2
     assert matcher.failed == 0
@@ -92,7 +74,7 @@ def test_half_the_scan_rate_still_matches() -> None:
 
 def test_people_walking_by_do_not_pull_the_match() -> None:
     stamps, found, truth, _ = match_all(Laser(), 10.0, people=True)
-    moved, turned = errors(stamps, found, truth)
+    moved, turned = motion_errors(stamps, found, truth)
     assert moved < 0.01
     assert turned < 0.2
     end = Pose2D(*found[-1]).inverse().compose(Pose2D(*truth[-1]))
@@ -103,7 +85,7 @@ def test_people_walking_by_do_not_pull_the_match() -> None:
 def test_a_sensor_mounted_turned_and_off_centre_matches_its_own_motion(yaw_deg: float) -> None:
     mount = Pose2D(0.3, -0.1, math.radians(yaw_deg))
     stamps, found, truth, _ = match_all(Laser(), 10.0, mount=mount)
-    moved, turned = errors(stamps, found, truth)
+    moved, turned = motion_errors(stamps, found, truth)
     assert moved < 0.01
     assert turned < 0.2
 
