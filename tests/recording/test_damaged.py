@@ -260,13 +260,17 @@ with open_recording(sys.argv[1]) as recording:
 """
 
 
-@pytest.mark.parametrize("fmt", ["ros1", "mcap"])
-def test_a_file_cut_while_it_is_read_is_a_clear_error(tmp_path: Path, fmt: str) -> None:
+@pytest.mark.parametrize(("fmt", "indexed"), [("ros1", False), ("mcap", False), ("ros1", True)])
+def test_a_file_cut_while_it_is_read_is_a_clear_error(
+    tmp_path: Path, fmt: str, indexed: bool
+) -> None:
     # another process cuts the file between its opening and its reading: the ROS 1
-    # salvage read it mapped into memory, and died of SIGBUS
+    # salvage read it mapped into memory, and died of SIGBUS; rosbags, reading an
+    # indexed bag, took the cut for damage
     source = write(tmp_path, fmt, drive(frames=200, noise=0.01), compression="lz4")
     path = tmp_path / f"cut{source.suffix}"
-    path.write_bytes(source.read_bytes()[: source.stat().st_size * 9 // 10])  # no index
+    size = source.stat().st_size
+    path.write_bytes(source.read_bytes()[: size if indexed else size * 9 // 10])
     child = subprocess.Popen(
         [sys.executable, "-c", _OPEN_THEN_READ, str(path)],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,

@@ -29,6 +29,7 @@ from rosbags.typesys import TypesysError
 from evlog.errors import RecordingError
 from evlog.recording._common import describe_error
 from evlog.recording.sources import RawMessage
+from evlog.recording.sources._bag1_format import FileChangedError
 from evlog.ros.typestore import types_from_definition
 
 if TYPE_CHECKING:
@@ -114,6 +115,7 @@ class RosbagsSource:
         self._notes: dict[str, None] = {}
         self._read_on = read_on
         self._rest: RawSource | None = None
+        self._files = _files_as_opened(path)
         self._reader = AnyReader([path], default_typestore=typestore)
         try:
             self._reader.open()
@@ -217,6 +219,7 @@ class RosbagsSource:
                 at_last[connection.topic] += 1
                 yield RawMessage(connection.topic, connection.msgtype, log_time, raw)
         except _ROSBAGS_ERRORS as err:
+            self._check_unchanged()
             what = f"damaged after {read} messages ({describe_error(err)})"
             rest = self._open_rest()
             if rest is None:
@@ -224,6 +227,24 @@ class RosbagsSource:
                 return
             self._notes[f"{what}: read on from the records after the damage"] = None
             yield from _after(rest.messages(topics), last, at_last)
+
+    def _check_unchanged(self) -> None:
+        """Raise if a file of the recording was cut or rewritten since it was opened.
+
+        What rosbags meets then is no damage of the recording (it reads a bag through
+        its index, and finds the records the index points to missing).
+
+        Raises:
+            FileChangedError: a file's size or modification time changed.
+
+        """
+        for file, (size, mtime) in self._files.items():
+            try:
+                now = file.stat()
+            except OSError:
+                raise FileChangedError(file, size, 0) from None
+            if (now.st_size, now.st_mtime_ns) != (size, mtime):
+                raise FileChangedError(file, size, now.st_size)
 
     def _open_rest(self) -> RawSource | None:
         """The source that reads on past the damage (opened once), or None."""
@@ -233,6 +254,12 @@ class RosbagsSource:
             except (RecordingError, OSError):
                 self._read_on = None
         return self._rest
+
+
+def _files_as_opened(path: Path) -> dict[Path, tuple[int, int]]:
+    """Size and modification time (ns) of the recording's file, or its folder's files."""
+    files = sorted(p for p in path.iterdir() if p.is_file()) if path.is_dir() else [path]
+    return {file: (file.stat().st_size, file.stat().st_mtime_ns) for file in files}
 
 
 def _after(
