@@ -26,7 +26,8 @@ def _exit_quietly(signum: int, frame: object) -> None:
     os._exit(128 + signum)  # an exception would surface where it lands
 
 
-if _is_the_evlog_program():
+# A SIGINT its parent made it ignore (a background job of a shell script) stays ignored.
+if _is_the_evlog_program() and _signal.getsignal(_signal.SIGINT) != _signal.SIG_IGN:
     _signal.signal(_signal.SIGINT, _exit_quietly)
 
 from importlib.metadata import PackageNotFoundError, version  # noqa: E402  (it is slow)

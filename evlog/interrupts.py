@@ -122,15 +122,20 @@ def install_sigterm_handler() -> None:
 def terminate_as_interrupt() -> Iterator[None]:
     """Within the block, SIGTERM raises :class:`Terminated`, SIGINT KeyboardInterrupt.
 
-    Both are remembered for :func:`raise_if_interrupted`. Outside the main thread
-    nothing changes: only the main thread handles signals.
+    A signal the parent made the process ignore stays ignored. Both are remembered
+    for :func:`raise_if_interrupted`. Outside the main thread nothing changes: only the
+    main thread handles signals.
     """
     global _received  # noqa: PLW0603  (a new block starts uninterrupted)
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     _received = None
-    previous = {s: signal.signal(s, _raise_interrupt) for s in (signal.SIGTERM, signal.SIGINT)}
+    previous = {  # an ignored signal stays ignored (a background job's SIGINT)
+        s: signal.signal(s, _raise_interrupt)
+        for s in (signal.SIGTERM, signal.SIGINT)
+        if signal.getsignal(s) != signal.SIG_IGN
+    }
     try:
         yield
     finally:

@@ -123,6 +123,27 @@ def test_ctrl_c_while_evlog_starts_is_a_quiet_130(tmp_path: Path) -> None:
     assert everything(tmp_path) == []
 
 
+def test_a_sigint_its_parent_made_it_ignore_stays_ignored(tmp_path: Path) -> None:
+    """A background job of a shell script ignores SIGINT (so that a Ctrl-C meant for
+    the script's foreground leaves it be): evlog keeps it so, while it starts and runs."""
+    target = tmp_path / "run.mcap"
+    command = [sys.executable, "-m", "evlog", "process", str(SAMPLES / "paper.mcap"),
+               "-o", str(target), "-q"]  # fmt: skip
+    ignoring = "import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); "
+    ignoring += "os.execv(sys.argv[1], sys.argv[1:])"  # an exec keeps the ignore
+    child = subprocess.Popen(
+        [sys.executable, "-c", ignoring, *command],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    for pause in (0.1, 0.2, 0.4, 0.8, 1.6):  # while it imports, then while it runs
+        time.sleep(pause)
+        if child.poll() is None:
+            child.send_signal(signal.SIGINT)
+    _, err = child.communicate(timeout=120)
+    assert child.returncode == 0, err
+    assert target.is_file()
+
+
 def test_an_interrupt_inside_code_a_string_exec_runs_still_exits_130(tmp_path: Path) -> None:
     """CPython notes such an interrupt as unhandled, and under ``python -m`` would end
     the process by SIGINT (-2) instead of 130, even though evlog handled it."""
