@@ -1,29 +1,6 @@
 """Where the depth sensor goes over a whole recording: a cheap first pass over its poses.
 
-Without a static map, and with no grid size or origin, the grid is chosen from the
-depth sensor's trajectory (:mod:`evlog.grid_choice`). :func:`sensor_extent` finds that
-trajectory's extent in one pass over the pose topics alone (TF, odometry, stamped
-poses; never the depth messages beyond the first few, which give the sensor's frame
-and reach), fed into the same :class:`~evlog.recording.transforms.TransformBuffer` as
-the frame assembler's:
-
-- the sensor's frame is placed at the stamps of the timed links of its chain (each
-  link at most every :data:`STEP_NS`; a robot at 2 m/s moves 4 cm in that time), once
-  every link of the chain has a sample at or after the stamp, or once
-  ``sync.pose_timeout`` of log time has passed;
-- its position is kept in every frame above it (``odom``, ``map``, ...), so that the
-  world frame is a choice made at the end, by the frame assembler's rule
-  (:meth:`SensorExtent.world_frame`): ``inputs.world_frame``, else the map topic's
-  frame, else ``map`` when the sensor is placed in it, else the root of the sensor's
-  chain; a map whose frame the sensor is never placed in is left out
-  (:meth:`SensorExtent.map_out_of_reach`);
-- a fixed sensor (``inputs.pose: ""``, no pose source) is at the origin of its own
-  frame, which is the world;
-- a scan-matched sensor (:mod:`evlog.recording.scan_poses`) is where its estimated
-  trajectory puts it, in the frame of its first scan (``scan_match``).
-
-Memory is bounded as in the frame assembler: samples older than the oldest stamp still
-to place are forgotten.
+What the grid is chosen from: docs/recordings.md#grids-nan-and-inf-returns-and-clocks.
 """
 
 from __future__ import annotations
@@ -39,7 +16,7 @@ import numpy as np
 
 from evlog.errors import RecordingError
 from evlog.recording._common import InvalidMessageError, stamp_ns
-from evlog.recording.placer import BASE_FRAMES, DEPTH_IMAGE_RANGE_M
+from evlog.recording.placer import BASE_FRAMES, DEPTH_IMAGE_RANGE_M, world_frame_rule
 from evlog.recording.point_cloud import point_cloud_beams
 from evlog.recording.poses import add_pose, add_tf, frame_name
 from evlog.recording.reach import REACH_STEP_NS, ReachHistogram
@@ -125,23 +102,20 @@ class SensorExtent:
     """The finite returns :attr:`observed_reach` was measured on."""
 
     def world_frame(self, named: str | None, map_frame: str | None) -> str:
-        """The world frame by the frame assembler's rule.
+        """The world frame by the placer's rule (:func:`~evlog.recording.placer.world_frame_rule`).
 
-        ``named`` (``inputs.world_frame``), else ``map_frame`` (the map topic's, None when
-        it is left out), else ``map`` when the sensor is placed in it, else the root of
-        the sensor's chain.
+        ``map_frame``: the map topic's (None when it is left out).
         """
-        if self.fixed:
-            return named or self.sensor_frame
-        if self.scan_matched:
-            return named or SCAN_MATCH
-        if named:
-            return named
-        if map_frame:
-            return map_frame
-        if "map" in self.positions:
-            return "map"
-        return self.root or self.sensor_frame
+        world, _ = world_frame_rule(
+            self.sensor_frame,
+            named=named,
+            scan_matched=self.scan_matched,
+            fixed=self.fixed,
+            map_frame=(map_frame, "") if map_frame else None,
+            holds_map=lambda: "map" in self.positions,
+            root=lambda: self.root or self.sensor_frame,
+        )
+        return world
 
     def map_out_of_reach(self, map_frame: str, named: str | None) -> str | None:
         """Why a static map in ``map_frame`` cannot lie under the grid; None when it can.
@@ -404,8 +378,17 @@ def sensor_extent(
     """The extent of the depth sensor's positions over ``recording``, in every frame above it.
 
     Reads the depth topic's first messages and the pose topics (:attr:`RoleAssignment.tf`
-    and the pose topic), nothing else. Messages that do not decode are skipped (the
-    frame assembler counts them); a damaged recording gives the extent of what is read.
+    and the pose topic), nothing else, into a
+    :class:`~evlog.recording.transforms.TransformBuffer` as the placer does. The sensor's
+    frame is placed at the stamps of its chain's timed links (each at most every
+    :data:`STEP_NS`: a robot at 2 m/s moves 4 cm in that time), once every link has a
+    sample at or after the stamp or ``sync.pose_timeout`` of log time has passed; its
+    position is kept in every frame above it, so that the world frame is chosen at the
+    end (:meth:`SensorExtent.world_frame`). A fixed sensor is at the origin of its own
+    frame; a scan-matched one where its estimated trajectory puts it. Samples older than
+    the oldest stamp still to place are forgotten. Messages that do not decode are
+    skipped (the frame assembler counts them); a damaged recording gives the extent of
+    what is read.
 
     Raises:
         RecordingError: the roles cannot be assigned (:func:`assign_roles`), or no depth

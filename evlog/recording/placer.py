@@ -38,6 +38,8 @@ from evlog.recording.transforms import PoseAvailability, Transform, TransformBuf
 from evlog.ros.message_types import RosMessage
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from evlog.recording.clocks import Clocks
     from evlog.recording.options import RecordingOptions
     from evlog.recording.pairing import Pairing
@@ -45,7 +47,7 @@ if TYPE_CHECKING:
     from evlog.recording.roles import RoleAssignment
     from evlog.recording.scan_poses import ScanTrajectory
 
-__all__ = ["BASE_FRAMES", "DEPTH_IMAGE_RANGE_M", "PlacedReadings", "Placer"]
+__all__ = ["BASE_FRAMES", "DEPTH_IMAGE_RANGE_M", "PlacedReadings", "Placer", "world_frame_rule"]
 
 _log = logging.getLogger(__name__)
 
@@ -96,6 +98,37 @@ def _count_bad_ranges(
     for reason, n in counts.items():
         if n:
             stats.bad(topic, reason, n)
+
+
+def world_frame_rule(
+    sensor_frame: str,
+    *,
+    named: str | None,
+    scan_matched: bool,
+    fixed: bool,
+    map_frame: tuple[str, str | None] | None,
+    holds_map: Callable[[], bool],
+    root: Callable[[], str],
+    left_out_map: str | None = None,
+) -> tuple[str, str]:
+    """The world frame and why, before a TF link on another clock moves it below.
+
+    The rule: docs/recordings.md#the-world-frame. ``map_frame``: the map topic's frame
+    and topic (None when there is none or it is left out); ``holds_map``: whether TF
+    joins ``map`` to ``sensor_frame``; ``root``: the root of the sensor's chain.
+    """
+    if named:
+        return named, "named by inputs.world_frame"
+    if scan_matched:
+        return SCAN_MATCH, "the depth sensor's frame at its first scan (poses from scan matching)"
+    if fixed:
+        return sensor_frame, "the depth sensor's own frame (a fixed sensor)"
+    if map_frame is not None:
+        return map_frame[0], f"the frame of the map topic {map_frame[1]}"
+    if holds_map():
+        return "map", "the TF tree holds 'map'"
+    why = f"(the map topic {left_out_map} is left out)" if left_out_map else "(no map frame)"
+    return root(), f"the root of the depth sensor's TF chain {why}"
 
 
 class Placer:
@@ -192,23 +225,17 @@ class Placer:
     def _choose_world(self, frame: str) -> None:
         """Name the world frame once, with why; ``frame``: the depth sensor's."""
         named = self.options.world_frame
-        if named:
-            world, why = named, "named by inputs.world_frame"
-        elif self.trajectory is not None:
-            world = SCAN_MATCH
-            why = "the depth sensor's frame at its first scan (poses from scan matching)"
-        elif self.roles.fixed_sensor:
-            world, why = frame, "the depth sensor's own frame (a fixed sensor)"
-        elif self.map_frame:
-            world, why = self.map_frame, f"the frame of the map topic {self.roles.map}"
-        elif self.buffer.links_between("map", frame) is not None:
-            world, why = "map", "the TF tree holds 'map'"
-        else:
-            world = self.buffer.root_of(frame)
-            left_out = self.roles.left_out_map
-            why = "the root of the depth sensor's TF chain " + (
-                f"(the map topic {left_out} is left out)" if left_out else "(no map frame)"
-            )
+        left_out = self.roles.left_out_map
+        world, why = world_frame_rule(
+            frame,
+            named=named,
+            scan_matched=self.trajectory is not None,
+            fixed=self.roles.fixed_sensor,
+            map_frame=(self.map_frame, self.roles.map) if self.map_frame else None,
+            holds_map=lambda: self.buffer.links_between("map", frame) is not None,
+            root=lambda: self.buffer.root_of(frame),
+            left_out_map=left_out,
+        )
         broken = self._other_clock(world, frame)
         if broken is not None:
             if named:
