@@ -1,12 +1,6 @@
-"""The mathematics of the evidential filter (Labourey et al.), with no I/O.
+"""The mathematics of the evidential filter (Labourey et al.): arrays in, arrays out, no I/O.
 
-Frames Omega and Theta (:mod:`~evlog.evidence.focal_sets`), sensor grids of simple
-support functions, the perception rule, eqs (1)-(2), refinement, eqs (3)-(4), the
-temporal filter, eqs (7)-(19), the readings of a cell (bel, pl, pignistic
-probability, max-mass label), and how two estimates differ
-(:func:`~evlog.evidence.comparison.estimate_difference`). Arrays in and out of
-this package use the interchange layout of ``shared/spec/evidential-filter.md``:
-the last axis indexed by bitmask.
+Where each equation lives: docs/architecture.md#what-it-computes-and-where.
 
 >>> from evlog.evidence import fuse_perception, refine, EvidentialFilter
 >>> m_p = fuse_perception(m_audio, m_video)   # (..., 8) -> (..., 8) over Omega

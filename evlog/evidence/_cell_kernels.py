@@ -1,16 +1,7 @@
-"""Compiled per-cell kernels: one fused pass over the grid for each step.
+"""The filter's, fusion's and readings' compiled per-cell kernels: one fused pass each.
 
-The filter state reaches only eight focal sets of Theta (:data:`FILTER_SETS`), so a
-cell is eight float32 masses, not 32. Each kernel reads a cell once, computes in
-registers and writes it back once: the step costs about one copy of the state
-(see ``make bench``). numba compiles them on first use and caches the machine code
-beside this file. The kernels release the GIL, so output can be written meanwhile.
-
-Private to :mod:`evlog.evidence`, and tested directly where that is the point: the
-spec's reading vectors go through :func:`read_cells` itself
-(``tests/evidence/test_vectors.py``: no filter step reaches those states), and the
-step and the fusion are checked through the public filter against the dense float64
-reference (``tests/evidence/test_against_reference.py``).
+A cell is the eight float32 masses of :data:`FILTER_SETS`; numba caches the machine code
+beside this file, and the kernels release the GIL. docs/architecture.md#what-it-computes-and-where.
 """
 
 from __future__ import annotations

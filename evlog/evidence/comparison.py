@@ -1,8 +1,6 @@
 """How two estimates of one grid differ: changed labels and the largest mass gap.
 
-What ``evlog replay`` reports per frame when it compares a new run with the old one
-(:func:`evlog.run_replay.compare_runs`). One compiled pass over both estimates' mass
-planes, GIL released, so that comparing costs little beside the filter step.
+What ``evlog replay`` reports per frame (docs/commands.md#evlog-replay), in one compiled pass.
 """
 
 from __future__ import annotations

@@ -1,15 +1,6 @@
-"""The frames of discernment Omega and Theta, their subsets and canonical names.
+"""The frames of discernment Omega and Theta (spec section 1), their subsets and names.
 
-Spec section 1. A subset is the OR of its elements' bits; a mass function in the
-interchange layout is an array whose last axis has one entry per bitmask (entry 0 is
-the empty set).
-
-=========  ==========================  ===============================
-frame      elements, canonical order   bits
-=========  ==========================  ===============================
-Omega      H, O, F                     H=1, O=2, F=4
-Theta      Hs, Hm, Os, Om, F           Hs=1, Hm=2, Os=4, Om=8, F=16
-=========  ==========================  ===============================
+The bitmask layout: docs/architecture.md#what-it-computes-and-where.
 """
 
 from __future__ import annotations

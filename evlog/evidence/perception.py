@@ -1,10 +1,6 @@
-"""The perception grid: audio and video fused by the modified conjunctive rule.
+"""The perception grid: audio and video fused by the modified conjunctive rule, eqs (1)-(2).
 
-Eq (1) of the paper combines the two sensor grids conjunctively, cell by cell; eq (2)
-then moves the conflict (mass on the empty set) onto F, because vision (which says
-"free") is trusted over audio (which says "human somewhere in this cone"). The
-result's focal sets are among H, {H,O}, F and Omega when the inputs are evlog's
-sensor grids; :class:`PerceptionGrid` stores exactly those four.
+docs/architecture.md#what-it-computes-and-where.
 """
 
 from __future__ import annotations

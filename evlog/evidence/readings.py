@@ -1,8 +1,6 @@
-"""Reading a cell: belief, plausibility, pignistic probability, label, decision.
+"""Reading a cell (spec section 6): belief, plausibility, pignistic probability, label, decision.
 
-Spec section 6. The functions take masses in the interchange layout, ``(..., 2**n)``
-over a frame of ``n`` elements (Theta unless said otherwise), and work on whole
-grids at once.
+docs/architecture.md#what-it-computes-and-where.
 """
 
 from __future__ import annotations

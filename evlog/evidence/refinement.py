@@ -1,7 +1,6 @@
 """Refinement of Omega onto Theta, eqs (3)-(4).
 
-Eq (3) refines each element: H to {Hs, Hm}, O to {Os, Om}, F to {F}; eq (4) extends
-it to every subset by union and moves each mass unchanged onto the refined subset.
+docs/architecture.md#what-it-computes-and-where.
 """
 
 from __future__ import annotations

@@ -1,9 +1,6 @@
-"""Sensor grids: one simple support function per cell, stored compactly.
+"""Sensor grids (spec section 2): one simple support function per cell, stored compactly.
 
-Every cell of a sensor grid (spec section 2) holds a simple support function over
-Omega: one focal set ``A`` with mass ``s`` and the rest ``1 - s`` on Omega. A grid of
-them is two arrays: the focal set's bitmask per cell and its mass. A vacuous cell has
-focal set Omega (bitmask 7), whatever its mass.
+docs/architecture.md#what-it-computes-and-where.
 """
 
 from __future__ import annotations

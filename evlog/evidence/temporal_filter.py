@@ -1,10 +1,6 @@
-"""The evidential filter over time: the paper's credibilist HMM, eqs (5)-(19).
+"""The evidential filter over time, eqs (5)-(19): its state, its parameters, its step.
 
-Each step predicts by discounting the previous estimate toward ignorance, eqs
-(7)-(12), corrects it with the refined perception grid by the conjunctive rule with
-conflict turned into information, eqs (13)-(15), and runs the staticity check, eqs
-(16)-(19). Spec section 5 fixes every detail; this module holds the state and the
-parameters, and :mod:`evlog.evidence._cell_kernels` computes the step in one pass.
+docs/architecture.md#what-it-computes-and-where.
 """
 
 from __future__ import annotations

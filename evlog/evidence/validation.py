@@ -1,10 +1,4 @@
-"""Checks on the mass grids that callers hand to the evidence layer.
-
-The filter's parameters are checked by :class:`~evlog.evidence.FilterParams` itself,
-with the rules its fields declare (:mod:`evlog.settings`). Inputs are checked by
-raising :class:`~evlog.errors.EvidenceError` with the bad value and what is allowed;
-``assert`` is kept for internal invariants.
-"""
+"""Checks on the mass grids that callers hand to the evidence layer, raising EvidenceError."""
 
 from __future__ import annotations
 
