@@ -1,11 +1,6 @@
 """Checking a run against expectations: the CI gate of ``evlog check``.
 
-An expectation file (:mod:`~evlog.check.expectation_file`, read into the records of
-:mod:`~evlog.check.expectations`) says what the grid must show
-in places at frames (:mod:`~evlog.check.grid_checks`) and how well the run must do
-against its recording's ground truth (:mod:`~evlog.check.metrics`, with
-:mod:`~evlog.check.recorded_truth`). :func:`check_run` evaluates them in one pass over
-the run; :mod:`~evlog.check.report` prints the table and writes JUnit XML.
+The file, the checks and the metrics: docs/export_check.md#evlog-check-a-ci-gate-on-runs.
 
 >>> report = check_run(Path("out/paper.run.mcap"), Path("sample_data/paper.expect.yaml"))
 >>> print(format_table(report)); report.passed

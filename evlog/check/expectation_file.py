@@ -1,35 +1,6 @@
-"""The expectation file of ``evlog check``: YAML in, checked records out.
+"""The expectation file of ``evlog check``: YAML in, checked records out, errors naming the key.
 
-::
-
-    recording: paper.mcap          # optional: the run's recording, beside this file
-    expect:
-      - name: t = 9, the person     # optional; else made from the keys
-        frame: 9                    # when: frame N | time: S (since the first frame)
-                                    #       | stamp: S (seconds, as timeline.csv)
-        point: [0.0, 2.2]           # where: cell: [row, col] | point: [x, y]
-                                    #   | region: {rows: [r0, r1], cols: [c0, c1]}
-                                    #   | region: {x: [x0, x1], y: [y0, y1]} (metres)
-        label: Hm                   # conditions, all must hold in a cell: label (one
-        m:Hm: [0.5, 1]              # set or a list), decision (unknown, human, object,
-                                    # free, or a list), and [min, max] of any field
-                                    # (m:<set>, bel:<set>, pl:<set>, occupancy)
-        count: {min: 1}             # region: cells meeting them; default: all
-      - metric: precision           # precision | recall (of the decision, per class),
-        class: free                 # detection_delay, time_to_static
-        cells: decided              # all | decided (not unknown) | in_view
-        region: {rows: [40, 40], cols: [22, 31]}  # optional: only these cells
-        frames: "0:5"               # optional: only these frames
-        min: 0.95
-      - metric: detection_delay
-        agent: talker               # optional: default every person
-        max_frames: 1               # and / or max_seconds
-      - metric: people_mobile       # against annotated people (the people key):
-        min: 0.75                   # people_mobile, control_mobile, static_mobile
-    people: {topic: /ground_truth_people_tracks, radius: 0.3}   # optional; or csv:
-
-Every key, type and value is checked when the file is read; an error names the
-file, the expectation (``expect[3]``), the key, the value and what is allowed.
+Its layout: docs/export_check.md#evlog-check-a-ci-gate-on-runs.
 """
 
 from __future__ import annotations

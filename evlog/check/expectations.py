@@ -1,10 +1,4 @@
-"""The expectations of ``evlog check``, as checked records.
-
-:mod:`~evlog.check.expectation_file` reads them from YAML; the grid expectations
-(:class:`GridExpectation`: what cells show at a frame) are evaluated by
-:mod:`~evlog.check.grid_checks`, the metrics (:class:`MetricExpectation`: measures
-against the ground truth) by :mod:`~evlog.check.metrics`.
-"""
+"""The expectations of ``evlog check`` as checked records: on the grid, and metrics."""
 
 from __future__ import annotations
 

@@ -1,10 +1,6 @@
 """Expectations on the grid: labels, decisions and field ranges of cells at a frame.
 
-A place becomes a set of cells once the run's geometry is known (a region in metres:
-the cells whose centre lies in it, edges included). The frame is the one with that
-index, or the frame whose stamp is nearest the time or stamp asked for, if it lies
-within half the run's median frame period of it. A field range holds within 1e-6
-(masses are float32).
+docs/export_check.md#evlog-check-a-ci-gate-on-runs.
 """
 
 from __future__ import annotations
@@ -31,7 +27,10 @@ _DECISION_NAMES = {value: name for name, value in DECISIONS.items()}
 def place_cells(
     place: Place, geometry: GridGeometry, where: str
 ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """``(rows, cols)`` index arrays of the cells of ``place`` on ``geometry``."""
+    """``(rows, cols)`` index arrays of the cells of ``place`` on ``geometry``.
+
+    A region in metres holds the cells whose centre lies in it, edges included.
+    """
     if place.kind == "point":
         cell = geometry.cell_of(*place.a)
         if cell is None:

@@ -1,29 +1,6 @@
 """Metrics of a run against its recording's ground truth, with thresholds.
 
-Each run frame is paired with the ground truth nearest its stamp (within the run's
-``sync.tolerance``); frames with no ground truth near them are left out.
-
-- **precision / recall** of the decision (spec section 6: unknown, human, object,
-  free) for one class, over the frames asked for: true class human = STATIC_HUMAN or
-  MOBILE_HUMAN, object = STATIC_OBJECT or MOBILE_OBJECT, free = FREE. Precision is
-  the share of the cells decided that class that truly are; recall the share of the
-  cells truly of that class decided so. ``cells`` narrows the cells counted: ``all``,
-  ``decided`` (the decision is not unknown) or ``in_view`` (centre inside the field
-  of view the run stores); ``region`` keeps only the cells of a rectangle (e.g. the
-  walls no sound cone reaches, where spec 1.1's decision must say ``object``).
-- **detection_delay**: each time a person enters the view (the ground truth's
-  ``in_view``), from that frame until the first frame whose decision is human on
-  one of its cells.
-- **time_to_static**: each time the ground truth makes a person static (its stay
-  began where it last moved more than the ground truth's motion tolerance), from the
-  first frame of each stretch it is in view while standing until the max-mass label
-  of one of its cells is Hs.
-
-Delays are counted in frames and in seconds between the frames' stamps; the worst
-one counts. A delay that has not ended when its window does (the person leaves the
-view, or walks on) fails if the window was longer than the allowance, and is not
-judged otherwise. A measure with nothing to judge (no person enters the view, no
-cell decided that class) fails.
+Precision, recall and the two delays: docs/export_check.md#evlog-check-a-ci-gate-on-runs.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The three figures of a run against annotated people, with thresholds.
 
-See docs/export_check.md, "Checks against annotated people", for their definitions.
+Their definitions: docs/export_check.md#checks-against-annotated-people.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Annotated people as ground truth: a people topic or a CSV, placed in the run's frame by TF.
 
-See docs/export_check.md, "Checks against annotated people".
+docs/export_check.md#checks-against-annotated-people.
 """
 
 from __future__ import annotations

@@ -1,12 +1,6 @@
-"""The ground truth of a run's recording: each cell's true class, per frame.
+"""The ground truth a simulated recording holds (``evlog_msgs/msg/GroundTruth``), per frame.
 
-``evlog simulate`` writes ``evlog_msgs/msg/GroundTruth`` into the recordings it
-makes (``schemas/evlog_msgs/msg/GroundTruth.msg``: run-length encoded classes FREE,
-STATIC_HUMAN, MOBILE_HUMAN, STATIC_OBJECT, MOBILE_OBJECT, and one record per person
-or moving object). The run names its recording (name and SHA-256, in its metadata);
-:func:`find_recording` finds it and checks the digest, :func:`load_ground_truth`
-reads its ground-truth topic, and :meth:`GroundTruth.near` pairs a run frame with
-the ground truth at its stamp (the depth stamps jitter about the true times).
+Found by the digest the run names, then paired with the run's frames by stamp.
 """
 
 from __future__ import annotations

@@ -1,11 +1,4 @@
-"""The report of ``evlog check``: a table on stdout, and JUnit XML for CI systems.
-
-The JUnit file has one ``testsuite`` (the expectation file) with one ``testcase``
-per expectation, a ``failure`` element for each that failed (its message: measured
-against the threshold; its text: the detail), and the run, recording and detail
-of every expectation in ``system-out``. Times are 0: the report depends only on
-the run and the expectations.
-"""
+"""The report of ``evlog check``: a table on stdout, and JUnit XML for CI systems."""
 
 from __future__ import annotations
 
@@ -65,7 +58,12 @@ def format_table(report: CheckReport) -> str:
 
 
 def write_junit(report: CheckReport, target: Path) -> None:
-    """Write ``report`` as JUnit XML at ``target`` (atomically; replaces a file)."""
+    """Write ``report`` as JUnit XML at ``target`` (atomically; replaces a file).
+
+    One ``testsuite`` (the expectation file), one ``testcase`` per expectation with a
+    ``failure`` for each that failed, the run, recording and details in ``system-out``;
+    times are 0, so that the report depends only on the run and the expectations.
+    """
     suite_name = report.expectations.name.removesuffix(".yaml").removesuffix(".expect")
     total, failures = str(len(report.outcomes)), str(report.failures)
     root = ET.Element("testsuites", name="evlog check", tests=total, failures=failures,

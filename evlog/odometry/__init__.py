@@ -1,8 +1,6 @@
 """The sensor's motion from its own scans, for recordings that carry no pose.
 
-Plain arrays in, planar poses out (no messages): :class:`ScanMatcher` estimates the
-depth sensor's poses, :class:`StillnessTest` tells a fixed sensor from a moving one.
-See docs/recordings.md, "A moving sensor with no pose".
+Arrays in, planar poses out: docs/recordings.md#a-moving-sensor-with-no-pose.
 """
 
 from evlog.odometry.scan_matching import MatcherParams, MatchResult, ScanMatcher, scan_points

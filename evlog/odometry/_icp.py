@@ -1,7 +1,7 @@
 """The compiled parts of the scan matcher: the map's cell index, normals, one alignment.
 
-Plain arrays in and out (numba, nopython): points ``(n, 2)`` float64 in metres, poses
-as ``(x, y, yaw)``. :mod:`evlog.odometry.scan_matching` holds the state around them.
+Points ``(n, 2)`` float64 in metres, poses ``(x, y, yaw)``; the state is
+:mod:`evlog.odometry.scan_matching`'s.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The sensor's motion from its own scans: point-to-line ICP against a local map of keyframes.
 
-How it works and what it measures: docs/recordings.md, "A moving sensor with no pose".
+How it works and what it measures: docs/recordings.md#a-moving-sensor-with-no-pose.
 """
 
 from __future__ import annotations

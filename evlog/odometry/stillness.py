@@ -1,6 +1,6 @@
 """Whether a sensor stands still, from its scans alone: beam-by-beam agreement over time.
 
-The rule and its measured figures: docs/recordings.md, "A moving sensor with no pose".
+The rule and its measured figures: docs/recordings.md#a-moving-sensor-with-no-pose.
 """
 
 from __future__ import annotations

@@ -1,12 +1,7 @@
-"""The types of the ROS messages evlog reads and writes.
+"""The types of the ROS messages evlog reads and writes: rosbags builds them at run time.
 
-rosbags builds each message class at run time, from the definition in a recording's
-schema or in a type store (its deserializers return ``object``, and its stores hold
-``type[MsgType]``, a protocol with no fields). evlog reads and sets the fields of
-these messages by name, so a whole message is :data:`RosMessage`, and the value of a
-field as evlog's simulator fills it from a definition is :data:`RosField`: the two
-``Any`` that stand for them all. The few small parts evlog reads in many places (a
-stamp, a vector, a quaternion) have protocols here, which name the fields they use.
+:data:`RosMessage` and :data:`RosField` are the two ``Any`` that stand for them all, and
+the small parts read everywhere have protocols: docs/architecture.md#types-records-and-dependencies.
 """
 
 from __future__ import annotations

@@ -1,12 +1,4 @@
-"""A ``nav_msgs/OccupancyGrid`` message as a static map on the grid.
-
-Recordings carry their map on a topic (:func:`evlog.recording.recording_map`), and
-runs store the map they were made on as ``/evlog/map``
-(:mod:`evlog.output.scene`): both decode it here. A cell is occupied when its value
-is at least 65 (map_server's default ``occupied_thresh`` of 0.65); -1 (unknown) is
-not occupied. The grid is axis-aligned with its frame: an origin with a yaw is
-refused.
-"""
+"""A ``nav_msgs/OccupancyGrid`` message as a static map on the grid: a recording's or a run's."""
 
 from __future__ import annotations
 
@@ -32,7 +24,9 @@ def _yaw(q: Quaternion) -> float:
 def occupancy_grid_map(msg: RosMessage, where: str) -> StaticMap:
     """The static map of an OccupancyGrid message; ``where`` names it in errors.
 
-    ``msg``: a decoded ``nav_msgs/msg/OccupancyGrid``.
+    ``msg``: a decoded ``nav_msgs/msg/OccupancyGrid``. A cell is occupied when its value
+    is at least 65 (map_server's default ``occupied_thresh`` of 0.65); -1 (unknown) is
+    not occupied. The grid must be axis-aligned with its frame.
 
     Raises:
         RecordingError: a rotated origin, a bad resolution or a data size mismatch.

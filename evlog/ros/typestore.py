@@ -1,17 +1,6 @@
-"""Type stores for every message evlog reads or writes, built on rosbags' own.
+"""Type stores for every message evlog reads or writes: rosbags' own plus ``schemas/``.
 
-rosbags ships the standard ROS 2 (humble) and ROS 1 (noetic) types; evlog adds the
-``.msg`` definitions it ships under ``schemas/<package>/msg/<Name>.msg``
-(vision_msgs, odas_ros_msgs, hark_msgs, foxglove_msgs, evlog_msgs, and tf2_msgs
-for ROS 1). Every ``.msg`` file found in that folder is registered, so a new
-message needs no code here. The same files serve both ROS versions: ``Header``
-resolves to each distribution's own ``std_msgs/Header`` and
-``builtin_interfaces/Time`` to ROS 1's ``time`` (see ``schemas/README.md``).
-Where a package's ROS 1 layout differs (people_msgs' ``Person``), the ROS 1 file
-in ``schemas/ros1/<package>/msg/`` replaces the shared one in the ROS 1 store only.
-
-The schema folder is ``evlog/_schemas`` in an installed wheel (pyproject's
-``force-include``) and ``<repo>/schemas`` in a source or editable checkout.
+Every ``.msg`` file there is registered, for ROS 1 and ROS 2 alike: schemas/README.md.
 """
 
 from __future__ import annotations
@@ -52,6 +41,9 @@ __all__ = [
 
 def schema_dir() -> Path:
     """The folder holding evlog's ``<package>/msg/<Name>.msg`` definitions.
+
+    ``evlog/_schemas`` in an installed wheel (pyproject's ``force-include``),
+    ``<repo>/schemas`` in a source or editable checkout.
 
     Raises:
         RecordingError: neither the installed nor the source-tree folder exists.
