@@ -1,9 +1,6 @@
 """evlog: evidential occupancy grids from recorded robot logs.
 
-The package is layered: :mod:`evlog.evidence` holds the mathematics of the paper
-(no I/O), :mod:`evlog.sensors` turns measurements into sensor grids,
-:mod:`evlog.recording` reads MCAP and ROS bags, :mod:`evlog.output` writes results,
-and :mod:`evlog.cli` is the command line.
+Its layers, lowest first: docs/architecture.md#layout.
 """
 
 # First of all, the evlog program: a Ctrl-C while Python imports the command line

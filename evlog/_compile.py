@@ -1,16 +1,6 @@
 """One decorator for evlog's compiled kernels (numba), typed for mypy.
 
-Kernels are compiled on first use and the machine code is cached beside the module
-(``make install`` compiles them once); they release the GIL (so the writer thread
-runs meanwhile) and divide like numpy (no Python exceptions from inside a loop).
-numba itself is imported at a kernel's first call, not with the module: ``evlog
-info``, ``check`` and a CSV export never load it. A kernel's first call, which
-compiles it or loads it from the cache, runs with Ctrl-C and SIGTERM deferred
-(:func:`evlog.interrupts.deferred`): numba and llvmlite would swallow the
-KeyboardInterrupt raised inside them ("Exception ignored ..."), and the run would go
-on as if nothing had happened. The seconds spent compiling (not loading from the
-cache) are counted in :data:`COMPILE_SECONDS`, so that a first run can leave them
-out of its throughput.
+Compiled on first use and cached beside the module; they release the GIL.
 """
 
 from __future__ import annotations
@@ -73,7 +63,13 @@ def _materialize(function: Callable[..., object]) -> None:
 
 
 def compiled(function: _F) -> _F:
-    """``function`` compiled by numba in nopython mode, nogil, cached."""
+    """``function`` compiled by numba in nopython mode, nogil, cached.
+
+    numba is imported at the kernel's first call, which compiles it or loads it from
+    the cache with Ctrl-C and SIGTERM deferred (:func:`evlog.interrupts.deferred`:
+    numba would swallow the interrupt); the seconds spent compiling are counted
+    (:func:`compile_seconds`), so that a first run can leave them out of its rate.
+    """
     kernel: Callable[..., object] | None = None
 
     @functools.wraps(function)

@@ -1,17 +1,4 @@
-"""How the C allocator treats evlog's large per-frame buffers.
-
-Each frame allocates and frees many buffers of a few MiB: sensor-grid temporaries
-(``(rows, cols)`` float64), the packed grid records and their serialized CDR copies in
-the writer. glibc serves allocations above its mmap threshold (128 KiB at first)
-with a fresh ``mmap`` and unmaps them on free, and it trims freed memory at the top
-of the heap back to the kernel. The next frame then page-faults every page of those
-buffers in again, zero-filled by the kernel: on a 400 x 400 run that is two million
-page faults, a third of the run's time (``bench/process.py``).
-
-:func:`keep_large_buffers` raises both thresholds once per process, so freed
-buffers stay in the heap and the next frame reuses them. Peak memory does not grow:
-a frame needs the same buffers as the last one (``bench/scale.py`` measures it).
-"""
+"""How the C allocator treats evlog's large per-frame buffers: kept for the next frame."""
 
 from __future__ import annotations
 
@@ -36,6 +23,11 @@ _done = False
 
 def keep_large_buffers() -> bool:
     """Make glibc keep freed large buffers for reuse; ``True`` if it now does.
+
+    Each frame frees buffers of a few MiB that glibc would unmap (above its mmap
+    threshold) or trim, to page-fault them in again on the next frame; raising both
+    thresholds keeps them in the heap, and peak memory does not grow, since a frame
+    needs the buffers of the last one (bench/README.md measures both).
 
     Safe to call many times and from any thread before heavy work starts; does
     nothing (``False``) where the C library is not glibc.

@@ -1,10 +1,6 @@
 """Many recordings at once: one after the other, in N processes, or on a Dask cluster.
 
-Each recording is one task that runs :func:`~evlog.pipeline.process_recording` on
-its own and returns a :class:`JobResult`; a recording that fails does not stop the
-others. A run's bytes depend only on its input and config, so every way of running
-gives the same files. ``--dask ADDRESS`` needs the optional extra
-``evlog[dask]`` and output paths the workers can reach.
+Each way gives the same files: docs/commands.md#evlog-process.
 """
 
 from __future__ import annotations

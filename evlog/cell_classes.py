@@ -1,12 +1,6 @@
-"""Ground truth: each cell's true class, an agent's cells, and the wire encoding.
+"""The cells' true classes, an agent's cells, and their wire encoding.
 
-The classes are those of the filter's frame Theta, one per cell: free, static or
-mobile human, static or mobile object. ``evlog simulate`` paints them from its
-world (:mod:`evlog.simulate.scene_truth`) and writes them in
-``evlog_msgs/msg/GroundTruth`` (``schemas/evlog_msgs/msg/GroundTruth.msg``); ``evlog
-check`` reads them back to score a run (:mod:`evlog.check.recorded_truth`). Both sit
-on this module, which needs neither. On the wire a grid is run-length encoded: the
-runs of equal non-free class in row-major order.
+What ``evlog simulate`` writes (``evlog_msgs/msg/GroundTruth``) and ``evlog check`` reads back.
 """
 
 from __future__ import annotations

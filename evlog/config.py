@@ -1,14 +1,6 @@
 """Configuration: defaults, a YAML file and ``--set`` overrides, to frozen records.
 
-Every setting is declared once, on the field of the record that uses it (its key,
-type, default, doc and range: :mod:`evlog.settings`). From those declarations come
-:data:`KEYS`, the defaults (``evlog process --print-config``), the JSON schema in
-``schemas/config.schema.json`` and the checks. Loading merges the defaults (or a base
-config), then the file, then each ``--set KEY=VALUE`` (values parsed as YAML), and
-refuses an unknown key (with a did-you-mean), a wrong type or a value out of range
-with a :class:`~evlog.errors.ConfigError` that says where the value came from (the
-file, ``--set KEY=VALUE``, the base config, or another option through ``extra``) and
-names the key, the value and what is allowed.
+Where each setting is declared: docs/architecture.md#where-a-setting-lives-and-how-to-add-one.
 """
 
 from __future__ import annotations

@@ -1,9 +1,4 @@
-"""evlog's exceptions: one base class, one subclass per layer.
-
-Every error evlog raises on purpose derives from :class:`EvlogError`, so the command
-line can print its message (which names the file, topic or key and what was
-expected) without a traceback, and scripts can catch one type.
-"""
+"""evlog's exceptions: one base class, one subclass per layer, each naming what was wrong."""
 
 __all__ = [
     "ConfigError",

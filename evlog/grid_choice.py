@@ -1,29 +1,6 @@
 """Which grid a run uses: the static map's, the config's, or one chosen from the trajectory.
 
-=====================================  ==============================================
-config ``grid.*``                      grid
-=====================================  ==============================================
-``size`` and ``origin``                 as given; ``resolution`` as given, else the
-                                       static map's, else :data:`DEFAULT_RESOLUTION`
-neither, with a static map             the map's (at ``resolution``, when given, over
-                                       the map's extent)
-neither, no static map                 the extent of the depth sensor's positions over
-                                       the recording (:mod:`evlog.recording.extent`),
-                                       grown by its reach (``video.max_range``, else
-                                       its ``range_max``, at most
-                                       ``grid.auto_margin``); a fixed sensor: a square
-                                       of its reach around it
-one of ``size`` / ``origin``           the other from the map (its origin, its far
-                                       corner), else from the trajectory (the size
-                                       centred on the positions; from the origin to
-                                       the far corner of the grid above)
-=====================================  ==============================================
-
-Grids evlog computes are whole cells of the resolution, their corners on multiples of
-it. A grid of more than ``grid.max_cells`` cells stops the run with a
-:class:`~evlog.errors.ConfigError` naming its extent and a resolution that would fit.
-What evlog chose is written back into the config (:func:`with_grid`), so that the
-run's metadata, and a replay, hold it.
+The rules: docs/recordings.md#grids-nan-and-inf-returns-and-clocks.
 """
 
 from __future__ import annotations

@@ -1,25 +1,6 @@
 """SIGTERM handled like Ctrl-C: the run stops where it is and its outputs clean up.
 
-Python turns SIGINT (Ctrl-C) into :class:`KeyboardInterrupt` in the main thread;
-:func:`terminate_as_interrupt` does the same for SIGTERM (what ``kill``, systemd,
-Docker and CI runners send) with :class:`Terminated`, a ``KeyboardInterrupt``. The
-exception unwinds through :func:`~evlog.output.atomic.atomic_output`, which removes
-the unfinished output and leaves an existing one as it was. The command line exits
-with the shell's code for the signal: :func:`exit_code`.
-
-Worker processes (``evlog process --jobs N``) install :func:`install_worker_handlers`:
-a signal during a job (:func:`busy`) interrupts it the same way, so its unfinished
-outputs go too, and ends an idle worker at once. A worker whose parent dies gets
-SIGTERM (:func:`stop_with_parent`).
-
-An interrupt can be swallowed by the code it lands in: numba's compiler, compiling a
-kernel on its first call, catches it, prints "Exception ignored" and goes on, and the
-run would then complete as if nothing had happened. So the handlers also remember the
-signal, and the per-frame loop and the outputs' completion call
-:func:`raise_if_interrupted`, which raises it again; and a kernel's first call, which
-compiles it or loads it (:mod:`evlog._compile`), runs :func:`deferred`: a signal then
-only marks the process interrupted, and is raised when the call is done. Outputs are
-put in place under :func:`deferred` too.
+Exit codes and what is left behind: docs/robustness.md#exit-codes.
 """
 
 from __future__ import annotations

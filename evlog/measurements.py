@@ -1,14 +1,7 @@
 """What a frame holds once a recording has been read: plain measurements, no messages.
 
-These records are the contract between :mod:`evlog.recording` (which turns messages
-into them: it knows ROS types, TF and time) and :mod:`evlog.sensors` (which turns them
-into sensor grids: it knows the inverse sensor models). Neither side sees the other's
-types. Everything is planar and expressed in the world frame of the grid (``map``),
-except the beams of a depth scan and the bearings of sound sources, which stay in
-their sensor's frame with that sensor's pose beside them.
-
-Conventions: lengths in metres, angles in radians (counter-clockwise, REP 103),
-stamps in integer nanoseconds, arrays are numpy ``float64`` unless said otherwise.
+The contract between :mod:`evlog.recording` and :mod:`evlog.sensors`: metres, radians
+(REP 103), integer nanoseconds, ``float64`` unless said; planar, in the world frame.
 """
 
 from __future__ import annotations

@@ -1,17 +1,6 @@
 """``evlog process``: a recording in, the run's MCAP and CSV summaries out, in one pass.
 
-Frames (:mod:`evlog.recording`) become sensor grids (:mod:`evlog.sensors`), fused
-into perception grids by eqs (1)-(2), stepped through the evidential filter, eqs
-(7)-(19), and written (:mod:`evlog.output`) frame by frame: memory does not grow
-with the recording. Outputs are written under temporary names and renamed only
-when the run is complete, so a failed or interrupted run leaves nothing behind.
-
-What could not be used is counted, never dropped silently (:class:`RunSummary`):
-damage to the recording and the messages it cost, skipped frames by reason, bad
-readings by topic and reason, and per frame (``frames.csv``, ``/evlog/frame_stats``)
-what belongs to that frame. A run fails only when nothing usable was found (no
-frame), or with ``strict`` when anything at all was wrong (:class:`StrictError`):
-then no output is written and an existing one is left as it was.
+The command: docs/commands.md#evlog-process; what it cannot use: docs/robustness.md.
 """
 
 from __future__ import annotations

@@ -1,22 +1,6 @@
 """``evlog replay``: a run again with altered parameters, and what changed.
 
-The new configuration is the run's own (from its metadata) with the replay's
-``--config`` and ``--set`` on top. When only filter, output or timeline keys
-change, the filter re-runs from the run's ``/evlog/perception`` grids: no sensor
-work, no need for the recording. When a sensor-model key changes (``video``,
-``audio``, ``sync``, ``map``, ``inputs``, ``grid``), the original recording is read
-again (given with ``--input``, or found at the path the run was made from, as given
-then absolute, or by its name beside the run) after checking its SHA-256 against
-the run's metadata. Either way the new run is then compared
-with the old one, frame by frame: cells whose max-mass label changed, and the
-largest mass difference.
-
-A filter-only replay reads the run's perception grids and nothing of its (larger)
-estimate grids when it can recompute the run's estimate itself: when the run was
-written by this evlog version and the run's first two grids are reproduced bit for
-bit by a filter with the run's own parameters (:class:`_RunEstimate`). Otherwise it
-reads the stored grids to compare with. Without a target it writes no run at all,
-only the comparison and the CSV tables.
+When it re-runs the filter alone and when the recording: docs/commands.md#evlog-replay.
 """
 
 from __future__ import annotations

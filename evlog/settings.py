@@ -1,29 +1,6 @@
-"""Settings declared once, on the record fields that use them.
+"""Settings declared once, on the record fields that use them; pure, no I/O.
 
-A record (a frozen dataclass) that takes a configuration setting declares it on its
-own field: the dotted config key, one line of doc and the allowed range go into the
-field's metadata, the type is the field's annotation and the default its default::
-
-    gamma: float = field(
-        default=0.4,
-        metadata=setting("filter.gamma", "discount rate toward ignorance, eq (7)",
-                         low=0.0, finite=False),
-    )
-
-:func:`settings_of` walks ``dataclasses.fields()`` into :class:`Setting` records.
-From them :mod:`evlog.config` derives its key table, the defaults, ``--print-config``,
-the JSON schema and the checks of every value, and each record checks itself with
-:func:`check_record`, so that a record built directly is held to the same rules.
-The readers of scenario and expectation files check their numbers and names with the
-same :class:`Bounds` and :func:`problem`.
-
-Types, from the annotation: ``float`` (a number: int or float, never bool),
-``int``, ``bool``, ``str``, ``Literal["a", "b"]`` (one of those names),
-``tuple[T, ...]`` (a list of T), ``tuple[T, T]`` (a list of exactly that many T),
-and any of them ``| None`` (null allowed).
-
-Pure: no I/O and no YAML, so that every layer, the mathematics' included, may
-import it.
+How to declare one: docs/architecture.md#where-a-setting-lives-and-how-to-add-one.
 """
 
 from __future__ import annotations

@@ -1,12 +1,6 @@
-"""Reading evlog's YAML files: config, scenario and expectation files, and ``--set`` values.
+"""Reading evlog's YAML files and ``--set`` values with one safe loader.
 
-One loader for all of them: PyYAML's safe loader (with libyaml's parser where PyYAML has
-it: several times faster), refusing a key given twice in one mapping (PyYAML keeps the
-last one silently, which hides a forgotten copy of a setting). Every failure is a
-:class:`~evlog.errors.ConfigError` of one line naming the file, what is wrong and where
-(line and column, counted from 1): a file that cannot be read, binary or non-UTF-8
-content, bad YAML, a duplicate key, or a value that YAML's own types refuse (``!!float
-x``, the date ``2023-02-30``).
+It refuses a key given twice; its errors are one line naming the file, line and column.
 """
 
 from __future__ import annotations
