@@ -1,11 +1,6 @@
-"""Simulated recordings with ground truth: ``evlog simulate``.
+"""Simulated recordings with ground truth (``evlog simulate``): one scenario, one set of bytes.
 
-A scenario file (YAML, :func:`load_scenario`) describes a static map, a robot and
-its sensors, people who walk and talk and moving objects; :func:`simulate` turns it
-into a recording in the formats evlog reads (MCAP, ROS 2 bag, ROS 1 bag) with real
-message types, realistic noise and timing, and a ground-truth topic
-(``evlog_msgs/msg/GroundTruth``) with every cell's true class per frame. The same
-scenario and seed always give the same bytes.
+The scenario file: sample_data/README.md; the command: docs/commands.md#evlog-simulate.
 """
 
 from evlog.simulate.scenario import Scenario

@@ -1,12 +1,4 @@
-"""Reading a YAML mapping key by key, with errors that name the key and the value.
-
-:class:`Fields` wraps one mapping of a parsed YAML document together with its dotted
-path (``sensors.depth``). Each getter checks the type and range of one key and
-raises :class:`~evlog.errors.ConfigError` naming the full key, showing the bad value
-with ``!r`` and saying what is allowed; :meth:`Fields.finish` rejects the keys that
-nobody asked for, so a typo never passes silently. Types and ranges are checked, and
-said, as the configuration's are (:func:`evlog.settings.problem`).
-"""
+"""Reading a YAML mapping key by key, with errors that name the key and the value."""
 
 from __future__ import annotations
 
@@ -37,7 +29,13 @@ def _require(found: str | None) -> None:
 
 
 class Fields:
-    """One mapping of the document, read key by key."""
+    """One mapping of the document, read key by key.
+
+    Each getter checks the type and range of one key, as the configuration's are
+    (:func:`evlog.settings.problem`), and raises :class:`~evlog.errors.ConfigError` naming
+    the full key, showing the bad value with ``!r`` and saying what is allowed;
+    :meth:`finish` rejects the keys nobody asked for, so a typo never passes silently.
+    """
 
     def __init__(self, data: object, path: str) -> None:
         if not isinstance(data, dict):

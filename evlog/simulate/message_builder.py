@@ -1,13 +1,4 @@
-"""Building rosbags message objects from plain values, for either ROS version.
-
-:class:`MessageBuilder` walks a type's field definitions in a rosbags type store and
-fills each field from a nested mapping of plain values, with the ROS default
-(zero, empty string, empty sequence, default sub-message) for every field not
-given. Field names match without regard to case, so one description serves ROS 2's
-``sensor_msgs/CameraInfo.k`` and ROS 1's ``K``; :meth:`MessageBuilder.header` adds
-``seq`` where the Header has one (ROS 1). A given field that the layout lacks is an
-error: it would be a silent loss.
-"""
+"""Building rosbags message objects from plain values, for either ROS version."""
 
 from __future__ import annotations
 
@@ -53,7 +44,14 @@ NUMPY_TYPES: dict[str, type[np.generic]] = {
 
 
 class MessageBuilder:
-    """Builds the message objects of one type store (ROS 1 or ROS 2 layouts)."""
+    """Builds the message objects of one type store (ROS 1 or ROS 2 layouts).
+
+    Every field not given gets the ROS default (zero, empty string, empty sequence, default
+    sub-message). Field names match without regard to case, so one description serves ROS
+    2's ``sensor_msgs/CameraInfo.k`` and ROS 1's ``K``; :meth:`header` adds ``seq`` where
+    the Header has one (ROS 1). A given field that the layout lacks is an error: it would be
+    a silent loss.
+    """
 
     def __init__(self, typestore: Typestore) -> None:
         self.typestore = typestore

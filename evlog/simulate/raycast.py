@@ -1,10 +1,4 @@
-"""Planar ray casting against the world's rectangles and discs.
-
-The world the depth sensors see is made of axis-aligned rectangles (walls,
-furniture) and discs (people and moving objects, seen as vertical cylinders). A ray
-from a point stops at the first surface it meets; a ray starting inside a shape
-stops at once (range 0).
-"""
+"""Planar ray casting against the world's rectangles and discs."""
 
 from __future__ import annotations
 
@@ -83,7 +77,12 @@ def cast_rays(
     rects: Sequence[Rect],
     discs: Sequence[Disc],
 ) -> RayHits:
-    """Cast one ray per world-frame angle of ``angles`` ``(n,)`` from ``origin``."""
+    """Cast one ray per world-frame angle of ``angles`` ``(n,)`` from ``origin``.
+
+    The world is axis-aligned rectangles (walls, furniture) and discs (people and moving
+    objects, seen as vertical cylinders). A ray stops at the first surface it meets; a ray
+    starting inside a shape stops at once (range 0).
+    """
     angles = np.asarray(angles, dtype=np.float64)
     dx, dy = elementwise(math.cos, angles), elementwise(math.sin, angles)
     # Exact zeros would give 0/0 on a slab edge; a far-below-resolution tilt avoids it.

@@ -1,12 +1,6 @@
-"""The simulated readings as ROS messages (ROS 2 or ROS 1 layouts).
+"""The simulated readings as ROS messages (ROS 2 or ROS 1 layouts), one function per type.
 
-One function per message type, each taking the plain readings of
-:mod:`evlog.simulate.sensing` and the stamp to write, and returning a rosbags
-message object built by a :class:`~evlog.simulate.message_builder.MessageBuilder`.
-The conventions are the ROS ones: REP 103 frames (x forward, y left, z up; optical
-frames z forward, x right, y down), REP 117 ranges (+inf: no return), REP 118 depth
-images (16UC1 millimetres with 0 for no reading; 32FC1 metres with +inf too far,
--inf too near, NaN unknown).
+The ROS conventions: REP 103 frames, REP 117 ranges (+inf: no return), REP 118 depth images.
 """
 
 from __future__ import annotations

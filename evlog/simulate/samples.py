@@ -1,13 +1,6 @@
 """The bundled sample recordings: which scenario, in which format, under which name.
 
-``python -m evlog.simulate.samples`` (or ``make samples``) regenerates every
-recording of ``sample_data/`` from the scenario files beside them;
-``--check`` regenerates them in a temporary folder and fails when one holds other
-messages than the committed one (the recordings are golden files: a change to the
-simulation that alters them must regenerate them in the same commit). The check
-compares topics, types, log times and serialized messages, not container bytes,
-so that another zstd, sqlite or mcap version does not make a sample stale; the
-same code and libraries always write the same bytes.
+``make samples`` regenerates them, ``--check`` compares them: sample_data/README.md.
 """
 
 from __future__ import annotations
@@ -81,7 +74,13 @@ def _same(left: Path, right: Path) -> bool:
 
 
 def differences(directory: Path) -> list[str]:
-    """The samples in ``directory`` that are missing or differ from a fresh run."""
+    """The samples in ``directory`` that are missing or differ from a fresh run.
+
+    The recordings are golden files: a change to the simulation that alters them regenerates
+    them in the same commit. Topics, types, log times and serialized messages are compared,
+    not container bytes, so that another zstd, sqlite or mcap version does not make a sample
+    stale.
+    """
     with tempfile.TemporaryDirectory(prefix="evlog-samples-") as scratch:
         regenerate(directory, Path(scratch))
         return [

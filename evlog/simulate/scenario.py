@@ -1,14 +1,6 @@
-"""A simulation scenario as typed, immutable records.
+"""A simulation scenario as typed, immutable records, checked when read (:mod:`.scenario_file`).
 
-A scenario says what the world holds (a static map of walls and furniture, people
-and moving objects with their paths), how the robot moves, which sensors it carries
-and how noisy they are, and how the recording is timed. It is read from YAML by
-:func:`evlog.simulate.scenario_file.load_scenario`, which checks every value; the
-records here trust what they hold.
-
-Conventions (those of :mod:`evlog.measurements`): lengths in metres, angles in
-radians (counter-clockwise, REP 103; the YAML file speaks degrees, in keys ending
-``_deg``), scenario times in seconds from frame 0, stamps in integer nanoseconds.
+Units are :mod:`evlog.measurements`'; scenario times are seconds from frame 0.
 """
 
 from __future__ import annotations

@@ -1,9 +1,6 @@
 """Reading a scenario YAML file into a checked :class:`~evlog.simulate.scenario.Scenario`.
 
-The file's layout (every key, its unit and its default) is documented in
-``sample_data/README.md``; ``sample_data/*.yaml`` are worked examples. Every value
-is checked here, and a bad one raises :class:`~evlog.errors.ConfigError` naming the
-key, the value and what is allowed.
+The file's layout, every key with its unit and default: sample_data/README.md.
 """
 
 from __future__ import annotations

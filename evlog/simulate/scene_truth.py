@@ -1,13 +1,4 @@
-"""Ground truth of a simulated scene: each cell's true class at one instant.
-
-The static map's cells are static objects; an agent takes the cells of its
-footprint (:func:`evlog.cell_classes.footprint`, see
-:class:`~evlog.simulate.scenario.AgentSpec`) with the static or mobile class of its
-kind (see :class:`~evlog.simulate.scenario.GroundTruthSpec` for "static"). Humans
-are painted last: where a person and an object share a cell, the cell is human.
-The classes and their run-length encoding on the wire are
-:mod:`evlog.cell_classes`'s, shared with ``evlog check``.
-"""
+"""Ground truth of a simulated scene: each cell's true class at one instant."""
 
 from __future__ import annotations
 
@@ -29,6 +20,11 @@ def class_grid(
     """``(rows, cols)`` uint8 :class:`CellClass` of every cell at one instant.
 
     ``static_map``: ``(rows, cols)`` True on the map's obstacles.
+
+    The static map's cells are static objects; an agent takes the cells of its footprint
+    (:func:`evlog.cell_classes.footprint`) with the static or mobile class of its kind
+    (:class:`~evlog.simulate.scenario.GroundTruthSpec` says when it is static). Humans are
+    painted last: where a person and an object share a cell, the cell is human.
     """
     classes = np.where(static_map, CellClass.STATIC_OBJECT, CellClass.FREE).astype(np.uint8)
     painting_order = sorted(agents, key=lambda agent: agent.spec.kind == "human")

@@ -1,12 +1,4 @@
-"""What the simulated sensors measure at one frame, noise included.
-
-:class:`SensorSimulator` casts the depth sensor's beams (or the depth camera's
-columns) against the static map and the agents, runs the person detector and the
-sound-source localization, and draws their noise from seeded random streams (one
-per sensor, so changing one sensor's noise leaves the others' draws alone). All
-measurements are taken at the frame's true time; the stamps' jitter is the
-recording's business (:mod:`evlog.simulate.timeline`).
-"""
+"""What the simulated sensors measure at one frame, noise included."""
 
 from __future__ import annotations
 
@@ -80,7 +72,14 @@ class FrameReadings:
 
 
 class SensorSimulator:
-    """The sensors of one scenario, frame after frame (call :meth:`frame` in order)."""
+    """The sensors of one scenario, frame after frame (call :meth:`frame` in order).
+
+    It casts the depth sensor's beams (or the depth camera's columns) against the static map
+    and the agents, runs the person detector and the sound-source localization, and draws
+    their noise from seeded random streams, one per sensor, so that changing one sensor's
+    noise leaves the others' draws alone. Measurements are taken at the frame's true time;
+    the stamps' jitter is :mod:`evlog.simulate.timeline`'s.
+    """
 
     def __init__(self, scenario: Scenario) -> None:
         self.scenario = scenario

@@ -1,10 +1,4 @@
-"""``evlog simulate``'s work: a scenario in, a recording file out.
-
-:func:`simulate` runs the scenario frame by frame
-(:func:`~evlog.simulate.timeline.recording_events`), puts the messages in log order
-and writes them with the format's writer (:mod:`evlog.simulate.writers`) under a
-temporary name that becomes the output only once it is complete.
-"""
+"""``evlog simulate``'s work: a scenario in, a recording file out, put in place once complete."""
 
 from __future__ import annotations
 

@@ -1,16 +1,4 @@
-"""The recording as a timeline: which message is logged when, with which stamp.
-
-Frame ``k``'s measurements are taken at its true time ``T_k``. Each sensor stamps
-its message at ``T_k`` plus a jitter (Gaussian, the scenario's ``stamp_jitter``,
-clipped to three deviations), except that a Detection2DArray copies its image's
-stamp; the message is then logged ``latency`` later (drawn per message, per
-sensor). The ground truth is stamped and logged at ``T_k``. ``/tf`` runs at the
-robot's ``tf_rate`` from one period before frame 0 to one after the last frame,
-stamped exactly and logged 1-3 ms later; ``/tf_static`` and the map are logged
-first, latched, one second before frame 0. Messages are written in log order
-(ties in the order they were made), so log order differs from stamp order across
-topics, as in a real recording.
-"""
+"""The recording as a timeline: which message is logged when, with which stamp."""
 
 from __future__ import annotations
 
@@ -181,7 +169,18 @@ def _spatial_detections(
 
 
 def recording_events(scenario: Scenario, build: MessageBuilder) -> Iterator[Event]:
-    """Every message of the recording, in the order it is made (not yet log order)."""
+    """Every message of the recording, in the order it is made (not yet log order).
+
+    Frame ``k``'s measurements are taken at its true time ``T_k``. Each sensor stamps its
+    message at ``T_k`` plus a jitter (Gaussian, the scenario's ``stamp_jitter``, clipped to
+    three deviations), but a Detection2DArray copies its image's stamp; the message is
+    logged ``latency`` later (drawn per message, per sensor). The ground truth is stamped
+    and logged at ``T_k``. ``/tf`` runs at the robot's ``tf_rate`` from one period before
+    frame 0 to one after the last, stamped exactly and logged 1-3 ms later; ``/tf_static``
+    and the map are logged first, latched, one second before frame 0. Events come in log
+    order (ties in the order they were made), so log order differs from stamp order across
+    topics, as in a real recording.
+    """
     timing = scenario.timing
     clock = _Clock(scenario)
     order = itertools.count()

@@ -1,10 +1,4 @@
-"""The simulated world at any instant: where the robot and the agents are.
-
-Paths are piecewise linear in time between their key points and held constant
-before the first and after the last; headings turn the short way round. The static
-map is rasterized from its rectangles: a cell is occupied when its centre lies in
-one of them (edges included).
-"""
+"""The simulated world at any instant: where the robot and the agents are."""
 
 from __future__ import annotations
 
@@ -64,7 +58,11 @@ def mount_pose(body: Pose2D, mount: Mount) -> Pose2D:
 
 
 def agent_position(path: Sequence[Waypoint], t: float) -> tuple[float, float]:
-    """Where an agent following ``path`` is at time ``t``."""
+    """Where an agent following ``path`` is at time ``t``.
+
+    Paths are piecewise linear in time between their key points and held before the first
+    and after the last.
+    """
     index, fraction = _segment([point.t for point in path], t)
     start = path[index]
     if fraction == 0.0:
@@ -112,7 +110,7 @@ def agent_state(agent: AgentSpec, t: float, static_after: float, tolerance: floa
 
 
 def rasterize(geometry: GridGeometry, rects: Sequence[Rect]) -> NDArray[np.bool_]:
-    """``(rows, cols)`` True where a cell's centre lies in one of ``rects``."""
+    """``(rows, cols)`` True where a cell's centre lies in one of ``rects`` (edges included)."""
     xs, ys = geometry.cell_centres()
     occupied = np.zeros(geometry.shape, dtype=np.bool_)
     # A hair of slack so that a rectangle drawn on cell edges takes exactly its cells.

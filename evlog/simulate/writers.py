@@ -1,11 +1,4 @@
-"""Writing a recording: MCAP (ROS 2 profile), ROS 2 bag folder, ROS 1 bag.
-
-Every writer takes the topics first, then the messages in log order, and leaves no
-wall-clock time and no varying library string in the file, so that the same
-messages give the same bytes. :func:`~evlog.simulate.simulation.simulate` writes
-through :func:`evlog.output.atomic.atomic_output`: under a temporary name beside the
-target, renamed once complete, nothing left behind when writing fails.
-"""
+"""Writing a recording (MCAP, ROS 2 bag folder, ROS 1 bag): the same messages, the same bytes."""
 
 from __future__ import annotations
 
@@ -163,7 +156,12 @@ class _Bag1Writer:
 
 
 def open_writer(fmt: RecordingFormat, path: Path) -> RecordingWriter:
-    """A writer of ``fmt`` creating ``path`` (which must not exist)."""
+    """A writer of ``fmt`` creating ``path`` (which must not exist).
+
+    Every writer takes the topics first, then the messages in log order, and leaves no
+    wall-clock time and no varying library string in the file, so that the same messages
+    give the same bytes.
+    """
     writers: dict[RecordingFormat, type[_McapRos2Writer | _Bag2Writer | _Bag1Writer]] = {
         RecordingFormat.MCAP: _McapRos2Writer,
         RecordingFormat.ROS2: _Bag2Writer,
