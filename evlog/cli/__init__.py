@@ -1,11 +1,6 @@
 """The ``evlog`` command line: click parses, one typed function per command works.
 
-Each command lives in a module of its own here and only parses, calls and reports.
-Errors that evlog raises on purpose are printed on stderr without a traceback:
-exit 2 for usage and configuration errors, 1 when processing failed. Ctrl-C
-(SIGINT) and SIGTERM stop a command cleanly: unfinished outputs are removed,
-existing ones kept, and the exit code is the shell's, 130 or 143
-(:mod:`evlog.interrupts`).
+Errors become exit codes here, once: docs/robustness.md#exit-codes.
 """
 
 from __future__ import annotations

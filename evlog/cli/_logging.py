@@ -1,18 +1,6 @@
-"""``-v``: evlog's debug lines on stderr, for a user debugging a recording.
+"""``-v``: evlog's debug lines on stderr, one compact line per fact; stdout never carries one.
 
-``evlog -v COMMAND`` and ``evlog COMMAND -v`` turn on Python :mod:`logging` at
-DEBUG for the ``evlog`` loggers (each module logs through
-``logging.getLogger(__name__)``, never ``print``), one compact line per fact on
-stderr: ``evlog.recording.roles: depth: /scan (...)``. Without ``-v`` the loggers
-stay at their default level (WARNING, and evlog logs nothing above DEBUG), so
-stderr is as before. stdout never carries a debug line.
-
-``-v`` and ``-q`` exclude each other: ``-q`` asks for the closing line only, ``-v``
-for more than the report; asking for both is a usage error.
-
-The handler lives as long as the command: it is removed when the command's context
-closes, so that a second invocation in the same process (tests, a notebook) starts
-quiet again.
+What each module says: docs/commands.md#debugging-a-recording--v.
 """
 
 from __future__ import annotations
@@ -41,6 +29,11 @@ _F = TypeVar("_F", bound=Callable[..., object] | click.Command)
 
 
 def _turn_on(ctx: click.Context, _param: click.Parameter, value: bool) -> None:
+    """Log evlog's DEBUG lines on stderr until the command's context closes.
+
+    The handler is removed then, so that a second invocation in the same process (tests,
+    a notebook) starts quiet again.
+    """
     root = ctx.find_root()
     if not value or root.meta.get(_ON):
         return

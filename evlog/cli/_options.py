@@ -1,8 +1,4 @@
-"""Command-line options and values several commands share.
-
-``--config FILE`` and ``--set KEY=VALUE`` (process, replay, info), cells and points
-as ``A,B`` pairs.
-"""
+"""Command-line options and values several commands share: ``--config``, ``--set``, cells."""
 
 from __future__ import annotations
 

@@ -1,7 +1,6 @@
 """``evlog info FILE``: what a recording holds and what evlog makes of it.
 
-The readers and the config are imported when the command runs, not when the CLI is
-loaded (``evlog --help`` stays fast).
+Its work is imported when it runs, so that ``evlog --help`` stays fast.
 """
 
 from __future__ import annotations

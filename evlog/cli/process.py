@@ -1,7 +1,6 @@
 """``evlog process``: recordings in, run MCAPs and CSV summaries out.
 
-The pipeline (numba, rosbags, mcap) is imported when the command runs, not when the
-command line is built: ``evlog --help`` and ``--version`` stay fast.
+The pipeline is imported when the command runs, so that ``evlog --help`` stays fast.
 """
 
 from __future__ import annotations

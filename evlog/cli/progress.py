@@ -1,10 +1,6 @@
 """A progress line on stderr: frames done of the total, frames per second, ETA.
 
-``frame 120/600, 61 fps, ETA 8 s`` when the recording's index gives the depth
-topic's message count (the frames to expect), else the frames done, their rate and
-the recording time they cover. :func:`start_lines` are what a run says when its
-first frame is made: the world frame, the frames to expect and evlog's choices;
-:func:`output_bound_hint` what it says at the end when writing bounded its speed.
+Also what a run says at its start, and at its end when writing bounded its speed.
 """
 
 from __future__ import annotations

@@ -1,10 +1,6 @@
 """The masses of one cell over time: one curve per focal set, the label beneath.
 
-The top axes plot ``m(A)`` of the eight focal sets the filter reaches against the
-time since the run's first frame, in the colours of the label maps (F and Theta in
-darker greys, so that their curves show on white). Beneath, a strip gives the
-cell's max-mass label at each frame in the label map's colours, so that a curve
-crossing another reads as the label changing.
+How to read it: docs/export_check.md#worked-example-the-papers-figure-4f.
 """
 
 from __future__ import annotations

@@ -1,8 +1,6 @@
 """A Foxglove layout for a run: the decisions and the labels side by side, coloured.
 
-Opened with the run, it sets what the run MCAP cannot (a Grid has no value range per
-field): which field each 3D panel colours by, over which range. See
-docs/outputs.md#viewing-a-run-in-foxglove.
+What it sets that the run cannot: docs/outputs.md#viewing-a-run-in-foxglove.
 """
 
 from __future__ import annotations

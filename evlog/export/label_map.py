@@ -1,15 +1,6 @@
 """The max-mass label map of one frame, drawn as in the paper's figures 4 and 5.
 
-Each cell takes the colour of its max-mass focal set (:mod:`evlog.export.palette`),
-on axes in metres in the grid's world frame, x to the right and y up (rows follow y,
-as in the OccupancyGrid convention). Over it: the static map's walls as black cell
-outlines, the depth sensor as a black-edged triangle pointing where it looks, its
-field of view as a dashed outline, and the cells chosen with ``--cell`` as small
-labelled squares. A legend names every set in the paper's notation and in words.
-``crop`` shows a part of the grid only (big grids hide people a few cells wide).
-
-One :class:`LabelMapFigure` draws frame after frame (the artists are updated, not
-rebuilt), so that an animation's frames share their layout exactly.
+What it shows: docs/export_check.md#worked-example-the-papers-figure-4f.
 """
 
 from __future__ import annotations
@@ -82,7 +73,12 @@ def _sensor_triangle(pose: Pose2D, size: float) -> NDArray[np.float64]:
 
 
 class LabelMapFigure:
-    """A figure that shows the label map of one frame at a time."""
+    """A figure that shows the label map of one frame at a time.
+
+    The artists are updated from frame to frame, not rebuilt, so that an animation's frames
+    share their layout exactly; ``crop`` shows a part of the grid only (big grids hide
+    people a few cells wide).
+    """
 
     def __init__(
         self,

@@ -1,11 +1,6 @@
-"""One colour per focal set of the filter, for every picture evlog draws.
+"""One colour per focal set of the filter (Okabe and Ito's), for every picture evlog draws.
 
-The colours come from Okabe and Ito's palette, which readers with the common colour
-vision deficiencies tell apart: people in warm colours (vermillion, orange, purple),
-occupied space in cool ones (blues, green), free space near white, ignorance light
-grey. Static sets are the darker of each pair (Hs vermillion against Hm orange,
-{Hs, Os} blue against {Hm, Om} sky blue), so static and mobile stay apart in grey
-too.
+Which set is which colour: docs/export_check.md#worked-example-the-papers-figure-4f.
 """
 
 from __future__ import annotations

@@ -1,12 +1,6 @@
 """``--format png`` and ``gif``: label maps, cell plots and the animation, on disk.
 
-Pictures are drawn by matplotlib's Agg renderer at a fixed size and dpi, with no
-software tag or date in their metadata, so the same run gives the same bytes.
-``png`` writes ``label_map_NNNN.png`` for each chosen frame (``NNNN`` its index in
-the run) and ``cell_rROW_cCOL.png`` for each chosen cell (over the whole run, the
-chosen frames marked); ``gif`` writes
-``label_map.gif``, the chosen frames' label maps as an animation (Pillow, through
-matplotlib's PillowWriter: it keeps every frame in memory until the end).
+The files: docs/export_check.md#evlog-export-timelines-arrays-and-pictures.
 """
 
 from __future__ import annotations
@@ -67,6 +61,9 @@ def write_pictures(
     chosen frames marked (unless all are chosen). Every file is written through
     ``outputs`` (put in place together, when all are written). Returns the files and
     the number of label maps.
+
+    Drawn by matplotlib's Agg renderer at a fixed size and dpi, with no software tag or date
+    in their metadata, so that the same run gives the same bytes.
     """
     written: list[Path] = []
     maps: list[float] = []
@@ -115,7 +112,10 @@ def write_animation(
     fps: int,
     crop: tuple[float, float, float, float] | None = None,
 ) -> int:
-    """Write at ``path`` the label maps of ``frames`` at ``fps``; the number of frames."""
+    """Write at ``path`` the label maps of ``frames`` at ``fps``; the number of frames.
+
+    Pillow, through matplotlib's PillowWriter, keeps every frame in memory until the end.
+    """
     figure = LabelMapFigure(geometry, name, _walls(static_map, geometry), cells, crop)
     count = 0
     writer = PillowWriter(fps=fps)
