@@ -1,20 +1,12 @@
-"""Reading recordings: readers, message adapters, poses and frames.
+"""Reading recordings: sources, message adapters, poses and frames, out as plain measurements.
 
-Everything that knows about ROS messages, TF and time lives here; what leaves the
-package are the plain records of :mod:`evlog.measurements`. The type stores and
-message definitions it reads with are :mod:`evlog.ros`'s, shared with the output.
-
-Typical use::
+How it reads, and how to add a source: docs/architecture.md, "The recording layer".
 
     with open_recording("run.mcap") as recording:
         stream = frames(recording, RecordingOptions())
         for frame in stream:
             ...
         print(stream.world_frame, stream.stats.lines())
-
-A message adapter (``depth``, ``detections``, ``people``, ``sound``, ``point_cloud``)
-refuses a message it cannot use with :class:`InvalidMessageError`, whose ``reason``
-the reading statistics count it under.
 """
 
 from evlog.recording._common import InvalidMessageError

@@ -1,24 +1,6 @@
 """Clocks: how far each stream's header stamps are from the recorder's log times.
 
-A recorder stamps every message with its own clock when it receives it (the log
-time); the message's header stamp is the sender's clock when it measured. Their
-difference, per stream (a topic, or one TF link ``parent -> child``), is the offset
-of the sender's clock from the recorder's, minus the transport delay:
-
-    offset = header stamp - log time
-
-Frames go by header stamps while messages come in log order, so the synchronizer
-turns the log time into each stream's header time with that offset: "every message
-of this stream stamped before ``log time + offset - reorder window`` has arrived".
-A constant offset of any size (hours, behind or ahead) then costs nothing.
-
-The offset of a stream is the median of its last :data:`RECENT` messages: it
-follows a clock that drifts, and a stray stamp does not move it.
-
-Streams on another clock than the depth sensor's (a ``map -> odom`` from another
-machine) cannot be paired with its frames: their offset differs from the depth
-topic's by more than the synchronizer can wait for, ``sync.reorder_window +
-sync.pose_timeout``. :meth:`Clocks.apart` says by how much.
+docs/recordings.md#frames-and-clocks.
 """
 
 from __future__ import annotations
@@ -54,7 +36,18 @@ def describe_apart(apart_ns: int, reference: str) -> str:
 
 
 class Clocks:
-    """The measured offset (header stamp - log time) of every stream."""
+    """The measured offset (header stamp - log time) of every stream.
+
+    A recorder stamps each message with its own clock when it receives it (the log time);
+    the header stamp is the sender's clock when it measured. Their difference per stream (a
+    topic, or one TF link ``parent -> child``), ``offset = header stamp - log time``, is the
+    sender's clock offset minus the transport delay, taken as the median of the stream's
+    last :data:`RECENT` messages: it follows a drifting clock, and a stray stamp does not
+    move it. The synchronizer turns log times into each stream's header time with it, so
+    that a constant offset of any size costs nothing; a stream whose offset differs from the
+    depth topic's by more than ``sync.reorder_window + sync.pose_timeout`` is on another
+    clock (:meth:`apart`).
+    """
 
     def __init__(self, options: RecordingOptions, depth_topic: str | None) -> None:
         self.depth_topic = depth_topic

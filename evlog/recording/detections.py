@@ -1,13 +1,4 @@
-"""Human detections: ``vision_msgs`` 3D and 2D detection arrays to positions.
-
-A 3D detection is the centre of its bounding box, in the array header's frame.
-A 2D detection is a pixel (its box centre) of a camera: the pixel's column gives a
-bearing from that camera (its ``CameraInfo``), and the range along that bearing
-comes from the frame's depth scan (:func:`range_along`): the beam whose hit, seen
-from the camera, lies nearest to the bearing. Both ROS 2 (vision_msgs 4:
-``bbox.center.position.x``, ``results[].hypothesis.class_id``) and ROS 1 noetic
-(``bbox.center.x``, ``results[].id``) layouts are read.
-"""
+"""Human detections: ``vision_msgs`` 3D and 2D detection arrays to positions."""
 
 from __future__ import annotations
 
@@ -68,7 +59,12 @@ def _wanted(detection: RosMessage, classes: Collection[str]) -> bool:
 
 
 def detections_3d(msg: RosMessage, classes: Collection[str] = ()) -> SpatialDetections:
-    """The people of a ``vision_msgs/Detection3DArray`` (``classes`` empty: all)."""
+    """The people of a ``vision_msgs/Detection3DArray`` (``classes`` empty: all).
+
+    A detection is the centre of its bounding box, in the array header's frame. ROS 2
+    (vision_msgs 4: ``bbox.center.position.x``, ``results[].hypothesis.class_id``) and ROS 1
+    noetic (``bbox.center.x``, ``results[].id``) layouts are both read.
+    """
     points = [
         (d.bbox.center.position.x, d.bbox.center.position.y, d.bbox.center.position.z)
         for d in msg.detections
@@ -90,7 +86,12 @@ def _centre(detection: RosMessage) -> tuple[float, float]:
 
 
 def detections_2d(msg: RosMessage, classes: Collection[str] = ()) -> CameraDetections:
-    """The people of a ``vision_msgs/Detection2DArray`` (``classes`` empty: all)."""
+    """The people of a ``vision_msgs/Detection2DArray`` (``classes`` empty: all).
+
+    A detection is the pixel of its box centre; the pixel's column gives a bearing from the
+    camera (its ``CameraInfo``), and the range along it comes from the frame's depth scan
+    (:func:`range_along`).
+    """
     pixels = [_centre(d) for d in msg.detections if _wanted(d, classes)]
     array = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
     finite = np.isfinite(array).all(axis=1)

@@ -1,26 +1,6 @@
-"""Synchronized frames from a recording, streamed with a bounded reorder window.
+"""The composer: synchronized frames from a recording, streamed with a bounded reorder window.
 
-This module composes the two stages of reading a recording into frames, each one
-idea, neither of which knows the other:
-
-1. the :class:`~evlog.recording.synchronizer.Synchronizer` pairs messages by their
-   header stamps: each depth message opens a frame, the detections and sound
-   within ``sync.tolerance`` join it; it decides when a frame has all it will get,
-   in header time, with each stream's clock measured against the log times
-   (:mod:`evlog.recording.clocks`);
-2. the :class:`~evlog.recording.placer.Placer` takes the pose sources (TF, odometry,
-   stamped poses, or the poses scan matching estimates when the recording has none
-   and the sensor moves) and the cameras, and puts each pairing's readings in the
-   world frame (the projection of 2D detections too).
-
-The :class:`FrameAssembler` hands each message to the part that takes it, answers
-the synchronizer's questions about poses with the placer, and builds each
-:class:`~evlog.measurements.Frame`. Both parts count what they cannot use in one
-:class:`ReadingStats`: depth messages that made no frame by reason, bad readings
-by topic and reason; nothing is dropped silently. What belongs to one frame is also
-on the frame (:class:`~evlog.measurements.FrameIssues`). Messages that do not decode
-are skipped and counted; a damaged file is read up to or around the damage, which
-the statistics report with the messages it cost. See docs/architecture.md.
+How its parts fit: docs/architecture.md, "The recording layer".
 """
 
 from __future__ import annotations

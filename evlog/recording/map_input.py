@@ -1,18 +1,4 @@
-"""The static map: a ``nav_msgs/OccupancyGrid`` or a map_server ``map.yaml`` + image.
-
-Both give the grid's geometry (:class:`~evlog.measurements.GridGeometry`, the
-OccupancyGrid convention: row = y, col = x from the origin) and the cells holding
-static structure (:class:`~evlog.measurements.StaticMap`):
-
-- OccupancyGrid: a cell is occupied when its value is at least 65 (map_server's
-  default ``occupied_thresh`` of 0.65); -1 (unknown) is not occupied
-  (:func:`evlog.ros.occupancy_grid_map`, which runs use too);
-- map.yaml: map_server's rules (``negate``, ``occupied_thresh``; ``mode`` trinary or
-  scale) on a PGM image (P2 or P5, read with numpy), whose first row is the top of
-  the map, so rows are flipped to run along +y.
-
-The grid is axis-aligned with its frame: an origin with a yaw is refused.
-"""
+"""The static map: a ``nav_msgs/OccupancyGrid`` topic or a map_server ``map.yaml`` + image."""
 
 from __future__ import annotations
 
@@ -87,6 +73,11 @@ def read_pgm(path: Path) -> NDArray[np.uint16]:
 
 def load_map_yaml(path: str | Path) -> StaticMap:
     """The static map of a map_server ``map.yaml`` and its PGM image.
+
+    map_server's rules (``negate``, ``occupied_thresh``; ``mode`` trinary or scale) on a PGM
+    image (P2 or P5), whose first row is the top of the map, so rows are flipped to run
+    along +y (the OccupancyGrid convention: row = y, col = x). The grid is axis-aligned with
+    its frame.
 
     Raises:
         RecordingError: a missing key, a rotated origin, an unreadable image.

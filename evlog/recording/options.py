@@ -1,11 +1,4 @@
-"""How a recording is read: the settings of roles, synchronization and adapters.
-
-:class:`RecordingOptions` is plain and frozen; the configuration layer builds it
-from the YAML ``inputs`` and ``sync`` sections (and ``audio.hark_power_full``),
-tests build it directly. Each field that is a config setting declares it, range
-included (:func:`evlog.settings.setting`); :class:`InputTopics` declares the
-``inputs`` keys that pick a role's topic.
-"""
+"""How a recording is read: the settings of roles, synchronization and adapters."""
 
 from __future__ import annotations
 

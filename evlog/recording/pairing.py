@@ -1,8 +1,6 @@
 """What the synchronizer hands the placer: a depth message and what joined its frame.
 
-A leaf: :mod:`~evlog.recording.synchronizer` makes these records and
-:mod:`~evlog.recording.placer` reads them; :mod:`~evlog.recording.frames` passes one
-to the other, so neither imports its sibling.
+A leaf, so that neither imports its sibling.
 """
 
 from __future__ import annotations

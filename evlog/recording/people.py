@@ -1,17 +1,4 @@
-"""Human detections of the ROS ``people`` stack: ``people_msgs`` to positions.
-
-- ``people_msgs/People`` (people trackers, social navigation layers): each
-  ``Person.position``, in the header's frame.
-- ``people_msgs/PositionMeasurementArray`` (leg_detector's
-  ``/people_tracker_measurements``, leg_tracker, face detectors): each
-  ``PositionMeasurement.pos``. A measurement carries its own header; its position
-  is in the array header's frame, or in its own when the array names none.
-
-Both give the :class:`~evlog.recording.detections.SpatialDetections` of a
-``vision_msgs/Detection3DArray``: 3D points in a sensor (or odometry) frame, placed
-in the world by TF at the message's stamp. The ROS 1 (noetic) and ROS 2 layouts
-differ only by ROS 2's ``Person.position_measurement``, which evlog does not read.
-"""
+"""Human detections of the ROS ``people`` stack: ``people_msgs`` to positions."""
 
 from __future__ import annotations
 
@@ -42,7 +29,12 @@ def people(msg: RosMessage) -> SpatialDetections:
 
 
 def position_measurements(msg: RosMessage) -> SpatialDetections:
-    """The people of a ``people_msgs/PositionMeasurementArray``."""
+    """The people of a ``people_msgs/PositionMeasurementArray``.
+
+    A measurement carries its own header: its position is in the array header's frame, or in
+    its own when the array names none. ROS 1 and ROS 2 layouts differ only by ROS 2's
+    ``Person.position_measurement``, which evlog does not read.
+    """
     frame_id = str(msg.header.frame_id)
     if not frame_id and msg.people:
         frame_id = str(msg.people[0].header.frame_id)

@@ -1,14 +1,6 @@
 """Pose messages into the frame tree: TF, odometry and stamped poses.
 
-- ``tf2_msgs/TFMessage`` on ``/tf_static``: constant links; on any other topic
-  (``/tf``): timed links, at each transform's own stamp;
-- ``nav_msgs/Odometry``: the timed link ``header.frame_id -> child_frame_id``;
-- ``geometry_msgs/PoseStamped``: the timed link ``header.frame_id -> base_frame``
-  (``RecordingOptions.base_frame``; the message names no child frame).
-
-Odometry and stamped poses are the robot's pose by choice (a configured or the only
-pose topic), so they take precedence over TF for the child frame they feed. Frame
-ids lose a leading ``/`` (ROS 1 tf's ``/map`` is ``map``).
+Frame ids lose a leading ``/`` (ROS 1 tf's ``/map`` is ``map``).
 """
 
 from __future__ import annotations
@@ -56,6 +48,11 @@ def add_tf(buffer: TransformBuffer, msg: RosMessage, *, static: bool) -> int:
 
 def add_pose(buffer: TransformBuffer, msg: RosMessage, typename: str, base_frame: str) -> None:
     """Add an Odometry or PoseStamped message as a link of higher authority.
+
+    ``nav_msgs/Odometry`` is the link ``header.frame_id -> child_frame_id``,
+    ``geometry_msgs/PoseStamped`` the link ``header.frame_id -> base_frame`` (the message
+    names no child). They are the robot's pose by choice (a configured or the only pose
+    topic), so they take precedence over TF for the child frame they feed.
 
     Raises:
         InvalidMessageError: the pose is not a rigid transform.

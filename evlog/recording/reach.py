@@ -1,7 +1,6 @@
 """How far the depth sensor's returns reach over a recording: a high percentile of them.
 
-Measured in the trajectory pass (:mod:`evlog.recording.extent`), it is the margin of a
-grid chosen from the trajectory; see docs/recordings.md, "Grids without a map".
+The margin of a grid chosen from the trajectory: docs/recordings.md, "Grids".
 """
 
 from __future__ import annotations

@@ -1,29 +1,6 @@
 """Open any supported recording and stream its decoded messages in log order.
 
-Formats: MCAP (``ros2`` profile with CDR, ``ros1`` profile), ROS 2 bag folders
-(``.db3`` or ``.mcap`` storage, with ``metadata.yaml``) and ROS 1 ``.bag`` files.
-Each is read by one :class:`~evlog.recording.sources.RawSource`, which hands over
-raw messages:
-
-- :class:`~evlog.recording.sources.mcap.McapSource`: MCAP files, with mcap's own
-  reader (it reads around damaged chunks, and is faster);
-- :class:`~evlog.recording.sources.rosbags.RosbagsSource`: bag folders and indexed
-  ``.bag`` files, with rosbags' :class:`~rosbags.highlevel.AnyReader`;
-- :class:`~evlog.recording.sources.bag1.Bag1Salvage`: a ``.bag`` whose index rosbags
-  refuses (a truncated bag), read from the start.
-
-Messages of every format are decoded by rosbags into the same classes, so adapters
-see one shape whatever the container.
-
-Damage: a file that breaks while it is read is read around the damage (MCAP, ROS 1
-bags: an indexed bag that rosbags cannot read on is read on by the salvage) or up to
-it (ROS 2 bag folders), and :attr:`Recording.damage` says what was lost; a message
-that does not decode stops the reading unless the caller counts such messages
-(:meth:`Recording.messages` ``undecodable``).
-
-Definitions: a type the file defines is decoded with the file's definition; any
-other type with evlog's (:mod:`evlog.ros.typestore`). Files are opened
-read-only and never modified.
+The formats: docs/recordings.md#what-evlog-reads; damage: docs/robustness.md#damaged-recordings.
 """
 
 from __future__ import annotations

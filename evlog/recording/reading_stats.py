@@ -1,12 +1,4 @@
-"""What reading a recording into frames found: one record that every stage fills.
-
-The composer (:mod:`evlog.recording.frames`) counts the messages and the ones that
-do not decode; the synchronizer (:mod:`evlog.recording.synchronizer`) the depth
-messages it cannot pair (duplicates, late stamps) and what is odd about stamps; the
-placer (:mod:`evlog.recording.placer`) the frames it cannot put in the world frame
-and the readings it cannot place; reading the file adds its damage. Nothing is
-dropped without a count here.
-"""
+"""What reading a recording into frames found: one record that every stage fills."""
 
 from __future__ import annotations
 

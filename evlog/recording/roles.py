@@ -1,26 +1,6 @@
 """Which topic plays which role: depth, humans, sound, pose, map.
 
-A role's topic is the one the options name (config ``inputs.<role>``), else the
-only topic of the recording whose type can play it. Several candidates are an
-error that names them and the config key; none is an error for ``depth`` and
-``pose``, and leaves the optional roles (``humans``, ``sound``, ``map``) empty.
-
-Poses: TF (``/tf`` and ``/tf_static``, all TFMessage topics) always builds the
-frame tree. An odometry or stamped-pose topic is the robot's pose when the
-options name it, or when the recording has no TF and exactly one such topic.
-``inputs.pose: ""`` means a fixed sensor: the sensors' frames are the world. A
-recording with no TF, odometry or pose topic at all is a fixed sensor too (said in
-:attr:`RoleAssignment.chosen`, not an error) when its scans agree with one; when they
-do not, or with ``inputs.pose: scan_match``, the depth sensor's poses are estimated
-from its scans (:mod:`evlog.recording.scan_poses`). One with only static TF is placed
-by its static links.
-
-An image topic is a depth candidate when its first message has a depth encoding
-(``16UC1``, ``32FC1``); a ``PointCloud2`` topic always is (its adapter,
-:mod:`evlog.recording.point_cloud`, projects it to a virtual scan). ``people_msgs``
-``People`` and ``PositionMeasurementArray`` topics are humans candidates
-(:mod:`evlog.recording.people`). ``CameraInfo`` topics need no role: each image and 2D
-detection uses the camera info with its own frame id (or the only one).
+The rules: docs/recordings.md#what-evlog-reads.
 """
 
 from __future__ import annotations

@@ -1,9 +1,6 @@
 """A pose source for recordings without one: the depth sensor's motion from its scans.
 
-A pass over the depth topic alone tells a fixed sensor from a moving one
-(:class:`~evlog.odometry.StillnessTest`), and a second estimates a moving sensor's
-poses (:class:`~evlog.odometry.ScanMatcher`), once per recording. See
-docs/recordings.md, "A moving sensor with no pose".
+docs/recordings.md#a-moving-sensor-with-no-pose.
 """
 
 from __future__ import annotations

@@ -1,18 +1,4 @@
-"""Sound-source localization messages to bearings and energies in ``[0, 1]``.
-
-- ``odas_ros_msgs/OdasSslArrayStamped`` (SSL potentials): bearing of the direction
-  ``(x, y)``, energy ``e`` (ROS 1 ``odas_ros``: ``E``);
-- ``odas_ros_msgs/OdasSstArrayStamped`` (tracked sources): bearing of ``(x, y)``,
-  energy = ``activity``;
-- ``hark_msgs/HarkSource``: bearing = ``azimuth`` (degrees; older HARK: ``theta``),
-  energy = ``clip(power / hark_power_full, 0, 1)``: HARK's power is a MUSIC
-  spectrum value, not a probability, so it is scaled by the power that counts as a
-  sure detection (``RecordingOptions.hark_power_full``, default 30).
-
-Bearings are azimuths in the array's frame (``x`` forward, counter-clockwise);
-energies are clipped into ``[0, 1]``. Directions of zero or non-finite length and
-non-finite energies are left out and counted.
-"""
+"""Sound-source localization messages to bearings (in the array's frame) and energies in [0, 1]."""
 
 from __future__ import annotations
 
@@ -82,7 +68,12 @@ def odas_sst_sources(msg: RosMessage) -> SoundReading:
 
 
 def hark_sources(msg: RosMessage, power_full: float) -> SoundReading:
-    """The sources of a HARK ``HarkSource`` message."""
+    """The sources of a HARK ``HarkSource`` message.
+
+    Bearing = ``azimuth`` (degrees; older HARK: ``theta``), energy = ``clip(power /
+    power_full, 0, 1)``: HARK's power is a MUSIC spectrum value, not a probability, so it is
+    scaled by the power that counts as a sure detection (``audio.hark_power_full``).
+    """
     azimuths = np.radians(
         np.array(
             [s.azimuth if hasattr(s, "azimuth") else s.theta for s in msg.src], dtype=np.float64

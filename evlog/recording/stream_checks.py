@@ -1,16 +1,6 @@
 """Consistency checks over the message stream: stamp order, duplicates, gaps, jumps.
 
-None of these stops a run; each is counted (by topic and reason in the reading
-statistics, and on the frame it belongs to) so that nothing odd goes unnoticed:
-
-- a header stamp older than the previous one on the same topic (``stamp went
-  backwards``): the message is still used when the reorder window allows;
-- a message whose header stamp repeats one already seen on its topic (``duplicate
-  stamp``): the first one is used, the repeat is skipped;
-- consecutive frames more than ``sync.max_gap`` apart (``time gap``);
-- a depth sensor that moves faster than ``sync.max_speed`` between consecutive
-  frames (``pose jump``; moves of up to :data:`~evlog.recording.options.POSE_JUMP_SLACK_M`
-  never count, and no jump is looked for across a time gap).
+Each is counted, none stops a run: docs/robustness.md#bad-messages.
 """
 
 from __future__ import annotations

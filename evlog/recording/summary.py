@@ -1,8 +1,6 @@
 """What ``evlog info`` tells about a recording: topics, spans, and their roles.
 
-:func:`summarize` reads every message's log time once (undecoded), so a topic's
-time span is exact whatever the container's index holds; memory stays constant.
-What it tells about a run is :mod:`evlog.runs.origin`'s.
+docs/commands.md#evlog-info.
 """
 
 from __future__ import annotations

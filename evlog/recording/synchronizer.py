@@ -1,28 +1,6 @@
 """Pairing a recording's messages into frames by their header stamps.
 
-Each depth message opens a frame at its header stamp. The human-detection and
-sound messages whose stamps lie within ``sync_tolerance_s`` of it join it (the
-nearest one of each; none: no detection, no sound). The :class:`Synchronizer`
-only pairs: it yields each ready :class:`~evlog.recording.pairing.Pairing`, and
-asks two callables of its composer (:mod:`evlog.recording.frames`) about poses:
-``pose_ready`` (is the pose at a stamp known yet?) and ``forget`` (drop the pose
-samples no frame to come needs).
-
-Messages are read once, in log order, and paired in header time: the log time is
-turned into each topic's header time with the offset measured on it
-(:mod:`evlog.recording.clocks`), so that header stamps hours behind or ahead of the
-log times change nothing. A frame is emitted when the depth and the detection and
-sound topics have all passed its stamp by ``sync_tolerance_s`` in their header time,
-allowing each message ``reorder_window_s`` more than its topic's usual delay, and a
-pose sample at or after its stamp is known (or ``pose_timeout_s`` has passed). Only
-messages younger than that horizon are kept, so memory does not grow with the
-recording: at most about ``reorder_window + tolerance + 2 pose_timeout`` of depth
-messages wait at any time. Frames come out in stamp order, numbered from 0.
-
-Streams on another clock than the depth's (further apart than the synchronizer can
-wait for) join no frame: detections and sound are counted and dropped (a TF link on
-another clock is the placer's). Depth messages refused for a timing reason are
-counted with both time ranges and the setting that would change the outcome.
+docs/recordings.md#frames-and-clocks.
 """
 
 from __future__ import annotations
@@ -79,6 +57,14 @@ class Synchronizer:
     at ``stamp_ns`` is known (or never will be); ``forget(keep_from, horizon_ns)``:
     drop the pose samples before ``keep_from`` (None: not known yet), and those more
     than ``horizon_ns`` older than their link's newest.
+
+    A frame is emitted when the depth, detection and sound topics have all passed its stamp
+    by ``sync_tolerance_s`` in their header time (:mod:`evlog.recording.clocks`), allowing
+    each message ``reorder_window_s`` more than its topic's usual delay, and a pose sample
+    at or after its stamp is known (or ``pose_timeout_s`` has passed). Only messages younger
+    than that horizon are kept: at most about ``reorder_window + tolerance + 2
+    pose_timeout`` of depth messages wait at any time. Frames come out in stamp order,
+    numbered from 0.
     """
 
     def __init__(

@@ -1,16 +1,4 @@
-"""Rigid transforms and a TF-like buffer: chains of frames, interpolated in time.
-
-A :class:`Transform` is the pose of a child frame in its parent (``T_parent_child``).
-The :class:`TransformBuffer` holds the frame tree fed by ``/tf_static`` (constant
-links), ``/tf``, odometry and stamped poses (timed links), and answers "where is
-frame ``source`` in frame ``target`` at time ``t``" by composing the links of the
-chain between them, each timed link interpolated (linear in translation, slerp in
-rotation) between the samples around ``t``. There is no extrapolation: a time
-outside a link's samples is an answer of its own (:class:`PoseAvailability`).
-
-Memory is bounded by :meth:`TransformBuffer.forget_before`, which the placer calls
-as the synchronizer's horizon moves on.
-"""
+"""Rigid transforms and a TF-like buffer: chains of frames, interpolated in time."""
 
 from __future__ import annotations
 
@@ -144,7 +132,16 @@ class _Link:
 
 
 class TransformBuffer:
-    """The frame tree with the history of every timed link."""
+    """The frame tree with the history of every timed link.
+
+    Fed by ``/tf_static`` (constant links), ``/tf``, odometry and stamped poses (timed
+    links), it answers where frame ``source`` is in frame ``target`` at time ``t`` by
+    composing the links of the chain between them, each timed link interpolated (linear in
+    translation, slerp in rotation) between the samples around ``t``. There is no
+    extrapolation: a time outside a link's samples is an answer of its own
+    (:class:`PoseAvailability`). Memory is bounded by :meth:`forget_before`, which the
+    placer calls as the synchronizer's horizon moves on.
+    """
 
     def __init__(self) -> None:
         self._links: dict[str, _Link] = {}
