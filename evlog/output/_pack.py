@@ -1,13 +1,6 @@
 """Compiled packing of mass planes into the interleaved cells of a Grid message.
 
-The filter keeps one plane per focal set (vectorized kernels want that); a
-``foxglove_msgs/Grid`` wants each cell's fields side by side. One pass per grid,
-GIL released, into a fresh buffer that the writer thread then owns.
-
-Private to :mod:`evlog.output` (the run writer packs, the run reader unpacks), and
-tested directly, as compiled kernels are: ``tests/output/test_pack.py`` checks that
-each packing and its unpacking round-trip every field of random cells bit for bit,
-against the message layouts of :mod:`evlog.output.run_messages`.
+One pass per grid, GIL released, into a fresh buffer that the writer thread then owns.
 """
 
 from __future__ import annotations

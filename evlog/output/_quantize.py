@@ -1,28 +1,6 @@
 """Compiled packing of mass planes into the compact (uint16) cells of ``/evlog/grid``.
 
-``output.grid_masses: uint16`` stores each of a cell's eight masses as an integer
-``q`` in 0..65535 with ``m = q / 65535`` (:data:`MASS_SCALE`). The integers are made
-by largest-remainder rounding, so that a cell's eight always sum to exactly 65535:
-
-- the cell's masses (float32, negative or NaN read as 0) are normalised by their
-  float64 sum, ``s_k = 65535 * m_k / sum(m)``, so that ``sum(s_k) = 65535``;
-- each ``q_k`` starts as ``floor(s_k)``; the ``65535 - sum(q_k)`` units left (0 to 7)
-  go, one each, to the sets with the largest remainders ``s_k - floor(s_k)`` (the
-  first in FILTER_SETS order on a tie).
-
-So every stored mass is ``floor(s_k)`` or ``ceil(s_k)``: within one step
-(``< 1/65535``) of the normalised mass, which is within ``|sum(m) - 1|`` of the
-float32 mass. Decoded masses are >= 0, sum to 1 (exactly, as integers), and none is on
-the empty set (it is not one of the eight). A cell with no positive mass (the filter
-never makes one) is stored vacuous: all on Theta.
-
-The layers beside the masses (label, decision, occupancy) are copied as the filter
-computed them from its exact float32 state, not recomputed from the rounded masses.
-
-Private to :mod:`evlog.output` (:mod:`~evlog.output.grid_layout` packs and unpacks
-with it), and tested directly, as compiled kernels are: ``tests/output/test_quantize.py``
-checks the invariants above with hypothesis, the integers against an exact rational
-reference, and the ties.
+The rounding and its bounds: docs/outputs.md#compact-grids-opt-in-lossy.
 """
 
 from __future__ import annotations

@@ -1,23 +1,6 @@
-"""Atomic outputs: write under temporary names beside the targets, then rename.
+"""Atomic outputs: written under temporary names beside the targets, put in place together.
 
-A command that fails or is interrupted leaves no partial output behind: the
-temporary folders go, and an existing target is untouched unless the new one is
-complete. :func:`atomic_outputs` puts several outputs in place together (an export's
-pictures, a run and its CSV tables): all of them once all are complete, or none, the
-files that were there before kept. :func:`atomic_output` is the one-file case.
-
-No output replaces one of the command's inputs, whatever ``force`` says: given the
-inputs, every target is checked by :func:`refuse_replacing_inputs`, which compares
-files by identity (device and inode, after following symbolic links), so a link to
-an input, a hard link or a folder holding an input count too.
-
-The commit survives a SIGKILL at any instant, and two runs to one new output cannot
-both write it (:mod:`evlog.output._commit`; docs/robustness.md, "Outputs").
-
-Write failures (a full disk, a quota, a file size limit, a read-only file system)
-become an :class:`~evlog.errors.OutputError` that names the output: exactly, for
-streams opened with :func:`open_output` (whichever thread writes), else as the
-target last handed out by the :func:`atomic_outputs` around the failing writer.
+What a failure, a signal or SIGKILL leaves: docs/robustness.md#outputs-the-commit.
 """
 
 from __future__ import annotations
@@ -367,6 +350,11 @@ def open_output(path: Path, name: Path, *, text: bool = False) -> IO[bytes] | IO
     Binary and buffered; ``text``: UTF-8 text with ``\\n`` kept as is (for CSV). Any
     ``OSError`` while opening, writing or closing becomes an :class:`OutputError`
     naming ``name``, whichever thread writes.
+
+    Write failures (a full disk, a quota, a file size limit, a read-only file system) become
+    an :class:`~evlog.errors.OutputError` that names the output: exactly for streams opened
+    here (whichever thread writes), else as the target last handed out by the
+    :func:`atomic_outputs` around the failing writer.
     """
     buffered = io.BufferedWriter(OutputFile(path, name))
     if text:

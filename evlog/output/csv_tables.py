@@ -1,19 +1,6 @@
 """The CSV summaries of a run: ``frames.csv`` and ``timeline.csv``.
 
-``frames.csv``: one row per frame: its index and stamp, how many cells have each
-focal set as max-mass label (``cells:<set>``), the mean ignorance ``m(Theta)``, the
-conflict masses moved by eqs (2), (13) and (14) summed over the grid's cells, and
-what the sensor models made of the frame's readings. ``timeline.csv``: one row per
-tracked cell per frame: its masses, the belief and plausibility of the main sets,
-the label, the decision and the staticity counter.
-
-Every table (and replay's ``comparison.csv``) stamps its rows the same way:
-``stamp_ns``, the frame's header stamp in integer nanoseconds, exactly as the run
-MCAP's messages hold it (their log time and header stamp), so that tables join on
-it; and ``t``, seconds since the run's first frame, an exact decimal for plotting.
-Numbers are their shortest round-trip decimal: a float32 mass prints ``0.6``, not
-``0.600000024``, and reads back as the very float32; float64 sums as Python's
-``repr`` does (``0`` and ``1`` without ``.0``).
+Their columns and number format: docs/outputs.md#the-csv-tables.
 """
 
 from __future__ import annotations

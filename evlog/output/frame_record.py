@@ -1,12 +1,6 @@
 """What one frame of a run gives its outputs: one typed record, and the sinks for it.
 
-The filter run (:class:`evlog.pipeline.FilterRun`) builds one :class:`FrameRecord`
-per frame and hands it to each of its outputs, every one a :class:`FrameSink`: the
-run MCAP (:class:`~evlog.output.run_writer.RunWriter`), ``frames.csv`` and
-``timeline.csv`` (:mod:`~evlog.output.csv_tables`), or none at all (a replay that
-only compares). A quantity is a field here, so that a misspelt one is an error
-rather than a silent 0, and adding one is a field, its column and its message field
-(``schemas/evlog_msgs/msg/FrameStats.msg``).
+docs/architecture.md#types-records-and-dependencies.
 """
 
 from __future__ import annotations

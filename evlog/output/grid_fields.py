@@ -1,11 +1,4 @@
-"""The fields a run's grid can give, by name: masses, belief, plausibility, layers.
-
-Names follow the CSV columns: ``m:<set>`` is the mass of one of the eight focal sets
-the filter reaches (``/evlog/grid``'s own fields), ``bel:<set>`` and ``pl:<set>`` the
-belief and plausibility of any non-empty subset of Theta (spec section 6), and
-``label`` (bitmask of the max-mass set), ``decision`` (0 unknown, 1 human, 2 object,
-3 free) and ``occupancy`` (-1..100) the layers the run stores beside them.
-"""
+"""The fields a run's grid can give, by name: ``m:``, ``bel:``, ``pl:`` of a set, and the layers."""
 
 from __future__ import annotations
 

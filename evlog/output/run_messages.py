@@ -1,9 +1,6 @@
-"""The ROS 2 messages evlog writes, built from arrays with rosbags' type classes.
+"""The ROS 2 messages a run holds, built from arrays with rosbags' type classes.
 
-``/evlog/grid`` and ``/evlog/perception`` are ``foxglove_msgs/msg/Grid``: cells packed
-row-major (row = y index, col = x index, the OccupancyGrid convention), each cell a
-little-endian record of the fields below. ``/evlog/occupancy`` is
-``nav_msgs/msg/OccupancyGrid``; ``/evlog/timeline`` is ``evlog_msgs/msg/Timeline``.
+The topics and cell layouts: docs/outputs.md#the-run-mcap.
 """
 
 from __future__ import annotations

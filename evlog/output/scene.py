@@ -1,19 +1,6 @@
 """The scene of a run: where the depth sensor stood, what it saw, and the walls.
 
-Pictures of a run (``evlog export``) need them and the grids do not hold them, so
-the run stores them beside the grids, in standard types that Foxglove and RViz show
-over the grid:
-
-=========================  ===============================  ===========================
-topic                      type                             content
-=========================  ===============================  ===========================
-``/evlog/robot``           ``geometry_msgs/PoseStamped``    the depth sensor's pose in
-                                                            the grid's frame, per frame
-``/evlog/field_of_view``   ``geometry_msgs/PolygonStamped`` its field of view out to the
-                                                            video model's range, per frame
-``/evlog/map``             ``nav_msgs/OccupancyGrid``       the static map on the grid
-                                                            (100 walls, 0 elsewhere), once
-=========================  ===============================  ===========================
+Its topics: docs/outputs.md#the-run-mcap.
 """
 
 from __future__ import annotations

@@ -1,5 +1,4 @@
 """Reading runs back: their metadata and frames, and the frames a command chooses.
 
-The read side of what :mod:`evlog.output` writes, shared by ``replay``, ``export``
-and ``check``. See docs/architecture.md.
+The read side, shared by ``replay``, ``export`` and ``check``: docs/architecture.md#layout.
 """

@@ -1,15 +1,4 @@
-"""The stamps of a run's frames, from the MCAP file's message indexes alone.
-
-A run MCAP (written by :mod:`evlog.output.run_writer`) keeps, after each chunk, a
-message index per channel: the log time and offset of each of its messages. Reading
-those records, and not the chunks, gives the log time of every frame of the run
-without decompressing or decoding a grid, so that an export of frame 550 reads the
-chunks of frame 550 only (:func:`~evlog.runs.run_reader.run_frames` with a time
-window, which mcap's seeking reader serves from the chunk index).
-
-A frame is a stamp at which the run wrote its layers; a layer written twice at one
-stamp (duplicated frames) makes two frames, as when reading the run through.
-"""
+"""The stamps of a run's frames, from the MCAP file's message indexes alone."""
 
 from __future__ import annotations
 
@@ -31,6 +20,12 @@ def frame_stamps(path: Path, topics: Collection[str]) -> list[int] | None:
     ``topics``: the run's per-frame topics (any message on one of them is part of a
     frame). None when the file has no summary, no chunk index or no message indexes
     (a run written without them, or damaged): read it through then.
+
+    A run MCAP keeps, after each chunk, a message index per channel (the log time and offset
+    of each message): reading those records, and not the chunks, gives every frame's log
+    time without decompressing a grid, so that an export of frame 550 reads the chunks of
+    frame 550 only. A layer written twice at one stamp (duplicated frames) makes two frames,
+    as when reading the run through.
     """
     try:
         with path.open("rb") as stream:

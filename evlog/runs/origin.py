@@ -1,9 +1,4 @@
-"""Whether a file is an evlog run, where it came from, and what ``evlog info`` says of it.
-
-:func:`run_origin` recognises an evlog run (what ``process`` and ``replay`` write) by
-its ``evlog`` metadata record, so that a run given where a recording is expected is
-named for what it is instead of being read as a recording without a depth topic.
-"""
+"""Whether a file is an evlog run (its ``evlog`` metadata), where it came from, what info says."""
 
 from __future__ import annotations
 

@@ -1,13 +1,4 @@
-"""What an export covers: a selection of frames, a list of cells, a list of fields.
-
-``--frames`` takes a comma-separated list of frame indices and ranges over the run's
-frame indices (the index of each frame the filter saw, from 0, as in
-``timeline.csv``): ``N`` is frame ``N``; ``A:B`` is ``A <= frame < B`` (Python's
-slices: ``:5`` the first five, ``20:`` from frame 20 on); ``A:B:S`` every ``S``-th
-from ``A``. ``0,10,20:40:5`` is frames 0, 10, 20, 25, 30 and 35. Cells are ``(row,
-col)`` of the grid; world points ``(x, y)`` name the cell holding them. Fields are
-named as in :mod:`evlog.output.grid_fields`.
-"""
+"""What an export covers: a selection of frames, a list of cells, a list of fields."""
 
 from __future__ import annotations
 
@@ -116,6 +107,11 @@ def parse_frames(text: str | None) -> FrameRange:
     """``'0,10,20:40:5'``: frame indices and ``A:B[:S]`` ranges, as a :class:`FrameRange`.
 
     None, ``''`` and ``':'``: every frame.
+
+    A comma-separated list of indices and ranges over the run's frame indices (from 0, as in
+    ``timeline.csv``): ``N`` is frame ``N``; ``A:B`` is ``A <= frame < B`` (Python's slices:
+    ``:5`` the first five, ``20:`` from frame 20 on); ``A:B:S`` every ``S``-th from ``A``.
+    ``0,10,20:40:5`` is frames 0, 10, 20, 25, 30 and 35.
     """
     if text is None or text.strip() in {"", ":"}:
         return FrameRange()

@@ -1,15 +1,4 @@
-"""The audio sensor grid ``m_a``: cones of sound-source bearings, spec section 2.
-
-A source of energy at least ``audio.min_energy`` at bearing θ in the array's frame
-points, in the world, at ``θ + yaw`` of the array's pose. Every cell whose centre
-lies in ``|wrap(bearing(cell) - (θ + yaw))| <= audio.cone / 2`` and within
-``audio.max_range`` (None: to the grid's edge) gets H with mass ``audio.human``
-(paper section 3.2: "all the cells in the spatial zone of detection receive the same
-bba"). Several sources: the union of their cones, one bba, not combined
-conjunctively. The array's own cell, every cell outside the cones, and silence
-(no message, or no source kept) are vacuous. With ``map.walls_exclude_humans``, wall
-cells are vacuous too (:mod:`evlog.sensors.walls`).
-"""
+"""The audio sensor grid ``m_a`` (spec section 2): H on the cones of the sound sources' bearings."""
 
 from __future__ import annotations
 
@@ -56,6 +45,15 @@ class AudioModel:
     ``geometry``: the world grid. ``params``: the ``audio`` config section.
     ``static_map`` and ``map_params``: the walls that may forbid H
     (``map.walls_exclude_humans``). The cell centres are computed here once.
+
+    A source of energy at least ``audio.min_energy`` at bearing θ in the array's frame
+    points, in the world, at ``θ + yaw`` of the array's pose. Every cell whose centre lies
+    in ``|wrap(bearing(cell) - (θ + yaw))| <= audio.cone / 2`` and within
+    ``audio.max_range`` (None: to the grid's edge) gets H with mass ``audio.human`` (paper
+    section 3.2: "all the cells in the spatial zone of detection receive the same bba").
+    Several sources: the union of their cones, one bba, not combined conjunctively. The
+    array's own cell, every cell outside the cones, and silence are vacuous; with
+    ``map.walls_exclude_humans``, wall cells too.
     """
 
     __slots__ = ("_centres", "_no_humans", "params")

@@ -1,7 +1,6 @@
 """Opt-in depth-model variants of mapping practice: a pass over the finished depth grid.
 
-Spec 1.1 (``video.depth_model: spec``) stays the default. See docs/export_check.md,
-"Depth-model variants, measured", for why and the measured table.
+Spec 1.1 stays the default; why, and the table: docs/export_check.md, "Depth-model variants".
 """
 
 from __future__ import annotations

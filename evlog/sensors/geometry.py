@@ -1,15 +1,7 @@
 """Planar geometry of the grid seen from a sensor: cell centres, windows, bearings.
 
-Every sensor model decides cell by cell from the cell's centre (spec section 2). The
-centres of a grid are computed once (:class:`CellCentres`) and shared by every frame;
-each frame only looks at the window of cells its sensor can reach (the bounding box
-of the sector it sees), as ``(h, 1)`` and ``(1, w)`` offsets that numpy broadcasts.
-
-Comparisons at the boundaries of the spec's cases (``|r - z| <= res/2``, the edges of
-a field of view or of a cone, ``r <= max_range``) are inclusive and allow
-:data:`LENGTH_TOLERANCE` / :data:`ANGLE_TOLERANCE` for rounding, so that a hit lying
-exactly on a cell boundary, or a scene turned by 90 degrees, is decided the same way
-whatever the floating-point noise of ``atan2`` and ``hypot``.
+The spec's boundaries are inclusive within :data:`LENGTH_TOLERANCE` and
+:data:`ANGLE_TOLERANCE`, so that rounding in ``atan2`` and ``hypot`` decides nothing.
 """
 
 from __future__ import annotations

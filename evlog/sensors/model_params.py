@@ -1,11 +1,4 @@
-"""The sensor models' parameters: the config sections ``video``, ``audio`` and ``map``.
-
-Spec section 2 fixes the defaults (0.9, 0.9, 0.9 for video and depth, 0.6 for
-audio, a 20 degree cone, ``min_energy`` 0.1); the paper gives no numbers. Each field
-declares its config setting, range included (:func:`evlog.settings.setting`); each
-record checks its values when built and raises :class:`~evlog.errors.ConfigError`
-naming the dotted config key, the bad value and what is allowed.
-"""
+"""The sensor models' parameters, spec section 2's defaults: config sections video, audio, map."""
 
 from __future__ import annotations
 

@@ -1,32 +1,6 @@
-"""The static map's walls as cells that cannot hold a human: ``map.walls_exclude_humans``.
+"""The static map's walls as cells that hold no human: ``map.walls_exclude_humans``.
 
-The paper, discussing its figure 4 at t = 9, notes that the part of the wall inside
-the audio cone ends up with its belief on {Hs} (sound on H, depth on {H,O}: the
-conjunction is H, then the staticity check makes it static) and suggests "to include
-information from the occupancy grid (e.g. a cell containing a wall cannot receive
-belief on H)". With ``map.walls_exclude_humans`` on (default off), evlog does so in
-the sensor grids, where the H masses are made:
-
-* **audio**: a wall cell inside a cone gets nothing from it (vacuous), like the
-  array's own cell. A sound cannot come from inside a wall; the cone still covers
-  the cells in front of and behind the wall.
-* **video**: a human detection whose cell is a wall does not take the cell; the cell
-  keeps the depth beam's own verdict ({H,O} at a hit, F before it, vacuous behind
-  it) and the detection is counted as ``on_wall``. The person the detector saw is in
-  front of the wall (a registration error of a cell) or is a picture; the depth
-  beam measured the cell independently, so its verdict is the best evidence left.
-
-Two other readings were rejected. Turning the detection's H into {H,O} would claim
-an obstacle where the depth beam may have seen free space or nothing at all.
-Conditioning the simple support ``m(H) = s`` on "not H" sends ``s`` to the empty
-set and, normalised, leaves all the mass on {O,F}, a set no sensor grid holds
-(spec section 3 expects H, {H,O}, F, Omega). With the rule above a visible wall gets
-{H,O} from depth and nothing from sound, so it refines to {Hs,Hm,Os,Om} and, once
-the staticity check fires, settles on {Hs,Os}: the paper's outcome for the rest of
-the obstacle. {H,O} carries no belief on H (``bel(H) = 0``): the rule is about
-``m(H)``, as the paper's sentence is.
-
-Without a static map, or with the option off, nothing changes.
+The rule and why: docs/architecture.md, "A wall holds no human".
 """
 
 from __future__ import annotations
