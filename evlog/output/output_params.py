@@ -50,9 +50,8 @@ class OutputParams:
             what="an integer",
         ),
     )
-    """zstd's level for ``compression: zstd``, 1 (fastest) to 22: level 1 writes a
-    corridor run about 1.3 ms a frame faster than zstd's default 3, for 3 % more bytes
-    (:mod:`evlog.output.chunk_codec`)."""
+    """zstd's level for ``compression: zstd``, 1 (fastest) to 22
+    (:mod:`evlog.output.chunk_codec`; what each level costs: bench/README.md)."""
     chunk_size: int = field(
         default=256 * 1024,
         metadata=setting(
@@ -60,14 +59,14 @@ class OutputParams:
         ),
     )
     """Target MCAP chunk size in bytes. Small enough that each grid is a chunk of its
-    own (a reader of one topic then decompresses that topic only), which also
-    measured fastest to write (256 KiB against 1 and 4 MiB, ``bench/``)."""
+    own (a reader of one topic then decompresses that topic only), and fast to write
+    (bench/README.md)."""
     crc: bool = field(
         default=True,
         metadata=setting("output.crc", "CRC-32 of every chunk (costs ~15% of writing)"),
     )
-    """Write each chunk's CRC-32, so that readers can detect damage (about 15 % of
-    the time spent writing 400 x 400 grids)."""
+    """Write each chunk's CRC-32, so that readers can detect damage (its cost:
+    bench/README.md)."""
     perception: bool = field(
         default=True,
         metadata=setting("output.perception", "write /evlog/perception (replay needs it)"),
