@@ -27,11 +27,22 @@ def _exit_quietly(signum: int, frame: object) -> None:
 if _is_the_evlog_program() and _signal.getsignal(_signal.SIGINT) != _signal.SIG_IGN:
     _signal.signal(_signal.SIGINT, _exit_quietly)
 
-from importlib.metadata import PackageNotFoundError, version  # noqa: E402  (it is slow)
-
-try:
-    __version__ = version("evlog")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0"
-
 __all__ = ["__version__"]
+
+
+def __getattr__(name: str) -> str:
+    """``evlog.__version__``, read from the installed package's metadata when asked for.
+
+    importlib.metadata takes a third of numpy's import time, which every command would
+    pay at start-up (``evlog info`` needs no version).
+    """
+    if name != "__version__":
+        raise AttributeError(f"module 'evlog' has no attribute {name!r}")
+    from importlib.metadata import PackageNotFoundError, version  # noqa: PLC0415
+
+    try:
+        found = version("evlog")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        found = "0.0.0"
+    globals()["__version__"] = found
+    return found

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import click
 
-from evlog import __version__
+import evlog
 from evlog.allocator import keep_large_buffers
 from evlog.cli._logging import verbose_option
 from evlog.cli.check import check
@@ -41,8 +41,16 @@ class _EvlogGroup(click.Group):
             ctx.exit(1)
 
 
+def _print_version(ctx: click.Context, _: click.Parameter, asked: bool) -> None:
+    """``--version``, which alone reads the package's metadata (``evlog.__version__``)."""
+    if asked and not ctx.resilient_parsing:
+        click.echo(f"evlog, version {evlog.__version__}")
+        ctx.exit()
+
+
 @click.group(cls=_EvlogGroup, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="evlog")
+@click.option("--version", is_flag=True, expose_value=False, is_eager=True,
+              callback=_print_version, help="Show the version and exit.")  # fmt: skip
 @verbose_option
 def cli() -> None:
     """Evidential occupancy grids from recorded robot logs.

@@ -17,7 +17,6 @@ from rosbags.typesys import TypesysError
 from evlog.errors import RecordingError
 from evlog.recording.sources.bag1 import Bag1Salvage, check_bag_version
 from evlog.recording.sources.mcap import McapSource, mcap_profile
-from evlog.recording.sources.rosbags import RosbagsRefusedError, RosbagsSource
 from evlog.ros.message_types import RosMessage
 from evlog.ros.typestore import ros1_typestore, ros2_typestore, typestore_for
 
@@ -201,6 +200,11 @@ class Recording:
         return next(iter(self.messages([topic])), None)
 
 
+# The bag readers import rosbags' (its storage plugins, found through importlib.metadata,
+# ruamel.yaml, sqlite3) when a bag is opened: on an MCAP file they were half of the
+# start-up of evlog info.
+
+
 def _open_rosbags(path: Path, fmt: RecordingFormat) -> Recording:
     """A ROS 2 bag folder (or its lone ``.db3``) through rosbags.
 
@@ -208,6 +212,8 @@ def _open_rosbags(path: Path, fmt: RecordingFormat) -> Recording:
         RosbagsRefusedError: rosbags cannot open it.
 
     """
+    from evlog.recording.sources.rosbags import RosbagsSource  # noqa: PLC0415 (a bag)
+
     source = RosbagsSource(path, fmt.value, ros2_typestore(), ros1=False)
     return _open_source(path, source, fmt)
 
@@ -224,6 +230,11 @@ def _open_mcap(path: Path) -> Recording:
 
 def _open_bag1(path: Path) -> Recording:
     """A ROS 1 bag through its index (rosbags), else read from the start (the salvage)."""
+    from evlog.recording.sources.rosbags import (  # noqa: PLC0415 (a bag)
+        RosbagsRefusedError,
+        RosbagsSource,
+    )
+
     fmt = RecordingFormat.ROS1_BAG
     check_bag_version(path)
     source: RawSource
@@ -269,6 +280,8 @@ def _open_bag_folder(path: Path) -> Recording:
         RecordingError: neither way reads the folder (rosbags' reason).
 
     """
+    from evlog.recording.sources.rosbags import RosbagsRefusedError  # noqa: PLC0415 (a bag)
+
     try:
         return _open_rosbags(path, RecordingFormat.ROS2_BAG)
     except RosbagsRefusedError as refused:

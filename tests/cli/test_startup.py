@@ -113,19 +113,27 @@ def test_commands_that_need_no_kernel_do_not_load_numba(
     assert "numba" not in loaded, args
 
 
-def test_info_on_an_mcap_with_its_schemas_builds_no_distributions_type_store() -> None:
-    """The file's ros2msg schemas define its topics' types: rosbags' humble store (the
-    most of ``info``'s time to build) is left unloaded; a bag, which embeds no
-    definitions in this sample, loads it."""
+LOADED_BY_BAGS = (
+    "rosbags.typesys.stores.ros",  # a distribution's type store (ros2_humble, ros1_noetic)
+    "rosbags.highlevel",  # rosbags' bag readers and their storage plugins
+    "importlib.metadata",  # the plugins' entry points, and evlog.__version__
+)
+
+
+def test_info_on_an_mcap_loads_no_type_store_no_bag_reader_no_metadata() -> None:
+    """The file's ros2msg schemas define its topics' types, and it is no bag: rosbags'
+    humble store, its bag readers and importlib.metadata (most of ``info``'s start-up)
+    stay unloaded. A bag folder (this sample embeds no definitions) loads them."""
     script = (
         "import sys\n"
         + invoking("info", str(EXPECT.parent / "{name}"))
-        + "print(any(m.startswith('rosbags.typesys.stores.ros') for m in sys.modules))"
+        + f"print(sorted(p for p in {LOADED_BY_BAGS!r}"
+        + " if any(m.startswith(p) for m in sys.modules)))"
     )
     _, printed = run_python(script.format(name="paper.mcap"))
-    assert printed.rsplit("\n", 1)[-1] == "False"
+    assert printed.rsplit("\n", 1)[-1] == "[]"
     _, printed = run_python(script.format(name="paper_ros2"))
-    assert printed.rsplit("\n", 1)[-1] == "True"  # the probe sees a store being loaded
+    assert printed.rsplit("\n", 1)[-1] == str(sorted(LOADED_BY_BAGS))  # the probe sees them
 
 
 @pytest.mark.parametrize("args", [("--version",), ("--help",), *((c, "--help") for c in COMMANDS)])
