@@ -364,7 +364,7 @@ def choose_grid(
     map_source: str,
     extent: SensorExtent | None = None,
 ) -> GridChoice:
-    """The grid of a run on ``recording`` (see the module docstring).
+    """The grid of a run on ``recording`` (the rules: docs/recordings.md, "Grids without a map").
 
     ``map_geometry``: the static map's grid, or None without a map; ``map_source``:
     where the map came from, for :attr:`GridChoice.source`; ``extent``: the sensor's

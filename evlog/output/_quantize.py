@@ -34,7 +34,14 @@ def pack_grid_uint16(  # noqa: C901, PLR0912, PLR0915 - one compiled kernel
     words: NDArray[np.uint16],
     raw: NDArray[np.uint8],
 ) -> None:
-    """Pack the compact cells of ``/evlog/grid`` (see the module's rounding).
+    """Pack the compact cells of ``/evlog/grid``, each mass ``q / 65535`` (:data:`MASS_SCALE`).
+
+    The rounding: a cell's float32 masses (negative or NaN read as 0) normalised by their
+    float64 sum, ``s_k = 65535 * m_k / sum(m)``; ``q_k = floor(s_k)``, and the 0 to 7 units
+    left go, one each, to the largest remainders (the first in FILTER_SETS order on a
+    tie), so that a cell's eight sum to exactly 65535, each within one step of ``s_k``. A
+    cell with no positive mass is stored vacuous (all on Theta); the layers are copied
+    as the filter computed them, not recomputed from the rounded masses.
 
     ``planes`` ``(8, n)`` and the readings ``(n,)`` go into ``words`` ``(n, 10)`` and
     ``raw`` ``(n, 20)``, two views of one buffer: masses at bytes 0-15 (uint16),

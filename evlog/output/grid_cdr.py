@@ -1,14 +1,6 @@
 """Grid messages serialized in place: a CDR prefix made once, then the cells packed after it.
 
-``foxglove_msgs/msg/Grid`` and ``nav_msgs/msg/OccupancyGrid`` end in their cells (a
-``uint8[]`` / ``int8[]``), and everything before the cells is the same for every frame of a
-run but the stamp, which is the first field of both (``timestamp``; ``header.stamp``). So a
-run serializes each layer's message once with rosbags, keeps the bytes before the cells as a
-prefix, and for every frame allocates one buffer, copies the prefix, writes the stamp at its
-place and lets the packing step write the cells straight into the rest. The writer thread
-then hands the buffer to mcap as it is: no serialization and no copy of the cells on it (the
-grid of a 400 x 400 corridor frame is 5.8 MB). The bytes are those rosbags' serializer
-gives, which the tests check for every layer and several geometries.
+The bytes are rosbags' serializer's (:class:`CdrLayout`).
 """
 
 from __future__ import annotations
@@ -38,6 +30,16 @@ class CdrLayout:
 
     ``template``: the message (rosbags' class) with any ``size`` bytes as its last field
     and stamp 0; it fixes every other field.
+
+    ``foxglove_msgs/msg/Grid`` and ``nav_msgs/msg/OccupancyGrid`` end in their cells (a
+    ``uint8[]`` / ``int8[]``), and everything before the cells is the same for every frame of a
+    run but the stamp, which is the first field of both (``timestamp``; ``header.stamp``). So a
+    run serializes each layer's message once with rosbags, keeps the bytes before the cells as a
+    prefix, and for every frame allocates one buffer, copies the prefix, writes the stamp at its
+    place and lets the packing step write the cells straight into the rest. The writer thread
+    then hands the buffer to mcap as it is: no serialization and no copy of the cells on it (the
+    grid of a 400 x 400 corridor frame is 5.8 MB). The bytes are those rosbags' serializer
+    gives, which the tests check for every layer and several geometries.
     """
 
     def __init__(self, template: RosMessage, typename: str, size: int) -> None:

@@ -1,17 +1,6 @@
 """The two cell layouts of ``/evlog/grid``: float32 masses (exact) or uint16 (compact).
 
-``output.grid_masses`` picks one for a run (:class:`~evlog.output.output_params.OutputParams`):
-
-- ``float32`` (the default): 36-byte cells, the filter's masses exactly.
-- ``uint16`` (opt-in, lossy): 20-byte cells, each mass an integer ``q`` declared
-  ``UINT16`` in the Grid's ``fields`` (still named ``m:<set>``), with ``m = q / 65535``;
-  the eight of a cell sum to exactly 65535 (largest-remainder rounding,
-  :mod:`evlog.output._quantize`). Each stored mass is within one step (1/65535) of
-  the filter's mass normalised by its sum. The run's ``evlog`` metadata says so
-  (:data:`METADATA_KEY`), for readers that do not know evlog. ``/evlog/perception``
-  stays float32, so ``evlog replay`` re-runs the filter exactly.
-
-Readers decode either by the message's own ``fields`` (:func:`layout_of`).
+Readers decode either by the message's own ``fields``: docs/outputs.md#compact-grids-opt-in-lossy.
 """
 
 from __future__ import annotations

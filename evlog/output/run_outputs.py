@@ -1,12 +1,6 @@
 """The outputs of one run, opened and closed as one: the run MCAP and the CSV tables.
 
-``evlog process`` and ``evlog replay`` write the same outputs the same way, through
-:func:`run_outputs`: each file under a temporary name (:func:`~evlog.output.atomic.
-atomic_output`), all put in place only when every one is complete. On any failure,
-Ctrl-C or SIGTERM included, each is removed and what was there before is kept, and
-the run writer's thread is stopped and joined (:meth:`RunWriter.abort
-<evlog.output.run_writer.RunWriter.abort>`): one exit stack holds them all, and the
-writer enters it as soon as it exists.
+All put in place, or on any failure all removed: docs/architecture.md, "Types, records".
 
 >>> with run_outputs(target, csv_dir, force=False, geometry=g, cells=[(36, 28)]) as out:
 ...     out.start_run("map", config.output, metadata)

@@ -1,12 +1,6 @@
-"""The output MCAP of a run: grids, perception, occupancy and timelines, per frame.
+"""The run MCAP: grids, perception, occupancy and timelines per frame, byte for byte repeatable.
 
-Profile ``ros2``, CDR messages serialized by rosbags with their ``ros2msg`` schemas
-embedded, written by mcap's writer in zstd or lz4 chunks, a metadata record
-``evlog`` (version, effective config, inputs' names and SHA-256). Log times are
-the frames' stamps and nothing depends on the wall clock: the same input and
-config give the same bytes. The file is written under a temporary name and renamed
-when complete (:func:`~evlog.output.atomic.atomic_output`, which
-:func:`~evlog.output.run_outputs.run_outputs` opens with the writer).
+Its topics and metadata: docs/outputs.md#the-run-mcap.
 """
 
 from __future__ import annotations

@@ -1,10 +1,6 @@
-"""Reading a run MCAP back: its metadata, grid geometry and per-frame layers.
+"""Reading a run MCAP back: its metadata, grid geometry and per-frame layers, in log order.
 
-The inverse of :mod:`evlog.output.run_writer`, for ``replay``, ``export`` and
-``check``: frames are streamed in log order with their ``/evlog/grid`` estimate,
-``/evlog/perception`` grid and ``/evlog/timeline`` when present, and the scene
-(:mod:`evlog.output.scene`: the depth sensor's pose and field of view, the static
-map) when the run has it, decoded by rosbags from the file's own schemas.
+The inverse of :mod:`evlog.output.run_writer`, for ``replay``, ``export`` and ``check``.
 """
 
 from __future__ import annotations

@@ -1,21 +1,6 @@
 """The depth model's per-cell verdict compiled: one pass over the window, no temporaries.
 
-:func:`~evlog.sensors.inverse_sensor_model.depth_verdict` spelled as numpy builds a
-dozen window-sized temporaries (bearing wrapped, beam index, the beam's range, the
-difference, three masks, the focal sets). :func:`depth_window` reads each cell's
-range and bearing once and writes its focal set, mass and "in view" flag once, with
-the same floating-point operations in the same order as the numpy form, so its
-decisions are the same bit for bit (``tests/sensors/test_kernel.py`` compares the
-two). It takes evenly spaced beams (``k = round(phi / inc)``, spec section 2) or a
-single beam; uneven ones (a depth image's columns) stay with the numpy form's binary
-search.
-
-The cell's bearing comes from numpy's vectorized ``arctan2`` (measured faster than a
-scalar ``atan2`` per cell here, and the one the outputs were made with): the kernel
-only measures it from the first beam (:func:`~evlog.sensors.geometry.angle_from`).
-The model runs it on the few cells the even-beam kernel
-(:mod:`evlog.sensors._even_beams`, no trigonometry per cell) leaves undecided;
-:func:`beam_of` is the view rule both kernels state.
+Same decisions as the numpy form: docs/architecture.md#the-depth-grid-of-evenly-spaced-beams.
 """
 
 from __future__ import annotations
@@ -90,7 +75,7 @@ def depth_window(
     mass: NDArray[np.float32],
     in_view: NDArray[np.bool_],
 ) -> None:
-    """Decide each cell of a window (the module table of ``inverse_sensor_model``).
+    """Decide each cell of a window (the table of ``inverse_sensor_model.depth_verdict``).
 
     ``r``, ``bearing``: ``(h, w)`` each cell centre's range and world-frame bearing
     (``np.arctan2``) from the sensor. ``z``, ``free_limit``: ``(n,)`` the
@@ -101,6 +86,23 @@ def depth_window(
     inclusive) or ``reach - ANGLE_TOLERANCE`` (exclusive); ``range_limit``:
     ``max_range + LENGTH_TOLERANCE``; ``half_cell``: ``res / 2 + LENGTH_TOLERANCE``.
     ``mass_of``: mass per focal bitmask. Writes ``focal``, ``mass`` and ``in_view`` (``(h, w)``).
+
+    :func:`~evlog.sensors.inverse_sensor_model.depth_verdict` spelled as numpy builds a
+    dozen window-sized temporaries (bearing wrapped, beam index, the beam's range, the
+    difference, three masks, the focal sets). :func:`depth_window` reads each cell's
+    range and bearing once and writes its focal set, mass and "in view" flag once, with
+    the same floating-point operations in the same order as the numpy form, so its
+    decisions are the same bit for bit (``tests/sensors/test_kernel.py`` compares the
+    two). It takes evenly spaced beams (``k = round(phi / inc)``, spec section 2) or a
+    single beam; uneven ones (a depth image's columns) stay with the numpy form's binary
+    search.
+
+    The cell's bearing comes from numpy's vectorized ``arctan2`` (the one the outputs were
+    made with): the kernel
+    only measures it from the first beam (:func:`~evlog.sensors.geometry.angle_from`).
+    The model runs it on the few cells the even-beam kernel
+    (:mod:`evlog.sensors._even_beams`, no trigonometry per cell) leaves undecided;
+    :func:`beam_of` is the view rule both kernels state.
     """
     h, w = r.shape
     n = z.size

@@ -1,39 +1,6 @@
 """The textbook inverse range-sensor model of spec section 2, for one depth scan.
 
-Each cell's centre, at range ``r`` and bearing ``phi`` from the sensor in its frame,
-asks the beam nearest to ``phi``, of measured range ``z``:
-
-=============================================  ===========================
-case                                           verdict (Omega bitmask)
-=============================================  ===========================
-outside the field of view, ``r > max_range``   Omega (vacuous)
-the beam's reading is invalid                  Omega (vacuous)
-hit, ``|r - z| <= res/2``                      {H,O}
-hit, ``r < z - res/2``                         F
-hit, ``r > z + res/2`` (occluded)              Omega (vacuous)
-no hit (``r <= max_range``)                    F
-no hit, clear only to ``c`` (``r <= c``)       F
-no hit, clear only to ``c`` (``r > c``)        Omega (vacuous)
-=============================================  ===========================
-
-A reading is a hit when ``range_min <= z <= range_max``; ``+inf`` or above
-``range_max`` is no return (``z = max_range``, no hit); NaN, negative or below
-``range_min`` is invalid. A no-return beam whose line of sight is known clear only to
-``c`` (:attr:`~evlog.measurements.DepthScan.clear_to`: a cloud's bin whose points all
-lie outside the height band) is the spec's no-return beam cut at ``c`` instead of
-``max_range``: free up to ``c``, no hit, unknown beyond.
-
-The field of view (spec 1.1): each beam covers half an angle increment on either
-side. With ``n`` beams ``inc`` apart, ``phi`` is measured from the first beam and
-wrapped into ``[-inc/2, 2 pi - inc/2)``, the nearest beam is ``k = round(phi /
-inc)`` and the cell is in view when ``k <= n - 1``; a scan with ``n * inc >= 2 pi``
-covers a full turn and sees every bearing (``k`` modulo ``n``). Where the spec
-leaves it open: a tie goes to the beam counter-clockwise of ``phi``; unevenly spaced
-beams (a depth image's columns) cover half their gap to each neighbour, the end
-beams half their gap to their one neighbour (or out to the scan's declared
-``angle_min`` / ``angle_max``, a depth image's outer pixel edges, when that is
-wider). The human detections and the sensor's own cell are the video model's
-business (:mod:`evlog.sensors.video`).
+Its cases and field of view: :func:`depth_verdict`; docs/architecture.md#what-it-computes-and-where.
 """
 
 from __future__ import annotations
@@ -322,7 +289,7 @@ def sees(scan: DepthScan, max_range: float, x: FloatArray, y: FloatArray) -> NDA
 def depth_verdict(
     table: BeamTable, r: FloatArray, phi: FloatArray, resolution: float
 ) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
-    """The inverse range-sensor model's verdict for a block of cells (module table).
+    """The inverse range-sensor model's verdict for a block of cells (the table below).
 
     ``r``: ``(h, w)`` float64 range of each cell's centre from the sensor; ``phi``:
     ``(h, w)`` float64 its bearing in the sensor frame measured from the first beam,
@@ -330,6 +297,41 @@ def depth_verdict(
     Returns ``focal``: ``(h, w)`` uint8
     Omega bitmask (F, {H,O} or Omega) and ``in_view``: ``(h, w)`` bool, the centre is
     in the field of view and within ``max_range`` (whatever its beam says).
+
+    Each cell's centre, at range ``r`` and bearing ``phi`` from the sensor in its frame,
+    asks the beam nearest to ``phi``, of measured range ``z``:
+
+    =============================================  ===========================
+    case                                           verdict (Omega bitmask)
+    =============================================  ===========================
+    outside the field of view, ``r > max_range``   Omega (vacuous)
+    the beam's reading is invalid                  Omega (vacuous)
+    hit, ``|r - z| <= res/2``                      {H,O}
+    hit, ``r < z - res/2``                         F
+    hit, ``r > z + res/2`` (occluded)              Omega (vacuous)
+    no hit (``r <= max_range``)                    F
+    no hit, clear only to ``c`` (``r <= c``)       F
+    no hit, clear only to ``c`` (``r > c``)        Omega (vacuous)
+    =============================================  ===========================
+
+    A reading is a hit when ``range_min <= z <= range_max``; ``+inf`` or above
+    ``range_max`` is no return (``z = max_range``, no hit); NaN, negative or below
+    ``range_min`` is invalid. A no-return beam whose line of sight is known clear only to
+    ``c`` (:attr:`~evlog.measurements.DepthScan.clear_to`: a cloud's bin whose points all
+    lie outside the height band) is the spec's no-return beam cut at ``c`` instead of
+    ``max_range``: free up to ``c``, no hit, unknown beyond.
+
+    The field of view (spec 1.1): each beam covers half an angle increment on either
+    side. With ``n`` beams ``inc`` apart, ``phi`` is measured from the first beam and
+    wrapped into ``[-inc/2, 2 pi - inc/2)``, the nearest beam is ``k = round(phi /
+    inc)`` and the cell is in view when ``k <= n - 1``; a scan with ``n * inc >= 2 pi``
+    covers a full turn and sees every bearing (``k`` modulo ``n``). Where the spec
+    leaves it open: a tie goes to the beam counter-clockwise of ``phi``; unevenly spaced
+    beams (a depth image's columns) cover half their gap to each neighbour, the end
+    beams half their gap to their one neighbour (or out to the scan's declared
+    ``angle_min`` / ``angle_max``, a depth image's outer pixel edges, when that is
+    wider). The human detections and the sensor's own cell are the video model's
+    business (:mod:`evlog.sensors.video`).
     """
     in_view = view_mask(table, r, phi)
     half_cell = resolution / 2.0 + LENGTH_TOLERANCE

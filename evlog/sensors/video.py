@@ -1,23 +1,6 @@
-"""The video + depth sensor grid ``m_v``: spec section 2, paper section 3.2.
+"""The video + depth sensor grid ``m_v`` (spec section 2, paper section 3.2): depth, then people.
 
-Per cell, in order of precedence:
-
-======================================================  =======  ================
-cell                                                    focal    mass
-======================================================  =======  ================
-outside the field of view, ``r > max_range``, or the     Omega    (vacuous)
-sensor's own cell
-holds a human detection                                 H        ``video.human``
-otherwise: the depth beam's verdict                     {H,O},   ``video.occupied``,
-(:mod:`evlog.sensors.inverse_sensor_model`)             F or     ``video.free``
-                                                        Omega
-======================================================  =======  ================
-
-"In the field of view and range" is decided, as every case of the table, from the
-cell's centre: a detection whose cell is out of view is ignored and counted. A
-detection takes its cell whatever its beam says: free, occluded (a person in another
-one's shadow), or an invalid reading. With ``map.walls_exclude_humans`` a detection
-on a wall cell is dropped instead (:mod:`evlog.sensors.walls`).
+The cases are :class:`VideoDepthModel`'s; docs/architecture.md#what-it-computes-and-where.
 """
 
 from __future__ import annotations
@@ -94,6 +77,25 @@ class VideoDepthModel:
     ``geometry``: the world grid the sensor grids lie on. ``params``: the ``video``
     config section. ``static_map`` and ``map_params``: the walls that may forbid H
     (``map.walls_exclude_humans``). The cell centres are computed here once.
+
+    Per cell, in order of precedence:
+
+    ======================================================  =======  ================
+    cell                                                    focal    mass
+    ======================================================  =======  ================
+    outside the field of view, ``r > max_range``, or the     Omega    (vacuous)
+    sensor's own cell
+    holds a human detection                                 H        ``video.human``
+    otherwise: the depth beam's verdict                     {H,O},   ``video.occupied``,
+    (:mod:`evlog.sensors.inverse_sensor_model`)             F or     ``video.free``
+                                                            Omega
+    ======================================================  =======  ================
+
+    "In the field of view and range" is decided, as every case of the table, from the
+    cell's centre: a detection whose cell is out of view is ignored and counted. A
+    detection takes its cell whatever its beam says: free, occluded (a person in another
+    one's shadow), or an invalid reading. With ``map.walls_exclude_humans`` a detection
+    on a wall cell is dropped instead (:mod:`evlog.sensors.walls`).
     """
 
     __slots__ = (
