@@ -408,6 +408,9 @@ def _schema(value_type: ValueType, bounds: Bounds | None) -> JsonObject:
         if value_type.kind == "tuple":
             schema.update(minItems=value_type.length, maxItems=value_type.length)
         return schema
+    if value_type.choices:  # an integer or a name: int | Literal["auto"]
+        number = dataclasses.replace(value_type, choices=())
+        return {"anyOf": [_schema(number, bounds), {"enum": list(value_type.choices)}]}
     schema = {"type": value_type.kind}  # number, integer, boolean, string: JSON's names
     if bounds is not None and bounds.low is not None:
         schema["exclusiveMinimum" if bounds.low_open else "minimum"] = bounds.low

@@ -32,6 +32,7 @@ from evlog.output.frame_record import (
     SensorView,
     TrackedCells,
 )
+from evlog.output.grid_every import EVERY_METADATA_KEY, GridEvery, grid_every
 from evlog.output.run_outputs import run_outputs
 from evlog.output.scene import field_of_view
 from evlog.recording.depth import nan_report
@@ -114,7 +115,13 @@ class RunSummary:
     output: Path
     frames: int = 0
     written: int = 0
-    """Frames whose grids were written (``output.every``)."""
+    """Frames whose grids were written (``output.every``, and the last)."""
+    every: GridEvery | None = None
+    """The frames whose grid the run wrote, as chosen (``output.every``)."""
+    window_cells: dict[str, int] = field(default_factory=dict)
+    """Cells the run's grid messages covered, per layer (``grid``, ``perception``)."""
+    grid_cells: int = 0
+    """The cells of the run's whole grid."""
     reading: ReadingStats = field(default_factory=ReadingStats)
     """What reading the recording found: skipped depth messages, bad readings,
     damage, the roles chosen (empty for a replay from the run's own grids)."""
@@ -420,6 +427,46 @@ def _frame_counts(
     )
 
 
+def depth_rate(recording: Recording, roles: RoleAssignment) -> float | None:
+    """The depth topic's messages per second, by log time (None: fewer than two).
+
+    One pass over that topic's messages, undecoded.
+    """
+    if roles.depth is None or roles.depth not in recording.topics:
+        return None
+    first = last = None
+    count = 0
+    try:
+        for _, _, log_time, _ in recording.raw_messages([roles.depth]):
+            first = log_time if first is None else first
+            last = log_time
+            count += 1
+    except RecordingError:  # damage: the rate of what was read
+        pass
+    if first is None or last is None or count < 2 or last <= first:
+        return None
+    return (count - 1) / ((last - first) * 1e-9)
+
+
+def _grid_every(
+    summary: RunSummary,
+    config: Config,
+    geometry: GridGeometry,
+    recording: Recording,
+    roles: RoleAssignment,
+) -> GridEvery:
+    """The frames whose grid a run of ``recording`` writes (``output.every``).
+
+    Said in the run's report and kept in ``summary``.
+    """
+    setting = config.output.every
+    rate = depth_rate(recording, roles) if setting == "auto" else None
+    every = grid_every(setting, geometry, rate)
+    summary.every, summary.grid_cells = every, geometry.rows * geometry.cols
+    summary.grid_notes.append(every.line)
+    return every
+
+
 def _depth_count(recording: Recording, roles: RoleAssignment) -> int | None:
     """The depth topic's message count, from the recording's summary (index)."""
     if roles.depth is None or roles.depth not in recording.topics:
@@ -475,7 +522,11 @@ def process_recording(
                     if stream.stats.estimated_poses is not None:
                         metadata["poses"] = stream.stats.estimated_poses
                     metadata["roles"] = roles_record(scene.roles, stream.stats, scene.choice)
-                    outputs.start_run(world, config.output, metadata, scene.static_map)
+                    every = _grid_every(summary, config, scene.geometry, recording, stream.roles)
+                    metadata[EVERY_METADATA_KEY] = every.record()
+                    outputs.start_run(
+                        world, config.output, metadata, scene.static_map, every=every.every
+                    )
                     run = FilterRun(scene.geometry, config, outputs.sinks, scene.cells)
                     first_stamp = frame.stamp_ns
                     if on_start is not None:
@@ -493,7 +544,7 @@ def process_recording(
                 reasons = "; ".join(summary.problems()) or "no depth message"
                 raise RecordingError(f"{source}: no frame could be made ({reasons})")
             assert outputs.writer is not None  # process always writes a run
-            summary.frames, summary.written = run.frames, outputs.writer.grids_written
+            summary.frames = run.frames
             summary.stages, summary.stages_cpu = run.watch.seconds, run.watch.cpu
             if strict and summary.problems():
                 summary.seconds = time.perf_counter() - started
@@ -502,8 +553,10 @@ def process_recording(
             readings |= clouds_record(stream.stats.cloud_bins)
             outputs.finish(readings)  # a full disk shows here, before any output is put in place
             run.watch.lap("write")
-            summary.writer_busy = outputs.writer.busy_seconds
-            summary.writer_cpu = outputs.writer.cpu_seconds
+            writer = outputs.writer
+            summary.writer_busy, summary.writer_cpu = writer.busy_seconds, writer.cpu_seconds
+            # the grids written, the last frame's included (finish writes it)
+            summary.written, summary.window_cells = writer.grids_written, writer.window_cells
     summary.seconds = time.perf_counter() - started
     summary.output_bytes = target.stat().st_size
     return summary

@@ -27,6 +27,7 @@ from evlog.evidence import CellReadings, EvidentialFilter, estimate_difference
 from evlog.output.atomic import Input, atomic_output
 from evlog.output.csv_tables import float64_text, seconds_text
 from evlog.output.frame_record import FrameCounts, SensorView
+from evlog.output.grid_every import EVERY_METADATA_KEY, grid_every
 from evlog.output.run_messages import frame_counts
 from evlog.output.run_outputs import run_outputs
 from evlog.pipeline import (
@@ -120,10 +121,10 @@ class _RunEstimate:
     what the new version changes shows as changes, not as nothing.
     """
 
-    __slots__ = ("baseline", "every", "shadow", "tolerance")
+    __slots__ = ("baseline", "info", "shadow", "tolerance")
 
     def __init__(self, info: RunInfo, old: Config, new: Config) -> None:
-        self.every = old.output.every
+        self.info = info
         self.tolerance = info.grid.tolerance
         if not _reproduces_run(info, old):
             self.baseline = _Baseline.STORED
@@ -158,7 +159,7 @@ class _RunEstimate:
         """
         if self.shadow is not None and frame.perception is not None:
             self.shadow.step(frame.perception, stamp=frame.stamp_ns * 1e-9)
-        if index % self.every:
+        if not self.info.wrote_grid(index):
             return None
         if self.baseline is _Baseline.SAME:
             return FrameChange(index, frame.stamp_ns, 0, 0.0)
@@ -272,7 +273,14 @@ def _filter_only(
             metadata["replayed_from"] = json.dumps(
                 {"name": info.path.name, "sha256": file_digest(info.path)}
             )
-            outputs.start_run(info.frame_id, config.output, metadata, run_static_map(info))
+            # output.every: auto resolves with the run's own rate (the same frames)
+            every = grid_every(config.output.every, info.geometry, info.rate_hz)
+            metadata[EVERY_METADATA_KEY] = every.record()
+            summary.every = every
+            summary.grid_notes.append(every.line)
+            outputs.start_run(
+                info.frame_id, config.output, metadata, run_static_map(info), every=every.every
+            )
         run = FilterRun(info.geometry, config, outputs.sinks, cells)
         first: int | None = None
         for frame in run_frames(info, skip=() if baseline.reads_grids else ("grid",)):
@@ -308,6 +316,8 @@ def _filter_only(
         outputs.finish(readings)  # a full disk shows here, before any output is put in place
         if outputs.writer is not None:
             summary.written = outputs.writer.grids_written
+            summary.window_cells = outputs.writer.window_cells
+            summary.grid_cells = info.geometry.rows * info.geometry.cols
             summary.writer_busy = outputs.writer.busy_seconds
     summary.frames = run.frames
     summary.seconds = time.perf_counter() - started

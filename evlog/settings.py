@@ -132,7 +132,8 @@ class ValueType:
     kind: Kind
     nullable: bool = False
     choices: tuple[str, ...] = ()
-    """The names a ``choice`` allows."""
+    """The names a ``choice`` allows, or an ``integer`` allows besides integers
+    (``int | Literal["auto"]``)."""
     item: ValueType | None = None
     """The type of the items of a ``list`` or ``tuple``."""
     length: int = 0
@@ -147,6 +148,10 @@ class ValueType:
             rest = [arg for arg in args if arg is not type(None)]
             if len(rest) == 1:
                 return dataclasses.replace(cls.of(rest[0]), nullable=True)
+        if origin in (typing.Union, types.UnionType) and len(args) == 2 and args[0] is int:
+            names = typing.get_args(args[1])
+            if typing.get_origin(args[1]) is Literal and all(isinstance(n, str) for n in names):
+                return cls("integer", choices=names)  # int | Literal["auto"]: a number or a name
         if origin is Literal and args and all(isinstance(arg, str) for arg in args):
             return cls("choice", choices=args)
         if origin is tuple and len(args) == 2 and args[1] is Ellipsis:
@@ -187,6 +192,8 @@ class ValueType:
         """What a value must be: ``a pair [a, b] of numbers or null``."""
         if self.kind in _SINGULAR:
             text = _SINGULAR[self.kind]
+            if self.choices:  # an integer or a name
+                text = f"{text} or {describe_choices(self.choices)}"
         elif self.kind == "choice":
             text = describe_choices(self.choices)
         elif self.kind == "tuple" and self.length == 2:
@@ -204,7 +211,7 @@ class ValueType:
         if value is None:
             return self.nullable
         if self.kind in _SCALARS:
-            return _SCALARS[self.kind](value)
+            return _SCALARS[self.kind](value) or (isinstance(value, str) and value in self.choices)
         if self.kind == "choice":
             return isinstance(value, str) and value in self.choices
         if not isinstance(value, list | tuple):
@@ -251,7 +258,8 @@ def _range_problem(
     key: str, value: object, value_type: ValueType, bounds: Bounds | None
 ) -> str | None:
     """What is wrong with the range of ``value``, of ``value_type`` (it accepts it)."""
-    if value is None or value_type.kind in ("boolean", "string", "choice"):
+    # a name (of a choice, or one an integer setting allows besides numbers) has no range
+    if value is None or isinstance(value, str) or value_type.kind in ("boolean", "choice"):
         return None
     if value_type.kind in ("list", "tuple"):
         assert isinstance(value, list | tuple), f"{key}: a list, not {value!r}"

@@ -103,7 +103,7 @@ def test_metadata_names_version_config_and_inputs(
 ) -> None:
     with paper_run.open("rb") as stream:
         records = {m.name: m.metadata for m in make_reader(stream).iter_metadata()}
-    assert set(records["evlog"]) == {"version", "config", "inputs", "roles", "grid"}
+    assert set(records["evlog"]) == {"version", "config", "inputs", "roles", "grid", "every"}
     assert "gamma: 0.4" in records["evlog"]["config"]
     inputs = json.loads(records["evlog"]["inputs"])
     path = recordings["mcap"]

@@ -24,6 +24,7 @@ import pytest
 from evlog.config import load_config
 from evlog.evidence.focal_sets import THETA_F, THETA_MOBILE
 from evlog.measurements import GridGeometry, Pose2D
+from evlog.output.grid_every import grid_every
 from evlog.pipeline import RunSummary, process_recording
 from evlog.recording._common import stamp_ns
 from evlog.recording.depth import BeamReading, laser_scan_beams
@@ -431,3 +432,27 @@ def test_leg_benchmark_last_grid_agrees_with_its_scan(leg_benchmark: Run) -> Non
     valid, share = agreement(leg_benchmark)
     assert valid > 100
     assert share >= AGREEMENT
+
+
+@pytest.mark.parametrize("name", ["corridor", "legs", "neato", "rplidar"])
+def test_output_every_auto_writes_every_grid_of_the_real_bags(
+    name: str, request: pytest.FixtureRequest
+) -> None:
+    """Their grid's cells times their scans' rate stay within auto's budget (1.5-2.1 M a
+    second against 3 M): every frame's grid, as before auto existed."""
+    recorded: Run = request.getfixturevalue(name)
+    info = recorded.info
+    assert info.rate_hz is not None
+    assert info.rate_hz > 1
+    assert grid_every("auto", info.geometry, info.rate_hz).every == 1
+    if info.every is not None and info.every.setting == "auto":  # processed with no option
+        assert info.every.every == 1
+        assert info.grids == info.frames
+
+
+@pytest.mark.slow
+def test_output_every_auto_writes_every_4th_grid_of_the_leg_benchmark(leg_benchmark: Run) -> None:
+    """1076 x 1165 cells at 7.5 Hz: 9.4 M cells a second, over the budget of 3 M."""
+    info = leg_benchmark.info
+    assert info.rate_hz is not None
+    assert grid_every("auto", info.geometry, info.rate_hz).every == 4

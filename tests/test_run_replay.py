@@ -208,7 +208,7 @@ def test_a_run_written_every_other_frame_is_compared_where_it_has_grids(
     )
     monkeypatch.setattr("evlog.run_replay.__version__", "0.0.0+another")
     stored = replay(tmp_path / "every2.mcap", tmp_path / "b.mcap", overrides=["filter.gamma=0.2"])
-    assert [c.frame for c in recomputed.frames] == list(range(0, 26, 2))
+    assert [c.frame for c in recomputed.frames] == [*range(0, 26, 2), 25]  # and the last
     assert recomputed.frames == stored.frames
 
 

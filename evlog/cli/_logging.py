@@ -76,6 +76,25 @@ def refuse_quiet(*, quiet: bool) -> None:
         )
 
 
+def window_figures(summary: RunSummary) -> str:
+    """The grids a run wrote and the mean share of the grid their windows covered, for ``-v``.
+
+    ``grids 218 (output.every auto: every 4 frames and the last); windows (mean share
+    of the grid's 1,253,540 cells) /evlog/grid 61.2 %, /evlog/perception 9.8 %``.
+    """
+    shares = []
+    counts = {"grid": summary.written, "perception": summary.frames}
+    for layer, cells in summary.window_cells.items():
+        if counts[layer] and cells:
+            share = 100 * cells / (counts[layer] * summary.grid_cells)
+            shares.append(f"/evlog/{layer} {share:.1f} %")
+    every = f" (output.every {summary.every.short})" if summary.every is not None else ""
+    return (
+        f"grids {summary.written}{every}; windows (mean share of the grid's "
+        f"{summary.grid_cells:,} cells) {', '.join(shares)}"
+    )
+
+
 def log_run(summary: RunSummary) -> None:
     """Debug lines at the end of a run: where its time went, how its output packed."""
     if not _log.isEnabledFor(logging.DEBUG):
@@ -90,3 +109,5 @@ def log_run(summary: RunSummary) -> None:
     )  # fmt: skip
     if summary.output_bytes:
         _log.debug("%s: %s", summary.output, chunk_figures(summary.output))
+    if summary.grid_cells and summary.window_cells:
+        _log.debug("%s: %s", summary.output, window_figures(summary))

@@ -27,16 +27,21 @@ GridMasses = Literal["float32", "uint16"]
 class OutputParams:
     """What goes into the output MCAP and how it is packed."""
 
-    every: int = field(
-        default=1,
+    every: int | Literal["auto"] = field(
+        default="auto",
         metadata=setting(
             "output.every",
-            "write every Nth frame's grids (the filter sees all)",
+            "write every Nth frame's grids, and the last's (the filter sees all); auto: "
+            "every frame's while grid cells x frame rate stay within 3 M a second",
             low=1,
             what="an integer",
         ),
     )
-    """Write the grids of every Nth frame (the filter still runs on every frame)."""
+    """Write the grids of every Nth frame and of the last (the filter still runs on
+    every frame, and every frame's perception is written); ``auto``: the smallest N
+    that keeps the grid's cells times the depth stream's frame rate within
+    :data:`~evlog.output.grid_every.CELLS_PER_SECOND` (:func:`~evlog.output.grid_every.
+    grid_every`)."""
     compression: Compression = field(
         default="zstd", metadata=setting("output.compression", "MCAP chunk compression")
     )

@@ -68,8 +68,12 @@ class RunOutputs:
         params: OutputParams,
         metadata: Mapping[str, str],
         static_map: StaticMap | None = None,
+        every: int | None = None,
     ) -> RunWriter | None:
         """Start the run MCAP in ``frame_id`` (None: this run writes no MCAP).
+
+        ``every``: the frames whose grid it writes, every ``every``-th and the last
+        (:class:`~evlog.output.run_writer.RunWriter`).
 
         The writer joins the outputs' exit stack at once: from here on any failure
         aborts it, and its thread ends before its file is removed.
@@ -78,7 +82,7 @@ class RunOutputs:
             return None
         assert self.writer is None, "the run MCAP is started already"
         writer = RunWriter(
-            self._stream, self.geometry, frame_id, params, metadata, self.cells, static_map
+            self._stream, self.geometry, frame_id, params, metadata, self.cells, static_map, every
         )
         self._stack.enter_context(writer)
         self.writer = writer

@@ -109,16 +109,20 @@ class RunWriter:
         metadata: Mapping[str, str],
         timeline_cells: Sequence[tuple[int, int]] = (),
         static_map: StaticMap | None = None,
+        every: int | None = None,
     ) -> None:
         """Start the file on ``stream`` (header, schemas, channels, metadata).
 
         ``timeline_cells``: the tracked cells, in the order of the records'
         :class:`~evlog.output.frame_record.TrackedCells`; ``static_map``: the walls
-        written once as ``/evlog/map``.
+        written once as ``/evlog/map``; ``every``: the grids of every ``every``-th
+        frame are written, and the last frame's (None: ``params.every``, 1 for
+        ``auto``, which the caller resolves: :func:`~evlog.output.grid_every.grid_every`).
         """
         self.geometry = geometry
         self.frame_id = frame_id
         self.params = params
+        self.every = every if every is not None else (params.every if params.every != "auto" else 1)
         self.timeline_cells = tuple(timeline_cells)
         self._static_map = static_map
         chunk_codec.install()  # ISA-L's CRC-32 and output.zstd_level in mcap's Writer
@@ -142,19 +146,7 @@ class RunWriter:
             layers["perception"] = GRID_TYPE
         if params.occupancy:
             layers["occupancy"] = OCCUPANCY_TYPE
-        schemas: dict[str, int] = {}
-        for layer in TOPICS:
-            if layer not in layers:
-                continue
-            typename = layers[layer]
-            if typename not in schemas:
-                schemas[typename] = self._writer.register_schema(
-                    typename, "ros2msg", ros2_msgdef(typename).encode()
-                )
-            channel = self._writer.register_channel(
-                TOPICS[layer], "cdr", schemas[typename], qos_metadata(latched=layer in LATCHED)
-            )
-            self._channels[layer] = (channel, typename)
+        self._register(layers)
         # output.grid_masses: float32 cells, or uint16 ones (lossy, said in the metadata)
         self._grid = grid_layout(params.grid_masses)
         # the full grid: each grid message covers a window of it (evlog.output.windows)
@@ -166,7 +158,13 @@ class RunWriter:
         self._whole = Window.whole(geometry)
         self.messages = 0
         self.grids_written = 0
-        """Frames whose ``/evlog/grid`` was written (``output.every``)."""
+        """Frames whose ``/evlog/grid`` was written (``output.every``, and the last)."""
+        self.window_cells: dict[str, int] = {"grid": 0, "perception": 0}
+        """Cells written in each layer's windows, over the run (``-v``)."""
+        self._last: tuple[FrameRecord | None, int] = (None, -1)
+        """The last frame's record, whose grid :meth:`finish` writes if the rule did not
+        (its arrays are the filter's, unchanged since no step follows the last frame),
+        and the index of the last frame whose grid was written."""
         self.busy_seconds = 0.0
         """Time the writer thread spent serializing, compressing and writing: when it
         nears the run's wall time, the output bounds the run's speed."""
@@ -185,6 +183,22 @@ class RunWriter:
         self._finished = False
         self._thread = threading.Thread(target=self._drain, name="evlog-writer", daemon=True)
         self._thread.start()
+
+    def _register(self, layers: Mapping[str, str]) -> None:
+        """Declare a channel for each of ``layers`` (layer -> type), in :data:`TOPICS` order."""
+        schemas: dict[str, int] = {}
+        for layer in TOPICS:
+            if layer not in layers:
+                continue
+            typename = layers[layer]
+            if typename not in schemas:
+                schemas[typename] = self._writer.register_schema(
+                    typename, "ros2msg", ros2_msgdef(typename).encode()
+                )
+            channel = self._writer.register_channel(
+                TOPICS[layer], "cdr", schemas[typename], qos_metadata(latched=layer in LATCHED)
+            )
+            self._channels[layer] = (channel, typename)
 
     def _drain(self) -> None:
         """The writer thread: serialize and add messages in the order they came."""
@@ -237,9 +251,9 @@ class RunWriter:
         """Queue the messages of one frame, in the order they are written."""
         stamp_ns = record.stamp_ns
         self._write_perception(record)
-        if record.index % self.params.every == 0:
+        if record.index % self.every == 0:
             self._write_estimate(record)
-            self.grids_written += 1
+        self._last = (record, self._last[1])
         if record.tracked is not None and self.timeline_cells:
             self._write_timeline(record.index, stamp_ns, record.tracked)
         self._write("frame_stats", frame_stats_message(record, self.frame_id), stamp_ns)
@@ -267,6 +281,7 @@ class RunWriter:
         floats = cells.view(np.float32).reshape(window.cells, len(PERCEPTION_FIELDS))
         pack_planes_window(planes, window.row, window.col, window.cols, floats)
         self._write("perception", message, record.stamp_ns)
+        self.window_cells["perception"] += window.cells
 
     def _write_estimate(self, record: FrameRecord) -> None:
         """``/evlog/grid`` (and ``/evlog/occupancy``) for a frame.
@@ -280,6 +295,9 @@ class RunWriter:
         layers = readings.label, readings.decision, readings.occupancy
         self._grid.pack_window(planes, layers, window, cells)
         self._write("grid", message, stamp_ns)
+        self.grids_written += 1
+        self.window_cells["grid"] += window.cells
+        self._last = (self._last[0], record.index)
         if "occupancy" in self._channels:
             message, cells = self._layout("occupancy", window).buffer(stamp_ns)
             part = readings.occupancy[
@@ -331,6 +349,11 @@ class RunWriter:
         """
         if self._finished:
             return
+        last, written = self._last
+        if last is not None and written != last.index:
+            # the last frame's grid, after its other messages (same stamp): checks and
+            # pictures of "the end of the run" read it
+            self._write_estimate(last)
         self._stop()
         self._check()
         if readings:

@@ -119,10 +119,10 @@ def _grid_frame(index: int, first_ns: int, frame: RunFrame) -> GridFrame:
 
 def no_frame_error(info: RunInfo, frames: FrameRange, seen: int) -> ConfigError:
     """The error for a range ``frames`` holding no frame with a grid, of ``seen``."""
-    every = info.config.get("output", {}).get("every", 1)
+    last = " and at the last" if info.every is not None else ""
     return ConfigError(
         f"--frames {frames} selects no frame with a grid: {info.path} has frames "
-        f"0..{seen - 1}, with grids written every {every} frame(s)"
+        f"0..{seen - 1}, with grids written every {info.grid_every} frame(s){last}"
     )
 
 

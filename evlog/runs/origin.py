@@ -163,7 +163,7 @@ def format_run_summary(origin: RunOrigin, info: RunInfo) -> str:
         if origin.start_ns is not None and origin.end_ns is not None
         else 0.0
     )
-    every = info.config.get("output", {}).get("every", 1)
+    every = info.every.short if info.every is not None else info.grid_every
     # every frame has its statistics (older runs: its perception grid)
     frames = origin.topics.get("/evlog/frame_stats", ("", max(info.frames, info.grids)))[1]
     timeline = info.config.get("timeline", {})

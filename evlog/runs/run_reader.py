@@ -29,6 +29,7 @@ from evlog.errors import RecordingError
 from evlog.evidence import FILTER_SETS, PERCEPTION_SETS, PerceptionGrid
 from evlog.measurements import GridGeometry, Pose2D, StaticMap
 from evlog.output._pack import unpack_planes
+from evlog.output.grid_every import EVERY_METADATA_KEY, GridEvery
 from evlog.output.grid_layout import GridLayout, grid_layout, layout_of
 from evlog.output.run_messages import PERCEPTION_CELL
 from evlog.output.run_writer import METADATA_NAME, READINGS_METADATA_NAME, TOPICS
@@ -91,11 +92,42 @@ class RunInfo:
     roles: dict[str, Any] = field(default_factory=dict)
     """The run's ``roles`` metadata: each role's topic and how it was found, the world
     frame and why, the grid and its source (empty for runs made before it existed)."""
+    every: GridEvery | None = None
+    """The frames whose grid the run wrote, as it recorded them (its ``every``
+    metadata); None for runs made before it existed (every ``output.every``-th)."""
+    span_ns: tuple[int, int] | None = None
+    """The log times of the run's first and last message (its summary's)."""
     readings: dict[str, Any] = field(default_factory=dict)
     """What the run's readings showed (the ``evlog.readings`` record, parsed from
     JSON by key): ``depth``, per depth topic, the no-return readings and the dropouts
     ``video.inf_is`` found; ``clouds``, per cloud topic, its level frame and bins.
     Empty for runs made before the record existed."""
+
+    @property
+    def grid_every(self) -> int:
+        """Every how many frames the run wrote a grid (and the last frame's: :attr:`every`)."""
+        if self.every is not None:
+            return self.every.every
+        output = self.config.get("output")
+        setting = output.get("every") if isinstance(output, dict) else None
+        return setting if isinstance(setting, int) and setting >= 1 else 1
+
+    def wrote_grid(self, index: int) -> bool:
+        """Whether the run wrote frame ``index``'s grid.
+
+        Every :attr:`grid_every`-th, and the last in runs that record :attr:`every`.
+        """
+        last = self.every is not None and index == self.frames - 1
+        return index % self.grid_every == 0 or last
+
+    @property
+    def rate_hz(self) -> float | None:
+        """The run's frames per second: as its ``every`` record says, else its span's."""
+        if self.every is not None and self.every.rate_hz:
+            return self.every.rate_hz
+        if self.span_ns is None or self.frames < 2 or self.span_ns[1] <= self.span_ns[0]:
+            return None
+        return (self.frames - 1) / ((self.span_ns[1] - self.span_ns[0]) * 1e-9)
 
     @property
     def grid(self) -> GridLayout:
@@ -236,6 +268,8 @@ def read_run_info(path: Path) -> RunInfo:
         config=yaml.safe_load(record.get("config", "{}")) or {},
         inputs=json.loads(record.get("inputs", "[]")),
         roles=_roles(record.get("roles")),
+        every=GridEvery.from_record(record.get(EVERY_METADATA_KEY, "")),
+        span_ns=(summary.statistics.message_start_time, summary.statistics.message_end_time),
         geometry=geometry,
         frame_id=frame_id,
         frames=counts.get(TOPICS["perception"], 0),

@@ -68,7 +68,7 @@ def test_info_shows_a_runs_summary(runs: tuple[Path, Path]) -> None:
     assert lines[0] == f"file:     {run}"
     assert lines[1] == f"format:   evlog run (MCAP), made by evlog {__version__} from paper.mcap"
     assert "grid:     50 x 50 cells of 0.2 m" in out
-    assert "frames:   26, grids written: 26 (output.every 1)" in out
+    assert "frames:   26, grids written: 26 (output.every auto: every frame)" in out
     assert "tracked:  (36, 28)" in out
     assert any(line.split() == ["/evlog/grid", "foxglove_msgs/msg/Grid", "26"] for line in lines)
     made = f"made by evlog {__version__} from paper.mcap"

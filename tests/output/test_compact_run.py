@@ -80,7 +80,7 @@ def test_the_compact_grid_declares_uint16_fields_and_says_so(runs: dict[str, Pat
     with runs["float32"].open("rb") as stream:
         plain = {m.name: m.metadata for m in make_reader(stream).iter_metadata()}["evlog"]
     assert METADATA_KEY not in plain  # the default run's metadata is as before
-    assert [sorted(plain)] == [["config", "grid", "inputs", "roles", "version"]]
+    assert [sorted(plain)] == [["config", "every", "grid", "inputs", "roles", "version"]]
 
 
 def test_the_compact_run_is_smaller(runs: dict[str, Path]) -> None:

@@ -67,9 +67,10 @@ def test_the_run_says_what_it_is(run: tuple[Path, list[dict[str, object]]]) -> N
     assert (info.path, info.version, info.frame_id) == (path, __version__, "odom")
     assert info.config == {"filter": {"gamma": 0.3}}
     assert info.inputs == [{"name": "rec.mcap", "sha256": "ab"}]
-    assert (info.geometry, info.frames, info.grids) == (GEOMETRY, 4, 2)
+    # output.every=2: frames 0 and 2, and the last frame's grid
+    assert (info.geometry, info.frames, info.grids) == (GEOMETRY, 4, 3)
     assert info.messages[TOPICS["perception"]] == 4
-    assert info.messages[TOPICS["grid"]] == 2
+    assert info.messages[TOPICS["grid"]] == 3
     assert info.same_layouts  # written by this evlog
     walls = run_static_map(info)
     assert walls is not None
@@ -94,7 +95,7 @@ def test_every_frame_reads_back_as_written(run: tuple[Path, list[dict[str, objec
         assert frame.stats.frame == index
         assert frame.timeline is not None
         assert len(frame.timeline.cells) == len(CELLS)
-        if index % 2:  # output.every=2: no grid at odd frames
+        if index == 1:  # output.every=2: no grid at odd frames but the last (3)
             assert (frame.masses, frame.label, frame.decision, frame.occupancy) == (None,) * 4
             continue
         for layer in ("masses", "label", "decision", "occupancy"):
