@@ -30,7 +30,7 @@ import time
 import zlib
 from collections.abc import Iterator
 from pathlib import Path
-from typing import cast
+from typing import Final, cast
 
 import mcap.writer
 import numpy as np
@@ -54,6 +54,17 @@ CORRIDOR = Path(__file__).resolve().parents[1] / "sample_data" / "corridor.mcap"
 HOKUYO = Path(__file__).resolve().parents[2] / "shared" / "real" / "corridor_odom_hokuyo.bag"
 """A real ROS 1 log: 726 beams over 255 degrees at 40 Hz, 30 m (``../shared/real``),
 processed with every default (its grid chosen by evlog from the trajectory)."""
+LEG_BENCHMARK = HOKUYO.parent / "leg_benchmark_moving.bag"
+"""A real robot among people, 116 s, whose grid (1076 x 1165 cells from its trajectory)
+is over ``output.every: auto``'s budget: timed only with ``EVLOG_BENCH_LEG=1`` (minutes)."""
+LEG_VARIANTS: Final = {
+    "defaults (windows, output.every auto)": [],
+    "windows, output.every=1": ["output.every=1"],
+    "whole grids, output.every auto": ["output.windows=false"],
+    "whole grids, output.every=1 (as before both)": ["output.windows=false", "output.every=1"],
+}
+"""The leg benchmark's runs: with and without each part of what made its output follow
+the observed area (docs/outputs.md, "Windows" and "output.every")."""
 BATCH_FRAMES = 50
 """Frames whose messages the writing reference decodes at a time (a corridor frame is
 8.5 MB): memory stays bounded, and every frame of the run is written."""
@@ -188,7 +199,7 @@ def report(path: Path, summary: RunSummary, read_seconds: float, scratch: Path) 
     main_cpu = sum(summary.stages_cpu.values())
     writer = summary.writer_cpu
     real = summary.recording_seconds / summary.seconds
-    print(f"process {path.name}: {n} frames, every grid written, defaults")
+    print(f"process {path.name}: {n} frames, defaults")
     print(f"  {'; '.join(summary.grid_notes)}")
     print(
         f"  evlog process       {summary.seconds:7.2f} s  {n / summary.seconds:6.1f} frames/s"
@@ -281,6 +292,25 @@ def replays(path: Path, scratch: Path) -> dict[str, float]:
     return {"replay_s": replay_seconds, "compare_s": compare_seconds}
 
 
+def leg_benchmark(scratch: Path, variants: dict[str, list[str]] = LEG_VARIANTS) -> dict[str, float]:
+    """The leg benchmark with no option and without each part: wall, x real time, MiB."""
+    print(f"process {LEG_BENCHMARK.name}, one run each, in turn")
+    figures: dict[str, float] = {}
+    for index, (name, settings) in enumerate(variants.items()):
+        target = scratch / f"leg{index}.mcap"
+        summary = process_recording(LEG_BENCHMARK, target, load_config(overrides=settings))
+        real = summary.recording_seconds / summary.seconds
+        mib = summary.output_bytes / 2**20
+        busy = 100 * summary.writer_busy / summary.seconds
+        print(
+            f"  {name:<46} {summary.seconds:7.1f} s {real:5.1f}x real time {mib:7.1f} MiB"
+            f"  writer busy {busy:3.0f} %  grids {summary.written}"
+        )
+        figures |= {f"leg{index}_s": summary.seconds, f"leg{index}_mib": mib}
+        target.unlink()
+    return figures
+
+
 def main(path: Path = CORRIDOR) -> dict[str, float]:
     """Measure and print; return the figures."""
     keep_large_buffers()  # as the evlog command does, for the references too
@@ -297,6 +327,11 @@ def main(path: Path = CORRIDOR) -> dict[str, float]:
             figures |= {f"hokuyo_{key}": value for key, value in hokuyo.items()}
         else:
             print(f"process {HOKUYO.name}: skipped, {HOKUYO.parent} is absent")
+        if LEG_BENCHMARK.exists() and os.environ.get("EVLOG_BENCH_LEG") == "1":
+            print()
+            figures |= leg_benchmark(scratch)
+        else:
+            print(f"process {LEG_BENCHMARK.name}: skipped (EVLOG_BENCH_LEG=1 times it)")
     print(f"host load (1, 5, 15 min): {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return figures
 

@@ -282,6 +282,7 @@ def _filter_only(
                 info.frame_id, config.output, metadata, run_static_map(info), every=every.every
             )
         run = FilterRun(info.geometry, config, outputs.sinks, cells)
+        copies_perception = _copies_perception(info, config)
         first: int | None = None
         for frame in run_frames(info, skip=() if baseline.reads_grids else ("grid",)):
             if frame.perception is None:
@@ -300,7 +301,7 @@ def _filter_only(
                 if frame.sensor is not None and frame.field_of_view is not None
                 else None
             )
-            cdr = frame.perception_cdr if info.same_layouts else None
+            cdr = frame.perception_cdr if copies_perception else None
             record = run.step(
                 frame.stamp_ns, frame.perception, conflict, counts, view=view, perception_cdr=cdr
             )
@@ -323,6 +324,17 @@ def _filter_only(
     summary.seconds = time.perf_counter() - started
     summary.output_bytes = target.stat().st_size if target is not None else 0
     return summary, changes, baseline.description, first
+
+
+def _copies_perception(info: RunInfo, config: Config) -> bool:
+    """Whether the run's perception messages are what the replay writes, byte for byte.
+
+    The same layouts, and windows (``output.windows``) as the run's: a run written
+    before windows holds whole grids.
+    """
+    output = info.config.get("output")
+    windowed = output.get("windows", False) if isinstance(output, dict) else False
+    return info.same_layouts and windowed == config.output.windows
 
 
 def replay_inputs(

@@ -22,6 +22,7 @@ from rosbags.highlevel import AnyReader
 from evlog.config import load_config
 from evlog.output.windows import Window, estimate_window, perception_window
 from evlog.pipeline import process_recording
+from evlog.run_replay import replay
 from evlog.runs.run_reader import RunFrame, read_run_info, run_frames
 from tests.foreign_grid import grid_window, whole_cells, whole_grid
 from tests.output.runs import copy_run
@@ -199,3 +200,18 @@ def test_a_run_written_before_windows_reads_as_before(
     info, new = read_run_info(old), read_run_info(hokuyo_runs["windows"])
     assert (info.geometry, info.frame_id) == (new.geometry, new.frame_id)
     same_frames(frames_of(old), frames_of(hokuyo_runs["windows"]))
+
+
+def test_replay_writes_the_windows_its_setting_asks_for(
+    hokuyo_runs: dict[str, Path], tmp_path: Path
+) -> None:
+    """A windowed run replayed with whole grids writes whole grids, and the reverse: the
+    same messages as a process with that setting (the perception copied only when it is
+    what the replay writes)."""
+    for source, windows, same in (("windows", "false", "whole"), ("whole", "true", "windows")):
+        target = tmp_path / f"{source}.replayed.mcap"
+        replay(hokuyo_runs[source], target, overrides=[f"output.windows={windows}"])
+        for topic in ("/evlog/grid", "/evlog/perception", "/evlog/occupancy"):
+            ours = [np.asarray(m.data).tobytes() for m in _decoded(target, topic)]
+            theirs = [np.asarray(m.data).tobytes() for m in _decoded(hokuyo_runs[same], topic)]
+            assert ours == theirs, topic
