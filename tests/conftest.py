@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 from pathlib import Path
 from typing import Final
 
@@ -11,6 +12,13 @@ from hypothesis import HealthCheck, settings
 
 from evlog.simulate import RecordingFormat, load_scenario, simulate
 from tests.simulate.variants import PAPER_VARIANTS, paper_variant
+
+# The tests send SIGINT as a terminal's Ctrl-C does. Run as a background job of a
+# script (CI runners, nohup), pytest starts with SIGINT ignored, which evlog keeps
+# ignoring as its parent asked (docs/robustness.md): handle it here as in a terminal,
+# and the programs the tests start reset it to the default when they exec.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # make fuzz: many random examples for the tests marked fuzz (see tests/fuzzing.py)
 settings.register_profile(
