@@ -410,6 +410,9 @@ def recover(leftover: Leftover) -> str | None:
     no owner recorded): the line says it is there, and it is left alone.
     """
     owner = leftover.owner
+    if owner is None and leftover.path.suffix == ".new" and _unmade(leftover.path):
+        shutil.rmtree(leftover.path, ignore_errors=True)  # its maker died making it
+        return None
     if owner is None and leftover.path.suffix == ".tmp" and _empty(leftover.path):
         with contextlib.suppress(OSError):  # its owner file went last: nothing is in it
             os.rmdir(leftover.path)
@@ -501,6 +504,28 @@ def _alive(pid: object) -> bool:
     except (OSError, IndexError):
         return True
     return state not in ("Z", "X")
+
+
+def _unmade(fresh: Path) -> bool:
+    """Whether a scratch folder in the making (``.NAME.XXXX.new``) was left by a dead run.
+
+    :class:`Scratch` makes it, creates and locks its owner file, writes the owner and
+    renames the folder ``.tmp``; a run killed before the owner was written leaves
+    nothing else in it. With an owner file, its free lock says the maker is dead; with
+    none, the maker died between making the folder and its owner file (or is there
+    now, for the microseconds that step lasts).
+    """
+    try:
+        names = os.listdir(fresh)
+    except OSError:
+        return False
+    if names != [OWNER]:
+        return not names
+    claim = _claim(fresh, {})
+    if not isinstance(claim, int):
+        return False
+    os.close(claim)
+    return True
 
 
 def _empty(folder: Path) -> bool:

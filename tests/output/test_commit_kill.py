@@ -141,3 +141,18 @@ def test_sigkills_at_random_instants_of_commits_leave_one_whole_commit(tmp_path:
         assert len(found) == 1, f"the files are of several commits: {found}"
         version = found.pop()
         assert hidden(tmp_path) == []
+
+
+@pytest.mark.parametrize("owner", [None, b"", b'{"pid": 4'], ids=["no-owner", "empty", "cut"])
+def test_a_scratch_folder_its_maker_was_killed_making_goes_quietly(
+    tmp_path: Path, owner: bytes | None
+) -> None:
+    first_version(tmp_path)
+    fresh = tmp_path / ".run.mcap.k1ll3d.new"  # killed before its owner was written
+    fresh.mkdir()
+    if owner is not None:
+        (fresh / "owner.json").write_bytes(owner)
+    found, notes = after_recovery(tmp_path)
+    assert found == {0}
+    assert notes == []
+    assert hidden(tmp_path) == []
