@@ -351,12 +351,12 @@ class FilterRun:
         """
         raise_if_interrupted()  # a Ctrl-C that a numba compile swallowed stops here
         report = self.filter.step(perception, stamp=stamp_ns * 1e-9)
-        readings = self.filter.readings()
         planes = self.filter.planes(copy=False)  # packed by the sinks before the next step
         self.watch.lap("filter")
         tracked = None
         if self.cells:
             flat = self.flat_cells
+            readings = self.filter.readings()
             tracked = TrackedCells(
                 masses=planes.reshape(planes.shape[0], -1)[:, flat].T,
                 labels=readings.label.reshape(-1)[flat],
@@ -368,7 +368,7 @@ class FilterRun:
             stamp_ns=stamp_ns,
             perception=perception,
             planes=planes,
-            readings=readings,
+            read=self.filter.readings,
             conflict_eq2=conflict_eq2,
             conflict_eq13=report.conflict_to_mobile,
             conflict_eq14=report.conflict_to_free,

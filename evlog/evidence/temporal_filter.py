@@ -134,6 +134,8 @@ class EvidentialFilter:
         self._counter = np.zeros(cells, np.float64)
         self._conflict = np.zeros((2, min(cells, _CHUNK)), np.float32)
         self._last_stamp: float | None = None
+        self._readings: CellReadings | None = None
+        """The readings of the state as it is, once asked for (:meth:`readings`)."""
         self.frames = 0
         """How many steps the filter has taken."""
 
@@ -179,6 +181,7 @@ class EvidentialFilter:
                 f"m_p covers a {grid.shape} grid but the filter's grid is {self.shape}"
             )
         alpha, dtau = self._time_step(stamp)
+        self._readings = None
         perception = grid.planes.reshape(grid.planes.shape[0], -1)
         moved = np.zeros(2)
         cells = self._counter.size
@@ -233,7 +236,12 @@ class EvidentialFilter:
         return self._counter[cells]
 
     def readings(self) -> CellReadings:
-        """Max-mass label, decision and occupancy of every cell (spec section 6)."""
+        """Max-mass label, decision and occupancy of every cell (spec section 6).
+
+        Read once per step: the same arrays until the next :meth:`step`.
+        """
+        if self._readings is not None:
+            return self._readings
         cells = self._counter.size
         label = np.empty(cells, np.uint8)
         decision = np.empty(cells, np.uint8)
@@ -241,6 +249,7 @@ class EvidentialFilter:
         _cell_kernels.read_cells(
             self._state, LABEL_TIE_TOLERANCE, DECISION_MARGIN, label, decision, occupancy
         )
-        return CellReadings(
+        self._readings = CellReadings(
             label.reshape(self.shape), decision.reshape(self.shape), occupancy.reshape(self.shape)
         )
+        return self._readings

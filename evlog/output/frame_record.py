@@ -5,6 +5,7 @@ docs/architecture.md#types-records-and-dependencies.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import Final, Protocol
 
@@ -115,8 +116,9 @@ class FrameRecord:
     """The fused perception grid over Omega, eqs (1)-(2)."""
     planes: NDArray[np.float32]
     """``(8, rows, cols)`` the estimate's masses over Theta, FILTER_SETS order."""
-    readings: CellReadings
-    """The estimate's label, decision and occupancy per cell."""
+    read: Callable[[], CellReadings]
+    """Computes the estimate's label, decision and occupancy per cell (spec section 6),
+    once per filter step (:meth:`~evlog.evidence.EvidentialFilter.readings`)."""
     conflict_eq2: float
     """Conflict mass moved onto F by the perception rule, eq (2), summed over cells."""
     conflict_eq13: float
@@ -134,6 +136,15 @@ class FrameRecord:
     perception_cdr: bytes | None = None
     """The ``/evlog/perception`` message already serialized, as another run of the
     same layouts holds it (a replay copies it instead of packing it again)."""
+
+    @property
+    def readings(self) -> CellReadings:
+        """The estimate's label, decision and occupancy per cell, read when asked for.
+
+        A frame whose grid no output writes (``output.every``) and that no table or
+        tracked cell reads costs no pass over the grid's cells.
+        """
+        return self.read()
 
 
 class FrameSink(Protocol):

@@ -95,3 +95,18 @@ def test_fast_readings_match_the_definitions() -> None:
         np.testing.assert_array_equal(readings.label, max_mass_label(masses.astype(np.float32)))
         np.testing.assert_array_equal(readings.decision, decision(masses))
         np.testing.assert_array_equal(readings.occupancy, occupancy(masses))
+
+
+def test_readings_are_read_once_per_step_and_follow_every_step() -> None:
+    rng = np.random.default_rng(12)
+    f = EvidentialFilter((20, 25), gamma=0.2, delta=0.5, delta_t=3, decay="per_frame")
+    for frame in range(30):
+        f.step(random_perception(rng, (20, 25)))
+        if frame % 4:
+            continue  # as a run whose grid is written every 4th frame reads them
+        readings = f.readings()
+        assert f.readings() is readings
+        masses = f.masses()
+        np.testing.assert_array_equal(readings.label, max_mass_label(masses.astype(np.float32)))
+        np.testing.assert_array_equal(readings.decision, decision(masses))
+        np.testing.assert_array_equal(readings.occupancy, occupancy(masses))

@@ -61,7 +61,7 @@ def records(
             stamp_ns=1_700_000_000_000_000_000 + index * 100_000_123,
             perception=grid,
             planes=planes,
-            readings=readings,
+            read=f.readings,
             conflict_eq2=0.125 * index,
             conflict_eq13=report.conflict_to_mobile,
             conflict_eq14=report.conflict_to_free,

@@ -102,7 +102,7 @@ def test_the_run_writer_writes_what_rosbags_serializes() -> None:
                     stamp_ns=stamp,
                     perception=PerceptionGrid(perception / perception.sum(axis=0)),
                     planes=planes,
-                    readings=readings,
+                    read=lambda: readings,
                     conflict_eq2=0.0,
                     conflict_eq13=0.0,
                     conflict_eq14=0.0,
