@@ -1,25 +1,6 @@
-"""Depth messages to planar beams in the sensor's frame.
+"""Depth messages (``LaserScan``, a depth ``Image``) to planar beams in the sensor's frame.
 
-``sensor_msgs/LaserScan`` gives its beams directly. A depth ``sensor_msgs/Image``
-(``16UC1`` millimetres, 0 = no data; ``32FC1`` metres) with its
-``sensor_msgs/CameraInfo`` becomes one beam per image column:
-
-- rows: a band of ``depth_image_rows`` rows centred on the principal point's row
-  ``cy`` (the horizontal plane through the optical centre, for a level camera);
-- reduction: per column, the nearest valid (finite, > 0) depth of the band; a column
-  with none is ``+inf`` (no return) when the band holds ``+inf``, else NaN (invalid);
-- geometry: column ``u`` looks along bearing ``atan2(-(u - cx), fx)`` in a planar
-  frame whose ``x`` is the optical ``z`` (forward) and ``y`` the optical ``-x``
-  (left); the range is the depth along the ray, ``z * sqrt(1 + ((u - cx) / fx)^2)``;
-  columns are reversed so that bearings increase; the field of view spans the outer
-  pixel edges.
-
-Ranges are kept raw (NaN, inf, negative): the sensor model decides, and the frame
-placer counts the invalid ones. A NaN is invalid (REP 117), unless the config says
-the driver writes NaN for "no return" (``video.nan_is: no_return``, as Hokuyo's do):
-then :func:`nan_as_no_return` makes it ``+inf`` before the sensor model sees it, and
-:func:`nan_report` says in the closing report when NaN were common either way. Ranges
-below ``range_min`` (drivers' error codes) stay invalid.
+The rules: :func:`depth_image_beams`; docs/recordings.md#what-evlog-reads.
 """
 
 from __future__ import annotations
@@ -169,7 +150,28 @@ def _pixels(msg: RosMessage) -> FloatArray:
 def depth_image_beams(
     msg: RosMessage, camera: PinholeCamera, rows: int, range_min: float, range_max: float
 ) -> BeamReading:
-    """One beam per column of a depth image (see the module docstring).
+    """One beam per column of a depth image.
+
+    A depth ``sensor_msgs/Image`` (``16UC1`` millimetres, 0 = no data; ``32FC1``
+    metres) with its ``sensor_msgs/CameraInfo`` becomes one beam per image column (a
+    ``sensor_msgs/LaserScan`` gives its beams directly: :func:`laser_scan_beams`):
+
+    - rows: a band of ``depth_image_rows`` rows centred on the principal point's row
+      ``cy`` (the horizontal plane through the optical centre, for a level camera);
+    - reduction: per column, the nearest valid (finite, > 0) depth of the band; a column
+      with none is ``+inf`` (no return) when the band holds ``+inf``, else NaN (invalid);
+    - geometry: column ``u`` looks along bearing ``atan2(-(u - cx), fx)`` in a planar
+      frame whose ``x`` is the optical ``z`` (forward) and ``y`` the optical ``-x``
+      (left); the range is the depth along the ray, ``z * sqrt(1 + ((u - cx) / fx)^2)``;
+      columns are reversed so that bearings increase; the field of view spans the outer
+      pixel edges.
+
+    Ranges are kept raw (NaN, inf, negative): the sensor model decides, and the frame
+    placer counts the invalid ones. A NaN is invalid (REP 117), unless the config says
+    the driver writes NaN for "no return" (``video.nan_is: no_return``, as Hokuyo's do):
+    then :func:`nan_as_no_return` makes it ``+inf`` before the sensor model sees it, and
+    :func:`nan_report` says in the closing report when NaN were common either way. Ranges
+    below ``range_min`` (drivers' error codes) stay invalid.
 
     Raises:
         InvalidMessageError: not a depth encoding, a truncated buffer, or a size that

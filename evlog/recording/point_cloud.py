@@ -1,37 +1,6 @@
 """``sensor_msgs/PointCloud2`` to planar beams: a height band projected to a virtual scan.
 
-What ``pointcloud_to_laserscan`` does, over numpy views of the raw buffer (never a
-Python loop per point):
-
-- fields: ``x``, ``y`` and ``z`` are read where the cloud's ``fields`` say (any
-  ``point_step``, ``row_step``, offset, ``is_bigendian``; ``FLOAT32`` or ``FLOAT64``)
-  through one strided view per field, so padding and other fields cost nothing;
-- frame: in a body frame (REP 103: ``x`` forward, ``y`` left, ``z`` up) the height
-  of a point is its ``z`` and its planar position ``(x, y)``; in a camera optical
-  frame (a frame id ending in ``optical_frame`` or ``_optical``: ``z`` forward, ``x``
-  right, ``y`` down) the height is ``-y`` and the planar position ``(z, -x)``, and
-  the beams are placed with the optical frame's forward axis;
-- placement: where TF places the cloud's frame, its points are first expressed in a
-  level frame (:class:`CloudPlacement`: the robot's base frame's axes, at the
-  sensor's position; at the base's own origin for a cloud already in the world
-  frame), so that heights are measured from the ground and bearings from the robot's
-  heading whatever the sensor's tilt;
-- band: points whose height lies in ``[min_height, max_height]`` and whose planar
-  range lies in ``[range_min, range_max]`` are kept; points with a NaN coordinate are
-  skipped; a nearly planar cloud (every height within :data:`PLANAR_SPREAD_M`: a
-  projected laser scan) keeps every point in range, whatever the band;
-- bins: the plane is cut in bins of ``angle_increment`` (rounded to divide a turn),
-  each bin's range is the nearest kept point in it; a bin with no point at all is
-  ``+inf``: no return (free up to ``range_max`` for the inverse sensor model, REP
-  117); a bin whose points in range all lie outside the band is no return clear only
-  to the nearest of them (``clear_to``: free up to it, unknown beyond), and counted;
-- span: a full turn, unless the bearings of the cloud's finite points (in the band
-  or not) leave a gap wider than :data:`FULL_TURN_GAP_DEG` (a camera, a lidar with a
-  limited field of view); the scan then covers the smallest arc holding them all,
-  so that what the sensor does not look at stays unknown instead of free.
-
-The result is the :class:`~evlog.recording.depth.BeamReading` a LaserScan gives, so
-the same inverse sensor model applies. See docs/recordings.md, "Point clouds".
+The rules: :func:`point_cloud_beams`; docs/recordings.md#what-evlog-reads.
 """
 
 from __future__ import annotations
@@ -502,7 +471,40 @@ def cloud_scan(
 
 
 def point_cloud_beams(msg: RosMessage, options: CloudOptions) -> BeamReading:
-    """The virtual scan of a ``sensor_msgs/PointCloud2`` in its own frame (see the module).
+    """The virtual scan of a ``sensor_msgs/PointCloud2`` in its own frame.
+
+    What ``pointcloud_to_laserscan`` does, over numpy views of the raw buffer (never a
+    Python loop per point):
+
+    - fields: ``x``, ``y`` and ``z`` are read where the cloud's ``fields`` say (any
+      ``point_step``, ``row_step``, offset, ``is_bigendian``; ``FLOAT32`` or ``FLOAT64``)
+      through one strided view per field, so padding and other fields cost nothing;
+    - frame: in a body frame (REP 103: ``x`` forward, ``y`` left, ``z`` up) the height
+      of a point is its ``z`` and its planar position ``(x, y)``; in a camera optical
+      frame (a frame id ending in ``optical_frame`` or ``_optical``: ``z`` forward, ``x``
+      right, ``y`` down) the height is ``-y`` and the planar position ``(z, -x)``, and
+      the beams are placed with the optical frame's forward axis;
+    - placement: where TF places the cloud's frame, its points are first expressed in a
+      level frame (:class:`CloudPlacement`: the robot's base frame's axes, at the
+      sensor's position; at the base's own origin for a cloud already in the world
+      frame), so that heights are measured from the ground and bearings from the robot's
+      heading whatever the sensor's tilt;
+    - band: points whose height lies in ``[min_height, max_height]`` and whose planar
+      range lies in ``[range_min, range_max]`` are kept; points with a NaN coordinate are
+      skipped; a nearly planar cloud (every height within :data:`PLANAR_SPREAD_M`: a
+      projected laser scan) keeps every point in range, whatever the band;
+    - bins: the plane is cut in bins of ``angle_increment`` (rounded to divide a turn),
+      each bin's range is the nearest kept point in it; a bin with no point at all is
+      ``+inf``: no return (free up to ``range_max`` for the inverse sensor model, REP
+      117); a bin whose points in range all lie outside the band is no return clear only
+      to the nearest of them (``clear_to``: free up to it, unknown beyond), and counted;
+    - span: a full turn, unless the bearings of the cloud's finite points (in the band
+      or not) leave a gap wider than :data:`FULL_TURN_GAP_DEG` (a camera, a lidar with a
+      limited field of view); the scan then covers the smallest arc holding them all,
+      so that what the sensor does not look at stays unknown instead of free.
+
+    The result is the :class:`~evlog.recording.depth.BeamReading` a LaserScan gives, so
+    the same inverse sensor model applies. See docs/recordings.md, "Point clouds".
 
     Raises:
         InvalidMessageError: the cloud cannot be read (:func:`cloud_points`) or holds

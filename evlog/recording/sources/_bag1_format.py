@@ -1,17 +1,8 @@
 """The records of a ROS 1 bag (format 2.0), parsed from its bytes, damage or not.
 
-Record layout (wiki.ros.org/Bags/Format/2.0): ``header_len`` (uint32), header fields
-(each a uint32 length and ``name=value``; ``op`` names the record), ``data_len``
-(uint32), data. Chunks (``op`` 5) hold connection (7) and message (2) records,
-compressed (bz2, lz4) or not; connection records' data is a second field list
-(``type``, ``message_definition``...).
-
-rosbags' public API reads a bag only through its index (:class:`rosbags.rosbag1.
-Reader`); its record parser and record kinds are internal (outside
-``rosbags.rosbag1.__all__``). So evlog parses the format itself here, for the one
-reader that must: :mod:`evlog.recording.sources.bag1`, which reads what the index no
-longer describes. Every function here is bounds-checked and returns None where the
-bytes are no record, rather than raising.
+rosbags reads a bag only through its index and keeps its record parser internal, so
+:mod:`~evlog.recording.sources.bag1` reads an unindexed bag with these parsers:
+bounds-checked, None where the bytes are no record. Layout: wiki.ros.org/Bags/Format/2.0.
 """
 
 from __future__ import annotations

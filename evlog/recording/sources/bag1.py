@@ -1,28 +1,6 @@
 """ROS 1 bags read record by record from the start, reading around damage.
 
-A ROS 1 bag keeps its index (connections and chunk infos) at its end, written when
-the recording is closed: a robot that lost power leaves a bag whose index is
-missing or points past the end of the file, and rosbags (rightly) refuses it; a bad
-disk block in a chunk stops rosbags where it meets it. :class:`Bag1Salvage` reads
-such a bag itself, like ``rosbag reindex`` would: every record in file order,
-chunks decompressed (bz2, lz4 or none) and their connection and message records
-read in turn. It offers the same interface as
-:class:`~evlog.recording.sources.mcap.McapSource`.
-
-Damage is read around, and noted in :attr:`Bag1Salvage.damage` with its place and
-size:
-
-- bytes that are no record (in the file, or in a chunk's content) are skipped up to
-  the next record header that parses whole
-  (:func:`~evlog.recording.sources._bag1_format.resync`): its fields fit its
-  length exactly, its ``op`` is a record kind with the fields the format requires
-  (a message's ``conn`` and ``time``, a chunk's ``compression`` and ``size``...),
-  and its data fits where it is;
-- a chunk whose compressed data breaks gives the records that decompress before
-  the break; the chunk a truncated bag ends in gives the records it still holds;
-- messages of a connection whose record was lost are counted, not decoded.
-
-The format's records are parsed by :mod:`evlog.recording.sources._bag1_format`.
+How: :class:`Bag1Salvage`; docs/robustness.md#damaged-recordings.
 """
 
 from __future__ import annotations
@@ -101,6 +79,30 @@ def _topic_name(name: str) -> str:
 
 class Bag1Salvage:
     """A ROS 1 bag read from the start, without its index.
+
+    A ROS 1 bag keeps its index (connections and chunk infos) at its end, written when
+    the recording is closed: a robot that lost power leaves a bag whose index is
+    missing or points past the end of the file, and rosbags (rightly) refuses it; a bad
+    disk block in a chunk stops rosbags where it meets it. :class:`Bag1Salvage` reads
+    such a bag itself, like ``rosbag reindex`` would: every record in file order,
+    chunks decompressed (bz2, lz4 or none) and their connection and message records
+    read in turn. It offers the same interface as
+    :class:`~evlog.recording.sources.mcap.McapSource`.
+
+    Damage is read around, and noted in :attr:`Bag1Salvage.damage` with its place and
+    size:
+
+    - bytes that are no record (in the file, or in a chunk's content) are skipped up to
+      the next record header that parses whole
+      (:func:`~evlog.recording.sources._bag1_format.resync`): its fields fit its
+      length exactly, its ``op`` is a record kind with the fields the format requires
+      (a message's ``conn`` and ``time``, a chunk's ``compression`` and ``size``...),
+      and its data fits where it is;
+    - a chunk whose compressed data breaks gives the records that decompress before
+      the break; the chunk a truncated bag ends in gives the records it still holds;
+    - messages of a connection whose record was lost are counted, not decoded.
+
+    The format's records are parsed by :mod:`evlog.recording.sources._bag1_format`.
 
     ``why``: why the index is not used (noted in :attr:`damage`), or None when the
     salvage reads on past damage that rosbags met while reading through the index.

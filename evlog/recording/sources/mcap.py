@@ -1,25 +1,6 @@
 """MCAP files read with mcap's own reader, recovering what a damaged file still holds.
 
-Every MCAP file (``ros2`` and ``ros1`` profiles) is read here; messages are handed
-on undecoded and :mod:`evlog.recording.reader` decodes them with rosbags, so that
-every format yields the same message classes.
-
-Damage is read around, never through, and each thing read around is noted in
-:attr:`McapSource.damage`:
-
-- a file with a summary section is read chunk by chunk through the chunk index, in
-  log-time order; a chunk that cannot be read (truncated, bad CRC, a compression
-  frame that does not decompress) is skipped and the next one read;
-- a file without a usable summary (a robot that lost power: truncated, no footer)
-  is read from the start, record by record, in file order: a damaged chunk is
-  skipped, bytes that hold no record are skipped to the next record that fits, and
-  the chunk a cut file ends in gives the records before the cut
-  (:mod:`~evlog.recording.sources._mcap_salvage`, which also bounds what a chunk
-  may inflate to).
-
-Chunk CRCs are checked, so that a flipped bit cannot turn into plausible values; so
-is the summary's, and a summary written without one is checked against the data
-section's schemas and channels.
+How: :class:`McapSource`; docs/robustness.md#damaged-recordings.
 """
 
 from __future__ import annotations
@@ -168,6 +149,27 @@ def _typename(schema: Schema | None) -> str:
 
 class McapSource:
     """An MCAP file open for reading: channels, definitions and raw messages.
+
+    Every MCAP file (``ros2`` and ``ros1`` profiles) is read here; messages are handed
+    on undecoded and :mod:`evlog.recording.reader` decodes them with rosbags, so that
+    every format yields the same message classes.
+
+    Damage is read around, never through, and each thing read around is noted in
+    :attr:`McapSource.damage`:
+
+    - a file with a summary section is read chunk by chunk through the chunk index, in
+      log-time order; a chunk that cannot be read (truncated, bad CRC, a compression
+      frame that does not decompress) is skipped and the next one read;
+    - a file without a usable summary (a robot that lost power: truncated, no footer)
+      is read from the start, record by record, in file order: a damaged chunk is
+      skipped, bytes that hold no record are skipped to the next record that fits, and
+      the chunk a cut file ends in gives the records before the cut
+      (:mod:`~evlog.recording.sources._mcap_salvage`, which also bounds what a chunk
+      may inflate to).
+
+    Chunk CRCs are checked, so that a flipped bit cannot turn into plausible values; so
+    is the summary's, and a summary written without one is checked against the data
+    section's schemas and channels.
 
     Raises:
         RecordingError: nothing of the file is readable (no channel could be found

@@ -1,15 +1,6 @@
 """ROS 2 bag folders and indexed ROS 1 bags, read through rosbags' AnyReader.
 
-:class:`RosbagsSource` is one :class:`~evlog.recording.sources.RawSource`, beside
-:class:`~evlog.recording.sources.mcap.McapSource` and
-:class:`~evlog.recording.sources.bag1.Bag1Salvage`: rosbags reads the storage
-(SQLite, MCAP, a ROS 1 bag through its index) and hands over raw messages, which
-:mod:`evlog.recording.reader` decodes like every other format's.
-
-rosbags cannot step over damage met while it reads. What it read before the damage
-is kept; a ROS 1 bag is then read on by the salvage, from the records after the
-damage (``read_on``); other formats end there. Either way :attr:`RosbagsSource.damage`
-says so.
+How: :class:`RosbagsSource`; docs/robustness.md#damaged-recordings.
 """
 
 from __future__ import annotations
@@ -91,6 +82,17 @@ def _reason(err: BaseException) -> str:
 
 class RosbagsSource:
     """A ROS 2 bag folder (or its lone storage file) or an indexed ROS 1 bag.
+
+    It is one :class:`~evlog.recording.sources.RawSource`, beside
+    :class:`~evlog.recording.sources.mcap.McapSource` and
+    :class:`~evlog.recording.sources.bag1.Bag1Salvage`: rosbags reads the storage
+    (SQLite, MCAP, a ROS 1 bag through its index) and hands over raw messages, which
+    :mod:`evlog.recording.reader` decodes like every other format's.
+
+    rosbags cannot step over damage met while it reads. What it read before the damage
+    is kept; a ROS 1 bag is then read on by the salvage, from the records after the
+    damage (``read_on``); other formats end there. Either way :attr:`RosbagsSource.damage`
+    says so.
 
     ``kind`` names the format in messages (``"ROS 1 bag"``); ``read_on``, for a ROS 1
     bag, opens the source that reads on past damage rosbags cannot step over.
