@@ -1,9 +1,9 @@
 """``output.every``: a number, or ``auto`` (every frame within a budget of cells a second).
 
-The rule on variants of rate and grid size; then end to end on the paper sample given a
-grid large enough to be over the budget: the grids written (every Nth and the last),
-what the run records and says, and a replay with ``output.every=1`` that rebuilds every
-grid of a run that wrote them all.
+The rule on variants of rate and grid size; then end to end on the paper scene at 10 Hz
+given a grid large enough to be over the budget: the grids written (every Nth and the
+last), what the run records and says, and a replay with ``output.every=1`` that rebuilds
+every grid of a run that wrote them all.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from click.testing import CliRunner
 from mcap.reader import make_reader
 
@@ -23,10 +24,13 @@ from evlog.output.grid_every import CELLS_PER_SECOND, grid_every
 from evlog.pipeline import process_recording
 from evlog.run_replay import replay
 from evlog.runs.run_reader import RunFrame, read_run_info, run_frames
+from evlog.simulate import parse_scenario, simulate
 
-PAPER = Path(__file__).resolve().parents[2] / "sample_data" / "paper.mcap"
-LARGE = ["grid.resolution=0.05", "grid.size=[90.0, 90.0]", "grid.origin=[-45.0, -45.0]"]
-"""1800 x 1800 cells (3.24 M) at the paper sample's 1 Hz: over 3 M cells a second."""
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_data"
+PAPER = SAMPLES / "paper.mcap"
+LARGE = ["grid.resolution=0.05", "grid.size=[28.0, 28.0]", "grid.origin=[-14.0, -14.0]"]
+"""560 x 560 cells (313,600) at 10 Hz: over 3 M cells a second (the paper sample's 1 Hz
+would need 1800 x 1800 cells, ten times the work for the same frames)."""
 
 
 @pytest.mark.parametrize(
@@ -68,13 +72,23 @@ def test_the_setting_takes_a_number_or_auto() -> None:
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """The paper sample on a 1800 x 1800 grid: auto (the default), and every frame."""
+def fast_paper(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The paper scene at 10 Hz: its 26 frames in 2.5 s."""
+    document = yaml.safe_load((SAMPLES / "paper.yaml").read_text(encoding="utf-8"))
+    document["time"]["rate"] = 10.0
+    target = tmp_path_factory.mktemp("fast_paper") / "paper_10hz.mcap"
+    return simulate(parse_scenario(document), target).path
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory, fast_paper: Path) -> dict[str, Path]:
+    """The 10 Hz paper scene on a 560 x 560 grid: auto (the default), and every frame."""
     out = tmp_path_factory.mktemp("every")
     made = {}
     for name, settings in (("auto", []), ("all", ["output.every=1"])):
         made[name] = out / f"{name}.mcap"
-        summary = process_recording(PAPER, made[name], load_config(overrides=LARGE + settings))
+        config = load_config(overrides=LARGE + settings)
+        summary = process_recording(fast_paper, made[name], config)
         assert summary.every is not None
         (made[name].parent / f"{name}.line").write_text(summary.every.line)
     return made
@@ -94,9 +108,10 @@ def test_over_the_budget_auto_writes_every_nth_grid_and_the_last(runs: dict[str,
     with runs["auto"].open("rb") as stream:
         metadata = {m.name: m.metadata for m in make_reader(stream).iter_metadata()}["evlog"]
     record = json.loads(metadata["every"])
-    assert (record["every"], record["setting"], record["cells"]) == (2, "auto", 1800 * 1800)
+    assert (record["every"], record["setting"], record["cells"]) == (2, "auto", 560 * 560)
+    assert record["rate_hz"] == pytest.approx(10.0, rel=0.01)
     line = (runs["auto"].parent / "auto.line").read_text()
-    assert line.startswith("grids: every 2 frames and the last (output.every auto: 3,240,000")
+    assert line.startswith("grids: every 2 frames and the last (output.every auto: 313,600")
     assert "replay RUN -o full.mcap --set output.every=1 rebuilds every grid exactly" in line
     # the grids written are those of the run that wrote every frame's
     every = grid_frames(runs["all"])
@@ -131,12 +146,14 @@ def test_the_last_frame_s_grid_is_written_whatever_the_number(tmp_path: Path) ->
     assert summary.written == 5
 
 
-def test_info_and_v_say_which_grids_the_run_holds(runs: dict[str, Path], tmp_path: Path) -> None:
+def test_info_and_v_say_which_grids_the_run_holds(
+    runs: dict[str, Path], fast_paper: Path, tmp_path: Path
+) -> None:
     result = CliRunner().invoke(cli, ["info", str(runs["auto"])])
     assert result.exit_code == 0, result.output
     assert "grids written: 14 (output.every auto: every 2 frames and the last)" in result.output
     target = tmp_path / "v.mcap"
-    args = ["-v", "process", str(PAPER), "-o", str(target), *(f"--set={s}" for s in LARGE)]
+    args = ["-v", "process", str(fast_paper), "-o", str(target), *(f"--set={s}" for s in LARGE)]
     result = CliRunner().invoke(cli, args)
     assert result.exit_code == 0, result.output
     assert "grids: every 2 frames and the last (output.every auto" in result.output
