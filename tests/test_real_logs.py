@@ -14,7 +14,7 @@ labelled F.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -64,8 +64,6 @@ class Run:
     """Depth messages in the bag (``/scan`` unless another topic is named)."""
     last_scan: BeamReading
     """The scan of the latest header stamp: the last frame's."""
-    by_stamp: dict[int, BeamReading] = field(default_factory=dict)
-    """Every scan, by header stamp (for the last grid written with ``output.every``)."""
 
 
 def run(source: Path, folder: Path, *settings: str, topic: str = "/scan") -> Run:
@@ -75,8 +73,7 @@ def run(source: Path, folder: Path, *settings: str, topic: str = "/scan") -> Run
     with open_recording(source) as recording:
         scans = [laser_scan_beams(m.message) for m in recording.messages([topic])]
     last = max(scans, key=lambda beams: beams.stamp_ns)
-    by_stamp = {beams.stamp_ns: beams for beams in scans}
-    return Run(summary, read_run_info(target), len(scans), last, by_stamp)
+    return Run(summary, read_run_info(target), len(scans), last)
 
 
 @pytest.fixture(scope="module")
@@ -90,9 +87,12 @@ def legs(tmp_path_factory: pytest.TempPathFactory) -> Run:
     return run(LEGS, tmp_path_factory.mktemp("legs"))
 
 
-def last_frame(info: RunInfo) -> RunFrame:
+def last_frame(info: RunInfo, from_ns: int) -> RunFrame:
+    """The last frame with a grid among those stamped ``from_ns`` or later (the last
+    scan's stamp: the last frame's grid is always written), read through the index."""
     last = None
-    for frame in run_frames(info, skip=("perception", "timeline", "frame_stats")):
+    skip = ("perception", "timeline", "frame_stats")
+    for frame in run_frames(info, skip=skip, start_ns=from_ns):
         if frame.label is not None:
             last = frame
     assert last is not None
@@ -101,13 +101,11 @@ def last_frame(info: RunInfo) -> RunFrame:
 
 def agreement(recorded: Run) -> tuple[int, float]:
     """The valid returns of the last scan and the share the last grid agrees with."""
-    frame = last_frame(recorded.info)
-    every = recorded.info.config["output"]["every"]
-    if every == 1:
-        assert frame.stamp_ns == recorded.last_scan.stamp_ns
+    frame = last_frame(recorded.info, recorded.last_scan.stamp_ns)
+    assert frame.stamp_ns == recorded.last_scan.stamp_ns  # whatever output.every
     assert frame.sensor is not None
     assert frame.label is not None
-    beams = recorded.by_stamp.get(frame.stamp_ns, recorded.last_scan)
+    beams = recorded.last_scan
     pose, g = frame.sensor, recorded.info.geometry
     with np.errstate(invalid="ignore"):
         valid = (beams.ranges >= beams.range_min) & (beams.ranges <= beams.range_max)
@@ -305,7 +303,7 @@ def rplidar(tmp_path_factory: pytest.TempPathFactory) -> Run:
 def rplidar_walls(recorded: Run) -> np.ndarray[Any, Any]:
     with open_recording(RPLIDAR) as recording:
         scans = [laser_scan_beams(m.message) for m in recording.messages(["/scan"])]
-    frame = last_frame(recorded.info)
+    frame = last_frame(recorded.info, recorded.last_scan.stamp_ns)
     assert frame.sensor is not None
     recent = [s for s in scans if s.stamp_ns > frame.stamp_ns - RECENT_S * 1e9]
     g = recorded.info.geometry
@@ -327,7 +325,7 @@ def test_rplidar_last_grid_agrees_with_the_last_scan(rplidar: Run) -> None:
 def test_rplidar_walls_stay_static_and_no_ray_crosses_them(rplidar: Run) -> None:
     walls = rplidar_walls(rplidar)
     assert walls.sum() >= 20
-    mobile, free = wall_labels(last_frame(rplidar.info), walls)
+    mobile, free = wall_labels(last_frame(rplidar.info, rplidar.last_scan.stamp_ns), walls)
     assert mobile <= 0.3
     assert free == 0
 
@@ -361,7 +359,7 @@ def neato_cloud(tmp_path_factory: pytest.TempPathFactory) -> Run:
     with open_recording(NEATO) as recording:
         clouds = list(recording.messages(["/projected_stable_scan"]))
     last = max(clouds, key=lambda m: stamp_ns(m.message.header.stamp)).message
-    frame = last_frame(info)
+    frame = last_frame(info, stamp_ns(last.header.stamp))
     assert frame.sensor is not None
     points = cloud_points(last)
     dx, dy = points.forward - frame.sensor.x, points.left - frame.sensor.y
