@@ -15,8 +15,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Final, TypeAlias, TypeVar
 
-import yaml
-
 from evlog.errors import ConfigError, EvlogError
 from evlog.evidence import FilterParams
 from evlog.output.output_params import OutputParams, TimelineParams
@@ -33,7 +31,6 @@ from evlog.settings import (
     settings_of,
     shown,
 )
-from evlog.yaml_file import load_yaml_file, parse_yaml
 
 __all__ = [
     "DEFAULT_RESOLUTION",
@@ -239,6 +236,8 @@ def _apply(tree: Tree, flat: Mapping[str, object], where: str, sources: dict[str
 
 
 def _read_file(path: Path) -> Mapping[str, object]:
+    from evlog.yaml_file import load_yaml_file  # noqa: PLC0415 (YAML: only with a file)
+
     loaded = load_yaml_file(path, "config file", _MOST)
     if loaded is None:
         return {}
@@ -253,6 +252,8 @@ def _parse_set(assignment: str) -> tuple[str, object]:
     dotted, sep, text = assignment.partition("=")
     if not sep or not dotted.strip():
         raise ConfigError(f"--set {assignment}: expected KEY=VALUE, e.g. filter.gamma=0.2")
+    from evlog.yaml_file import parse_yaml  # noqa: PLC0415 (YAML: only with --set)
+
     value = parse_yaml(text, f"--set {assignment}") if text.strip() else None
     if isinstance(value, str) and _NUMBER.fullmatch(value.strip()):
         # YAML 1.1 (PyYAML) reads 1e6 (no dot) and inf (no leading dot) as text; on a
@@ -380,6 +381,8 @@ def _log_sources(tree: Mapping[str, object], sources: Mapping[str, str], base: s
 
 def to_yaml(tree: Mapping[str, object], keys: Sequence[Setting] = KEYS) -> str:
     """The configuration as YAML, sections and keys in :data:`KEYS` order, documented."""
+    import yaml  # noqa: PLC0415 (a run and --print-config only: info and check need none)
+
     lines: list[str] = []
     opened: list[str] = []
     for key in keys:

@@ -315,8 +315,8 @@ def test_errors_say_where_the_value_came_from(tmp_path: Path) -> None:
 
 
 def test_the_mathematics_knows_no_config_nor_yaml_files() -> None:
-    """evlog.evidence sits on evlog.settings (pure), never on the config layer."""
-    code = "import sys, evlog.evidence; print(sorted(m for m in sys.modules if 'evlog' in m))"
+    """evlog.evidence, all of it, sits on evlog.settings (pure), never on the config layer."""
+    code = "import sys\nfrom evlog.evidence import *\nprint(sorted(m for m in sys.modules))"
     loaded = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout

@@ -13,7 +13,7 @@ from pathlib import Path
 import evlog
 
 LAYERS = [
-    {"evlog", "errors", "settings", "yaml_file", "interrupts", "allocator", "_compile"},
+    {"evlog", "errors", "settings", "yaml_file", "interrupts", "allocator", "_compile", "_lazy"},
     {"measurements", "evidence", "cell_classes"},
     {"ros", "sensors", "odometry"},
     {"recording"},

@@ -9,32 +9,66 @@ Where each equation lives: docs/architecture.md#what-it-computes-and-where.
 >>> f.masses()                                # (rows, cols, 32) over Theta
 """
 
-from evlog.evidence.comparison import estimate_difference
-from evlog.evidence.focal_sets import omega_name, omega_set, theta_name, theta_set
-from evlog.evidence.perception import (
-    PERCEPTION_SETS,
-    PerceptionGrid,
-    fuse_perception,
-    fuse_sensor_grids,
-)
-from evlog.evidence.readings import (
-    Decision,
-    belief,
-    decision,
-    max_mass_label,
-    occupancy,
-    pignistic,
-    plausibility,
-)
-from evlog.evidence.refinement import refine
-from evlog.evidence.support import SimpleSupportGrid
-from evlog.evidence.temporal_filter import (
-    FILTER_SETS,
-    CellReadings,
-    Decay,
-    EvidentialFilter,
-    FilterParams,
-    StepReport,
+from typing import TYPE_CHECKING
+
+from evlog._lazy import export_lazily
+
+if TYPE_CHECKING:
+    from evlog.evidence.comparison import estimate_difference
+    from evlog.evidence.focal_sets import omega_name, omega_set, theta_name, theta_set
+    from evlog.evidence.perception import (
+        PERCEPTION_SETS,
+        PerceptionGrid,
+        fuse_perception,
+        fuse_sensor_grids,
+    )
+    from evlog.evidence.readings import (
+        Decision,
+        belief,
+        decision,
+        max_mass_label,
+        occupancy,
+        pignistic,
+        plausibility,
+    )
+    from evlog.evidence.refinement import refine
+    from evlog.evidence.support import SimpleSupportGrid
+    from evlog.evidence.temporal_filter import (
+        FILTER_SETS,
+        CellReadings,
+        Decay,
+        EvidentialFilter,
+        FilterParams,
+        StepReport,
+    )
+
+# each name's module is imported at its first use: docs/architecture.md#start-up
+export_lazily(
+    __name__,
+    {
+        "comparison": ["estimate_difference"],
+        "focal_sets": ["omega_name", "omega_set", "theta_name", "theta_set"],
+        "perception": ["PERCEPTION_SETS", "PerceptionGrid", "fuse_perception", "fuse_sensor_grids"],
+        "readings": [
+            "Decision",
+            "belief",
+            "decision",
+            "max_mass_label",
+            "occupancy",
+            "pignistic",
+            "plausibility",
+        ],
+        "refinement": ["refine"],
+        "support": ["SimpleSupportGrid"],
+        "temporal_filter": [
+            "FILTER_SETS",
+            "CellReadings",
+            "Decay",
+            "EvidentialFilter",
+            "FilterParams",
+            "StepReport",
+        ],
+    },
 )
 
 __all__ = [

@@ -9,20 +9,46 @@ How it reads, and how to add a source: docs/architecture.md, "The recording laye
         print(stream.world_frame, stream.stats.lines())
 """
 
-from evlog.recording._common import InvalidMessageError
-from evlog.recording.frames import FrameStream, frames
-from evlog.recording.map_input import load_map_yaml, recording_map
-from evlog.recording.options import RecordingOptions
-from evlog.recording.reader import (
-    RecordedMessage,
-    Recording,
-    RecordingFormat,
-    TopicInfo,
-    open_recording,
+from typing import TYPE_CHECKING
+
+from evlog._lazy import export_lazily
+
+if TYPE_CHECKING:
+    from evlog.recording._common import InvalidMessageError
+    from evlog.recording.frames import FrameStream, frames
+    from evlog.recording.map_input import load_map_yaml, recording_map
+    from evlog.recording.options import RecordingOptions
+    from evlog.recording.reader import (
+        RecordedMessage,
+        Recording,
+        RecordingFormat,
+        TopicInfo,
+        open_recording,
+    )
+    from evlog.recording.reading_stats import ReadingStats
+    from evlog.recording.roles import Role, RoleAssignment, assign_roles, detect_roles
+    from evlog.recording.summary import RecordingSummary, format_summary, summarize
+
+# each name's module is imported at its first use: docs/architecture.md#start-up
+export_lazily(
+    __name__,
+    {
+        "_common": ["InvalidMessageError"],
+        "frames": ["FrameStream", "frames"],
+        "map_input": ["load_map_yaml", "recording_map"],
+        "options": ["RecordingOptions"],
+        "reader": [
+            "RecordedMessage",
+            "Recording",
+            "RecordingFormat",
+            "TopicInfo",
+            "open_recording",
+        ],
+        "reading_stats": ["ReadingStats"],
+        "roles": ["Role", "RoleAssignment", "assign_roles", "detect_roles"],
+        "summary": ["RecordingSummary", "format_summary", "summarize"],
+    },
 )
-from evlog.recording.reading_stats import ReadingStats
-from evlog.recording.roles import Role, RoleAssignment, assign_roles, detect_roles
-from evlog.recording.summary import RecordingSummary, format_summary, summarize
 
 __all__ = [
     "FrameStream",

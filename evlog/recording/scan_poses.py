@@ -18,7 +18,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from evlog.measurements import Pose2D
-from evlog.odometry import ScanMatcher, StillnessTest
 from evlog.odometry import stillness as rule
 from evlog.recording._common import InvalidMessageError
 from evlog.recording.depth import BeamReading, laser_scan_beams
@@ -140,7 +139,7 @@ def sensor_motion(recording: Recording, topic: str, options: RecordingOptions) -
     key = _key(recording, topic, options)
     if key in _motions:
         return _motions[key]
-    test = StillnessTest()
+    test = rule.StillnessTest()
     for beams in _beams(recording, topic, options):
         disagreed = test.disagreed
         test.feed(beams.stamp_ns, beams.ranges, beams.range_min, beams.range_max)
@@ -200,6 +199,8 @@ def scan_trajectory(recording: Recording, topic: str, options: RecordingOptions)
     key = _key(recording, topic, options)
     if key in _trajectories:
         return _trajectories[key]
+    from evlog.odometry.scan_matching import ScanMatcher  # noqa: PLC0415 (matching only)
+
     matcher = ScanMatcher()
     stamps: list[int] = []
     poses: list[tuple[float, float, float]] = []

@@ -136,6 +136,47 @@ def test_info_on_an_mcap_loads_no_type_store_no_bag_reader_no_metadata() -> None
     assert printed.rsplit("\n", 1)[-1] == str(sorted(LOADED_BY_BAGS))  # the probe sees them
 
 
+NOT_FOR_INFO = (
+    "yaml",  # read for a --config file or a --set value only
+    "ctypes.util",  # finding the C library runs ldconfig: the allocator needs none of it
+    "evlog.recording.frames",  # the frame composer and what it drives: info reads topics
+    "evlog.recording.placer",
+    "evlog.recording.synchronizer",
+    "evlog.odometry.scan_matching",  # matching scans, when a recording's poses are estimated
+    "evlog.sensors.audio",  # the sensor models and the filter's fusion: process and replay
+    "evlog.sensors.video",
+    "evlog.evidence.refinement",
+    "evlog.pipeline",
+    "evlog.output.run_writer",
+)
+
+
+def not_for_info_loaded(*options: str) -> list[str]:
+    """The modules of :data:`NOT_FOR_INFO` loaded by ``evlog info paper.mcap OPTIONS``,
+    run as the ``evlog`` script runs it (``evlog.cli.main``)."""
+    script = (
+        "import sys\n"
+        "from evlog.cli import main\n"
+        f"sys.argv = ['evlog', 'info', {str(EXPECT.parent / 'paper.mcap')!r}, *{options!r}]\n"
+        "try:\n"
+        "    main()\n"
+        "except SystemExit as exit:\n"
+        "    assert exit.code in (0, None), exit.code\n"
+        f"print(json.dumps([m for m in {NOT_FOR_INFO!r} if m in sys.modules]))"
+    )
+    _, printed = run_python(script)
+    loaded: list[str] = json.loads(printed.rsplit("\n", 1)[-1])
+    return loaded
+
+
+def test_info_on_a_recording_loads_no_frame_reading_no_sensor_model_no_yaml() -> None:
+    """``evlog info`` reads a recording's topics, and its packages import only what that
+    needs (docs/architecture.md#start-up): not the frame composer, the scan matcher,
+    the sensor models or the filter's fusion, and no YAML without a --config or --set."""
+    assert not_for_info_loaded("--set", "inputs.depth=/scan") == ["yaml"]  # the probe sees it
+    assert not_for_info_loaded() == []
+
+
 @pytest.mark.parametrize("args", [("--version",), ("--help",), *((c, "--help") for c in COMMANDS)])
 def test_version_and_help_load_no_heavy_library(args: tuple[str, ...]) -> None:
     loaded, printed = run_python(invoking(*args))
