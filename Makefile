@@ -20,8 +20,12 @@ $(STAMP): pyproject.toml constraints.txt
 
 # numba compiles evlog's kernels at their first call and caches them beside the
 # modules: compiled here once, make run's first run reports the speed of later ones
-# (a run that still compiles says so, and leaves that time out of its rate).
+# (a run that still compiles says so, and leaves that time out of its rate). evlog's
+# bytecode is written here too, as pip writes an installed package's: where Python
+# writes none (PYTHONDONTWRITEBYTECODE), every start compiled each module it imports
+# (evlog info: 2.4x import numpy instead of 1.7-2.0x, bench/README.md#start-up).
 warm:
+	@$(BIN)/python -m compileall -q evlog > /dev/null
 	@echo "compiling evlog's kernels (once)"
 	@tmp=$$(mktemp -d) && trap 'rm -rf "$$tmp"' EXIT && \
 		$(BIN)/evlog process sample_data/paper.mcap -o "$$tmp/paper.run.mcap" -q --cell 36,28 \
