@@ -331,6 +331,8 @@ class FilterRun:
         self.flat_cells = np.array([r * geometry.cols + c for r, c in self.cells], np.intp)
         self.frames = 0
         self.watch = Stopwatch()
+        self.last_perception: PerceptionGrid | None = None
+        """The last frame's perception grid, once :meth:`step` has used it."""
 
     def step(
         self,
@@ -377,6 +379,7 @@ class FilterRun:
             tracked=tracked,
             view=view,
             perception_cdr=perception_cdr,
+            live_rows=self.filter.live_rows(),
         )
         for sink in self.sinks:
             sink.write(record)
@@ -664,7 +667,9 @@ def _process_frame(
     view_range = config.video.max_range or frame.depth.range_max
     view = SensorView(frame.depth.pose, field_of_view(frame.depth, view_range))
     run.watch.lap("sensor grids")
-    perception, conflict = fuse_sensor_grids(audio.grid, video.grid)
+    # the previous frame's perception is written out: its planes are reused
+    perception, conflict = fuse_sensor_grids(audio.grid, video.grid, into=run.last_perception)
+    run.last_perception = perception
     run.watch.lap("fusion")
     counts = _frame_counts(video, audio, frame.issues, refused)
     summary.totals += counts

@@ -153,7 +153,7 @@ def filter_step(  # noqa: PLR0915  (one fused pass: the equations in a row)
     conflict: NDArray[np.float32],
     start: int,
     stop: int,
-) -> None:
+) -> bool:
     """One step of the temporal filter, in place, on cells ``start:stop``: eqs (7)-(19).
 
     ``state``: ``(8, n)`` float32 mass planes in :data:`FILTER_SETS` order;
@@ -162,7 +162,8 @@ def filter_step(  # noqa: PLR0915  (one fused pass: the equations in a row)
     {Hs,Hm,Os,Om}, {F}, Theta); ``alpha``: the discount factor; ``dtau``: what the
     counter adds when the cell is occupied. ``conflict``: ``(2, stop - start)``
     float32, receives per cell the mass moved by eq (13) (free, now seen occupied) and
-    by eq (14) (occupied, now seen free).
+    by eq (14) (occupied, now seen free). Returns whether any of the cells is left
+    other than vacuous (``m(Theta) = 1``, counter 0).
 
     Written without branches (selects only) and in float32 throughout, so that the
     compiler vectorizes the loop: a step costs about one copy of the state.
@@ -171,6 +172,7 @@ def filter_step(  # noqa: PLR0915  (one fused pass: the equations in a row)
     threshold = np.float32(delta)
     # unsigned indices: no negative-index wraparound, so the loop vectorizes
     first = np.uint64(start)
+    live = np.uint8(0)
     for j in range(np.uint64(stop - start)):
         i = first + j
         h = perception[0, i]
@@ -233,8 +235,12 @@ def filter_step(  # noqa: PLR0915  (one fused pass: the equations in a row)
         state[5, i] = m_occ
         state[6, i] = m_f
         # Theta holds the rest, so that every cell sums to 1 however long the run
-        rest = _ONE - (m_hs + m_hm + m_hshm + m_hsos + m_hmom + m_occ + m_f)
+        said = m_hs + m_hm + m_hshm + m_hsos + m_hmom + m_occ + m_f
+        rest = _ONE - said
         state[7, i] = rest if rest > _ZERO else _ZERO
+        # each mass is 0 or at least TINY_MASS, so their sum is 0 only when all are
+        live |= np.uint8((said > _ZERO) | (c != 0.0))
+    return bool(live)
 
 
 @compiled

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from evlog.errors import EvidenceError
 from evlog.evidence import _cell_kernels
 from evlog.evidence.focal_sets import OMEGA, OMEGA_SIZE, F, H, O, omega_name
-from evlog.evidence.support import SimpleSupportGrid
+from evlog.evidence.support import Bounds, SimpleSupportGrid, union_bounds
 from evlog.evidence.validation import check_masses, sum_tolerance
 
 __all__ = ["PERCEPTION_SETS", "PerceptionGrid", "fuse_perception", "fuse_sensor_grids"]
@@ -65,13 +65,15 @@ class PerceptionGrid:
     """
 
     planes: NDArray[np.float32]
+    bounds: Bounds | None = None
+    """A box outside which every cell is exactly ``m(Omega) = 1``; ``None``: anywhere."""
 
     @classmethod
     def vacuous(cls, shape: tuple[int, int]) -> PerceptionGrid:
         """A grid that says nothing: ``m(Omega) = 1`` everywhere."""
         planes = np.zeros((len(PERCEPTION_SETS), *shape), np.float32)
         planes[-1] = 1.0
-        return cls(planes)
+        return cls(planes, (0, 0, 0, 0))
 
     @classmethod
     def from_masses(cls, masses: NDArray[np.floating], name: str = "m_p") -> PerceptionGrid:
@@ -118,33 +120,39 @@ class PerceptionGrid:
 
 
 def fuse_sensor_grids(
-    audio: SimpleSupportGrid, video: SimpleSupportGrid
+    audio: SimpleSupportGrid, video: SimpleSupportGrid, into: PerceptionGrid | None = None
 ) -> tuple[PerceptionGrid, float]:
     """Fuse two grids of simple support functions, eqs (1)-(2), in closed form.
 
     With audio ``A`` (mass ``a``) and video ``B`` (mass ``b``) in a cell, the four
     products go to ``A & B`` (``a b``; F if empty, eq 2), ``A`` (``a (1 - b)``),
     ``B`` (``(1 - a) b``) and Omega (``(1 - a)(1 - b)``). Returns the perception grid
-    and the total conflict mass moved onto F by eq (2), summed over cells.
+    and the total conflict mass moved onto F by eq (2), summed over cells. Only the
+    box of cells that either grid's ``bounds`` holds is fused: elsewhere both are Omega.
+
+    ``into``: a perception grid of the same shape, with bounds, that is no longer
+    needed (the previous frame's): its planes are reused, only its box set vacuous
+    again, instead of filling a new grid's every cell.
     """
     if audio.shape != video.shape:
         raise EvidenceError(
             f"the audio and video grids must have one shape, got {audio.shape} and {video.shape}"
         )
-    planes = np.empty((len(PERCEPTION_SETS), *audio.shape), np.float32)
-    conflict = np.empty(audio.shape, np.float32)
-    grids = (
-        np.ascontiguousarray(audio.focal).ravel(),
-        np.ascontiguousarray(audio.mass, dtype=np.float32).ravel(),
-        np.ascontiguousarray(video.focal).ravel(),
-        np.ascontiguousarray(video.mass, dtype=np.float32).ravel(),
-    )
-    flat_planes = planes.reshape(len(PERCEPTION_SETS), -1)
+    bounds = union_bounds(audio.bounds, video.bounds)
+    r0, r1, c0, c1 = bounds
+    planes = _vacuous_planes(audio.shape, into)
+    if r1 <= r0 or c1 <= c0:
+        return PerceptionGrid(planes, (0, 0, 0, 0)), 0.0
+    # every cell outside the box fuses Omega with Omega: m(Omega) = 1, no conflict
+    grids = (*_in_box(audio, bounds), *_in_box(video, bounds))
+    fused = np.empty((len(PERCEPTION_SETS), grids[0].size), np.float32)
+    conflict = np.empty(grids[0].size, np.float32)
     bad = -1
-    if not _cell_kernels.fuse_sensor_sets(*grids, flat_planes, conflict.reshape(-1)):
-        bad = _cell_kernels.fuse_simple(*grids, _SLOT, flat_planes, conflict.reshape(-1))
+    if not _cell_kernels.fuse_sensor_sets(*grids, fused, conflict):
+        bad = _cell_kernels.fuse_simple(*grids, _SLOT, fused, conflict)
     if bad >= 0:
-        cell = tuple(int(i) for i in np.unravel_index(bad, audio.shape))
+        row, col = divmod(bad, c1 - c0)
+        cell = (r0 + row, c0 + col)
         sets = (omega_name(int(audio.focal[cell])), omega_name(int(video.focal[cell])))
         raise EvidenceError(
             f"fusing audio {sets[0]} with video {sets[1]} at cell {cell} gives a focal set "
@@ -152,4 +160,36 @@ def fuse_sensor_grids(
             + ", ".join(omega_name(s) for s in PERCEPTION_SETS)
             + ")"
         )
-    return PerceptionGrid(planes), float(conflict.sum(dtype=np.float64))
+    planes[:, r0:r1, c0:c1] = fused.reshape(len(PERCEPTION_SETS), r1 - r0, c1 - c0)
+    return PerceptionGrid(planes, bounds), float(conflict.sum(dtype=np.float64))
+
+
+def _vacuous_planes(shape: tuple[int, int], into: PerceptionGrid | None) -> NDArray[np.float32]:
+    """Perception planes of ``shape`` that say nothing: ``into``'s, made vacuous, or new."""
+    if into is None or into.shape != shape or into.bounds is None:
+        return PerceptionGrid.vacuous(shape).planes
+    r0, r1, c0, c1 = into.bounds
+    planes = into.planes
+    planes[:-1, r0:r1, c0:c1] = 0.0
+    planes[-1, r0:r1, c0:c1] = 1.0
+    return planes
+
+
+def _in_box(
+    grid: SimpleSupportGrid, bounds: Bounds
+) -> tuple[NDArray[np.uint8], NDArray[np.float32]]:
+    """``grid``'s focal sets and masses over ``bounds``, flat (which holds its own box)."""
+    if grid.bounds == bounds:
+        focal, mass = grid.box_focal, grid.box_mass
+    else:
+        r0, r1, c0, c1 = bounds
+        g0, g1, h0, h1 = grid.bounds
+        focal = np.full((r1 - r0, c1 - c0), OMEGA, np.uint8)
+        mass = np.zeros((r1 - r0, c1 - c0), np.float32)
+        if g1 > g0 and h1 > h0:
+            box = slice(g0 - r0, g1 - r0), slice(h0 - c0, h1 - c0)
+            focal[box], mass[box] = grid.box_focal, grid.box_mass
+    return (
+        np.ascontiguousarray(focal).ravel(),
+        np.ascontiguousarray(mass, dtype=np.float32).ravel(),
+    )

@@ -133,6 +133,8 @@ class EvidentialFilter:
         self._state[_THETA_SLOT] = 1.0
         self._counter = np.zeros(cells, np.float64)
         self._conflict = np.zeros((2, min(cells, _CHUNK)), np.float32)
+        self._live = np.zeros(-(-cells // _CHUNK), np.bool_)
+        """Per chunk of :data:`_CHUNK` cells: whether any of its cells is not vacuous."""
         self._last_stamp: float | None = None
         self._readings: CellReadings | None = None
         """The readings of the state as it is, once asked for (:meth:`readings`)."""
@@ -183,11 +185,16 @@ class EvidentialFilter:
         alpha, dtau = self._time_step(stamp)
         self._readings = None
         perception = grid.planes.reshape(grid.planes.shape[0], -1)
+        seen_from, seen_to = self._seen_cells(grid)
         moved = np.zeros(2)
         cells = self._counter.size
-        for start in range(0, cells, _CHUNK):
+        for chunk, start in enumerate(range(0, cells, _CHUNK)):
             stop = min(start + _CHUNK, cells)
-            _cell_kernels.filter_step(
+            if not self._live[chunk] and (stop <= seen_from or start >= seen_to):
+                # vacuous, and seeing nothing: a step leaves every cell exactly vacuous,
+                # its counter 0, and moves no mass
+                continue
+            self._live[chunk] = _cell_kernels.filter_step(
                 self._state,
                 self._counter,
                 perception,
@@ -204,6 +211,26 @@ class EvidentialFilter:
             self._last_stamp = stamp
         self.frames += 1
         return StepReport(float(moved[0]), float(moved[1]))
+
+    def _seen_cells(self, grid: PerceptionGrid) -> tuple[int, int]:
+        """The flat cells ``[first, end)`` of the rows where ``grid`` may say something."""
+        if grid.bounds is None:
+            return 0, self._counter.size
+        first_row, end_row, first_col, end_col = grid.bounds
+        if end_row <= first_row or end_col <= first_col:
+            return 0, 0
+        cols = self.shape[1]
+        return first_row * cols, end_row * cols
+
+    def live_rows(self) -> tuple[int, int]:
+        """Rows ``[first, end)`` outside which every cell of the estimate is vacuous."""
+        live = np.flatnonzero(self._live)
+        if live.size == 0:
+            return 0, 0
+        cols = self.shape[1]
+        first = int(live[0]) * _CHUNK // cols
+        end = -(-min((int(live[-1]) + 1) * _CHUNK, self._counter.size) // cols)
+        return first, end
 
     def masses(self) -> NDArray[np.float64]:
         """The estimate: ``(rows, cols, 32)`` float64 masses over Theta, a copy."""

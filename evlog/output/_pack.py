@@ -62,15 +62,16 @@ def pack_grid_window(
     ``width`` to a row from ``(row, col)``, go into ``floats`` ``(n, 9)`` and ``raw``
     ``(n, 36)``.
     """
-    for i in range(raw.shape[0]):
-        r = row + i // width
-        c = col + i % width
-        for k in range(8):
-            floats[i, k] = planes[k, r, c]
-        raw[i, 32] = label[r, c]
-        raw[i, 33] = decision[r, c]
-        raw[i, 34] = np.uint8(occupancy[r, c])
-        raw[i, 35] = 0
+    for r in range(raw.shape[0] // width):
+        base = r * width
+        for c in range(width):
+            i = base + c
+            for k in range(8):
+                floats[i, k] = planes[k, row + r, col + c]
+            raw[i, 32] = label[row + r, col + c]
+            raw[i, 33] = decision[row + r, col + c]
+            raw[i, 34] = np.uint8(occupancy[row + r, col + c])
+            raw[i, 35] = 0
 
 
 @compiled
@@ -82,11 +83,11 @@ def pack_planes_window(
     The window's cells, ``width`` to a row from ``(row, col)``, into ``cells``
     ``(n, k)``, row-major.
     """
-    for i in range(cells.shape[0]):
-        r = row + i // width
-        c = col + i % width
-        for k in range(planes.shape[0]):
-            cells[i, k] = planes[k, r, c]
+    for r in range(cells.shape[0] // width):
+        base = r * width
+        for c in range(width):
+            for k in range(planes.shape[0]):
+                cells[base + c, k] = planes[k, row + r, col + c]
 
 
 @compiled

@@ -136,6 +136,9 @@ class FrameRecord:
     perception_cdr: bytes | None = None
     """The ``/evlog/perception`` message already serialized, as another run of the
     same layouts holds it (a replay copies it instead of packing it again)."""
+    live_rows: tuple[int, int] | None = None
+    """Rows ``[first, end)`` of :attr:`planes` outside which every cell is vacuous, as
+    the filter knows them; ``None``: anywhere."""
 
     @property
     def readings(self) -> CellReadings:

@@ -276,7 +276,8 @@ class RunWriter:
             self._write("perception", record.perception_cdr, record.stamp_ns)
             return
         planes = record.perception.planes
-        window = perception_window(planes) if self.params.windows else self._whole
+        box = record.perception.bounds
+        window = perception_window(planes, box) if self.params.windows else self._whole
         message, cells = self._layout("perception", window).buffer(record.stamp_ns)
         floats = cells.view(np.float32).reshape(window.cells, len(PERCEPTION_FIELDS))
         pack_planes_window(planes, window.row, window.col, window.cols, floats)
@@ -290,7 +291,8 @@ class RunWriter:
         estimate_window`).
         """
         planes, readings, stamp_ns = record.planes, record.readings, record.stamp_ns
-        window = estimate_window(planes) if self.params.windows else self._whole
+        rows = record.live_rows
+        window = estimate_window(planes, rows) if self.params.windows else self._whole
         message, cells = self._layout("grid", window).buffer(stamp_ns)
         layers = readings.label, readings.decision, readings.occupancy
         self._grid.pack_window(planes, layers, window, cells)

@@ -84,54 +84,69 @@ def _window(bounds: tuple[int, int, int, int]) -> Window:
 
 
 @compiled
-def _bounds(planes: NDArray[np.uint32]) -> tuple[int, int, int, int]:
+def _bounds(
+    planes: NDArray[np.uint32], first: int, end: int, left: int, right: int
+) -> tuple[int, int, int, int]:
     """The bounding box of the cells of ``planes`` ``(k, rows, cols)`` that are not vacuous.
 
     Vacuous, bitwise: the last plane's bits are float32 1.0 and every other plane's 0
-    (so -0.0 and subnormal masses count as evidence). Returns ``(first row, end row,
-    first col, end col)``, end row = first row when every cell is vacuous.
+    (so -0.0 and subnormal masses count as evidence). Only rows ``[first, end)`` and
+    columns ``[left, right)`` are read: the caller knows every other cell is vacuous.
+    Returns ``(first row, end row, first col, end col)``, end row = first row when
+    every cell is vacuous.
     """
-    k, rows, cols = planes.shape
+    k = planes.shape[0]
     last = k - 1
-    first_row, end_row, first_col, end_col = rows, 0, cols, 0
-    bits = np.empty(cols, np.uint32)
-    for r in range(rows):
+    first_row, end_row, first_col, end_col = end, 0, right, 0
+    bits = np.empty(max(right - left, 0), np.uint32)
+    for r in range(first, end):
         # each cell's bits, or-ed plane by plane (loops the compiler vectorizes): 0
         # only where the cell is vacuous
-        for c in range(cols):
-            bits[c] = planes[last, r, c] ^ _ONE
+        for c in range(left, right):
+            bits[c - left] = planes[last, r, c] ^ _ONE
         for p in range(last):
-            for c in range(cols):
-                bits[c] |= planes[p, r, c]
-        left = 0
-        while left < cols and bits[left] == 0:
-            left += 1
-        if left == cols:
+            for c in range(left, right):
+                bits[c - left] |= planes[p, r, c]
+        low = 0
+        while low < right - left and bits[low] == 0:
+            low += 1
+        if low == right - left:
             continue
-        right = cols - 1
-        while bits[right] == 0:
-            right -= 1
+        high = right - left - 1
+        while bits[high] == 0:
+            high -= 1
         first_row = min(first_row, r)
         end_row = r + 1
-        first_col = min(first_col, left)
-        end_col = max(end_col, right + 1)
+        first_col = min(first_col, left + low)
+        end_col = max(end_col, left + high + 1)
     if end_row == 0:
         return 0, 0, 0, 0
     return first_row, end_row, first_col, end_col
 
 
-def perception_window(planes: NDArray[np.float32]) -> Window:
-    """The window of a perception grid ``(4, rows, cols)``: its cells not exactly m(Omega) = 1."""
-    return _window(_bounds(planes.view(np.uint32)))
+def perception_window(
+    planes: NDArray[np.float32], bounds: tuple[int, int, int, int] | None = None
+) -> Window:
+    """The window of a perception grid ``(4, rows, cols)``: its cells not exactly m(Omega) = 1.
+
+    ``bounds``: ``(first row, end row, first col, end col)``, a box outside which every
+    cell is known to be vacuous (only the box is read); ``None``: the whole grid.
+    """
+    _, rows, cols = planes.shape
+    first, end, left, right = (0, rows, 0, cols) if bounds is None else bounds
+    return _window(_bounds(planes.view(np.uint32), first, end, left, right))
 
 
-def estimate_window(planes: NDArray[np.float32]) -> Window:
+def estimate_window(planes: NDArray[np.float32], rows: tuple[int, int] | None = None) -> Window:
     """The window of the filter's estimate ``(8, rows, cols)``: its cells not exactly m(Theta) = 1.
 
     A vacuous cell's label, decision and occupancy are those of m(Theta) = 1 (Theta,
-    unknown, -1): they depend on the masses only.
+    unknown, -1): they depend on the masses only. ``rows``: ``(first, end)``, the rows
+    outside which every cell is known to be vacuous; ``None``: every row.
     """
-    return _window(_bounds(planes.view(np.uint32)))
+    _, count, cols = planes.shape
+    first, end = (0, count) if rows is None else rows
+    return _window(_bounds(planes.view(np.uint32), first, end, 0, cols))
 
 
 def geometry_record(geometry: GridGeometry, frame_id: str) -> str:

@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from evlog.errors import SensorError
 from evlog.evidence.focal_sets import OMEGA, H
-from evlog.evidence.support import SimpleSupportGrid
+from evlog.evidence.support import Bounds, SimpleSupportGrid, union_bounds
 from evlog.measurements import GridGeometry, SoundSources, StaticMap
 from evlog.sensors.geometry import (
     ANGLE_TOLERANCE,
@@ -19,6 +19,7 @@ from evlog.sensors.geometry import (
     Window,
     farthest_corner,
     sector_bounds,
+    window_bounds,
 )
 from evlog.sensors.model_params import AudioParams, MapParams
 from evlog.sensors.walls import cells_without_humans
@@ -99,21 +100,30 @@ class AudioModel:
         finite = np.isfinite(bearings)
         loud = energies >= self.params.min_energy
         kept = finite & loud
-        focal = np.full(geometry.shape, OMEGA, dtype=np.uint8)
-        mass = np.zeros(geometry.shape, dtype=np.float32)
-        for bearing in bearings[kept]:  # one pass per source, each over its cone's cells
-            window, inside = self._cone(pose.x, pose.y, float(bearing) + pose.yaw)
-            if self._no_humans is not None:
-                inside &= ~self._no_humans[window]
+        cones = [self._cone(pose.x, pose.y, float(b) + pose.yaw) for b in bearings[kept]]
+        cones = [(window, inside) for window, inside in cones if inside.size]
+        bounds: Bounds = (0, 0, 0, 0)
+        for window, _ in cones:
+            bounds = union_bounds(bounds, window_bounds(window))
+        first_row, end_row, first_col, end_col = bounds
+        size = (end_row - first_row, end_col - first_col)
+        focal = np.full(size, OMEGA, dtype=np.uint8)
+        mass = np.zeros(size, dtype=np.float32)
+        for (rows, cols), in_cone in cones:  # one pass per source, each over its cone's cells
+            inside = in_cone if self._no_humans is None else in_cone & ~self._no_humans[rows, cols]
             # The union of the cones: a cell in two cones gets the one bba once.
-            focal[window][inside] = H
-            mass[window][inside] = self.params.human
+            box = (
+                slice(rows.start - first_row, rows.stop - first_row),
+                slice(cols.start - first_col, cols.stop - first_col),
+            )
+            focal[box][inside] = H
+            mass[box][inside] = self.params.human
         own = geometry.cell_of(pose.x, pose.y)
-        if own is not None:
-            focal[own] = OMEGA
-            mass[own] = 0.0
+        if own is not None and first_row <= own[0] < end_row and first_col <= own[1] < end_col:
+            focal[own[0] - first_row, own[1] - first_col] = OMEGA
+            mass[own[0] - first_row, own[1] - first_col] = 0.0
         return AudioGrid(
-            SimpleSupportGrid(focal, mass),
+            SimpleSupportGrid.in_box(geometry.shape, bounds, focal, mass),
             kept=int(kept.sum()),
             faint=int((finite & ~loud).sum()),
             not_finite=int((~finite).sum()),

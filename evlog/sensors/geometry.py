@@ -7,12 +7,15 @@ The spec's boundaries are inclusive within :data:`LENGTH_TOLERANCE` and
 from __future__ import annotations
 
 import math
-from typing import Final
+from typing import TYPE_CHECKING, Final
 
 import numpy as np
 from numpy.typing import NDArray
 
 from evlog.measurements import GridGeometry
+
+if TYPE_CHECKING:
+    from evlog.evidence.support import Bounds
 
 __all__ = [
     "ANGLE_TOLERANCE",
@@ -22,6 +25,7 @@ __all__ = [
     "angle_from",
     "farthest_corner",
     "sector_bounds",
+    "window_bounds",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -123,6 +127,12 @@ class CellCentres:
         dx: FloatArray = (self.xs[cols] - x)[np.newaxis, :]
         dy: FloatArray = (self.ys[rows] - y)[:, np.newaxis]
         return dx, dy
+
+
+def window_bounds(window: Window) -> Bounds:
+    """A window's ``(first row, end row, first col, end col)``."""
+    rows, cols = window
+    return rows.start, rows.stop, cols.start, cols.stop
 
 
 def _index_span(low: float, high: float, origin: float, resolution: float, size: int) -> slice:

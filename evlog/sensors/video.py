@@ -25,6 +25,7 @@ from evlog.sensors.geometry import (
     Window,
     angle_from,
     sector_bounds,
+    window_bounds,
 )
 from evlog.sensors.inverse_sensor_model import (
     OCCUPIED,
@@ -171,9 +172,9 @@ class VideoDepthModel:
             sector_bounds(pose.x, pose.y, first - table.lead, table.width, max_range)
         )
         # Only the window can hold evidence: the rest of the grid stays vacuous.
-        focal = np.full(geometry.shape, OMEGA, dtype=np.uint8)
-        mass = np.zeros(geometry.shape, dtype=np.float32)
-        focal_seen, mass_seen = focal[window], mass[window]
+        size = (window[0].stop - window[0].start, window[1].stop - window[1].start)
+        focal_seen = np.full(size, OMEGA, dtype=np.uint8)
+        mass_seen = np.zeros(size, dtype=np.float32)
         in_view = self._decide(table, window, pose.x, pose.y, first, focal_seen, mass_seen)
         mark_end_points(
             self.params.depth_model, scan, table, geometry, window, focal_seen, mass_seen,
@@ -192,7 +193,10 @@ class VideoDepthModel:
             in_view[own[0] - rows.start, own[1] - cols.start] = False
 
         detections = self._place_humans(focal_seen, mass_seen, humans, window, in_view)
-        return VideoGrid(SimpleSupportGrid(focal, mass), readings, detections)
+        grid = SimpleSupportGrid.in_box(
+            geometry.shape, window_bounds(window), focal_seen, mass_seen
+        )
+        return VideoGrid(grid, readings, detections)
 
     def _decide(
         self,

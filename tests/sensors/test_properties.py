@@ -135,6 +135,13 @@ def test_cells_are_simple_support_functions(scene: Scene) -> None:
         assert grid.focal.dtype == np.uint8
         assert grid.mass.dtype == np.float32
         assert set(np.unique(grid.focal).tolist()) <= set(mass_of)
+        # the model's bounds hold every cell it says something in
+        assert grid.bounds is not None
+        first_row, end_row, first_col, end_col = grid.bounds
+        outside = np.ones(grid.shape, np.bool_)
+        outside[first_row:end_row, first_col:end_col] = False
+        assert np.all(grid.focal[outside] == OMEGA)
+        assert np.all(grid.mass[outside] == 0.0)
         for focal, mass in mass_of.items():
             np.testing.assert_array_equal(grid.mass[grid.focal == focal], np.float32(mass))
         masses = grid.to_masses()
