@@ -379,7 +379,7 @@ class FilterRun:
             tracked=tracked,
             view=view,
             perception_cdr=perception_cdr,
-            live_rows=self.filter.live_rows(),
+            evidence=self.filter.evidence(),
         )
         for sink in self.sinks:
             sink.write(record)

@@ -151,6 +151,7 @@ def filter_step(  # noqa: PLR0915  (one fused pass: the equations in a row)
     delta_t: float,
     dtau: float,
     conflict: NDArray[np.float32],
+    evidence: NDArray[np.uint8],
     start: int,
     stop: int,
 ) -> bool:
@@ -162,8 +163,9 @@ def filter_step(  # noqa: PLR0915  (one fused pass: the equations in a row)
     {Hs,Hm,Os,Om}, {F}, Theta); ``alpha``: the discount factor; ``dtau``: what the
     counter adds when the cell is occupied. ``conflict``: ``(2, stop - start)``
     float32, receives per cell the mass moved by eq (13) (free, now seen occupied) and
-    by eq (14) (occupied, now seen free). Returns whether any of the cells is left
-    other than vacuous (``m(Theta) = 1``, counter 0).
+    by eq (14) (occupied, now seen free). ``evidence``: ``(n,)`` receives 1 where a
+    cell is left other than vacuous (``m(Theta) = 1``), 0 where it is vacuous. Returns
+    whether any of the cells is left other than vacuous or with a counter.
 
     Written without branches (selects only) and in float32 throughout, so that the
     compiler vectorizes the loop: a step costs about one copy of the state.
@@ -238,8 +240,11 @@ def filter_step(  # noqa: PLR0915  (one fused pass: the equations in a row)
         said = m_hs + m_hm + m_hshm + m_hsos + m_hmom + m_occ + m_f
         rest = _ONE - said
         state[7, i] = rest if rest > _ZERO else _ZERO
-        # each mass is 0 or at least TINY_MASS, so their sum is 0 only when all are
-        live |= np.uint8((said > _ZERO) | (c != 0.0))
+        # each mass is +0 or at least TINY_MASS, so their sum is 0 only when all are
+        # (and m(Theta) then exactly 1): the cell is vacuous, bit for bit
+        said_something = np.uint8(said > _ZERO)
+        evidence[i] = said_something
+        live |= said_something | np.uint8(c != 0.0)
     return bool(live)
 
 

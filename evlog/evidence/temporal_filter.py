@@ -6,6 +6,8 @@ docs/architecture.md#what-it-computes-and-where.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Final, Literal
 
@@ -100,6 +102,16 @@ _CHUNK: Final = 1 << 14
 as long as the grid."""
 
 
+_HELPER: list[ThreadPoolExecutor] = []
+
+
+def _helper() -> ThreadPoolExecutor | None:
+    """One thread that steps half of a grid's chunks beside the caller; None on one core."""
+    if not _HELPER and (os.cpu_count() or 1) > 1:
+        _HELPER.append(ThreadPoolExecutor(1, thread_name_prefix="evlog-filter"))
+    return _HELPER[0] if _HELPER else None
+
+
 class EvidentialFilter:
     """The temporal evidential filter on a grid of cells.
 
@@ -133,7 +145,12 @@ class EvidentialFilter:
         self._state[_THETA_SLOT] = 1.0
         self._counter = np.zeros(cells, np.float64)
         self._conflict = np.zeros((2, min(cells, _CHUNK)), np.float32)
+        self._conflict_2 = np.zeros_like(self._conflict)
+        """The helper thread's scratch for the conflict (:func:`_helper`)."""
         self._live = np.zeros(-(-cells // _CHUNK), np.bool_)
+        self._moved = np.zeros((self._live.size, 2))
+        """Per chunk: the mass its last step moved by eqs (13) and (14)."""
+        self._evidence = np.zeros(cells, np.uint8)
         """Per chunk of :data:`_CHUNK` cells: whether any of its cells is not vacuous."""
         self._last_stamp: float | None = None
         self._readings: CellReadings | None = None
@@ -186,14 +203,46 @@ class EvidentialFilter:
         self._readings = None
         perception = grid.planes.reshape(grid.planes.shape[0], -1)
         seen_from, seen_to = self._seen_cells(grid)
-        moved = np.zeros(2)
         cells = self._counter.size
-        for chunk, start in enumerate(range(0, cells, _CHUNK)):
+        chunks = [
+            chunk
+            for chunk, start in enumerate(range(0, cells, _CHUNK))
+            # a chunk that is vacuous and sees nothing stays exactly vacuous, its
+            # counters 0, and moves no mass: it is left out
+            if self._live[chunk] or (start < seen_to and start + _CHUNK > seen_from)
+        ]
+        step = (perception, alpha, dtau)
+        helper = _helper() if len(chunks) > 1 else None
+        if helper is None:
+            self._step_chunks(chunks, step, self._conflict)
+        else:
+            # the first chunk here (it compiles the kernel on a first call), the second
+            # half on the helper thread, the rest here: the kernel releases the GIL
+            half = (len(chunks) + 1) // 2
+            self._step_chunks(chunks[:1], step, self._conflict)
+            other = helper.submit(self._step_chunks, chunks[half:], step, self._conflict_2)
+            self._step_chunks(chunks[1:half], step, self._conflict)
+            other.result()
+        moved = np.zeros(2)
+        for chunk in chunks:  # summed in the chunks' order, however they were stepped
+            moved += self._moved[chunk]
+        if stamp is not None:
+            self._last_stamp = stamp
+        self.frames += 1
+        return StepReport(float(moved[0]), float(moved[1]))
+
+    def _step_chunks(
+        self,
+        chunks: list[int],
+        step: tuple[NDArray[np.float32], float, float],
+        conflict: NDArray[np.float32],
+    ) -> None:
+        """Step the cells of ``chunks`` (eqs 7-19); each chunk's moved mass to ``_moved``."""
+        perception, alpha, dtau = step
+        cells = self._counter.size
+        for chunk in chunks:
+            start = chunk * _CHUNK
             stop = min(start + _CHUNK, cells)
-            if not self._live[chunk] and (stop <= seen_from or start >= seen_to):
-                # vacuous, and seeing nothing: a step leaves every cell exactly vacuous,
-                # its counter 0, and moves no mass
-                continue
             self._live[chunk] = _cell_kernels.filter_step(
                 self._state,
                 self._counter,
@@ -202,15 +251,12 @@ class EvidentialFilter:
                 self.params.delta,
                 float(self.params.delta_t),
                 dtau,
-                self._conflict,
+                conflict,
+                self._evidence,
                 start,
                 stop,
             )
-            moved += self._conflict[:, : stop - start].sum(axis=1, dtype=np.float64)
-        if stamp is not None:
-            self._last_stamp = stamp
-        self.frames += 1
-        return StepReport(float(moved[0]), float(moved[1]))
+            self._moved[chunk] = conflict[:, : stop - start].sum(axis=1, dtype=np.float64)
 
     def _seen_cells(self, grid: PerceptionGrid) -> tuple[int, int]:
         """The flat cells ``[first, end)`` of the rows where ``grid`` may say something."""
@@ -222,15 +268,15 @@ class EvidentialFilter:
         cols = self.shape[1]
         return first_row * cols, end_row * cols
 
-    def live_rows(self) -> tuple[int, int]:
-        """Rows ``[first, end)`` outside which every cell of the estimate is vacuous."""
-        live = np.flatnonzero(self._live)
-        if live.size == 0:
-            return 0, 0
-        cols = self.shape[1]
-        first = int(live[0]) * _CHUNK // cols
-        end = -(-min((int(live[-1]) + 1) * _CHUNK, self._counter.size) // cols)
-        return first, end
+    def evidence(self) -> NDArray[np.uint8]:
+        """``(rows, cols)``: 1 where the estimate's cell is not exactly vacuous, else 0.
+
+        Vacuous is ``m(Theta) = 1`` bit for bit (every other mass +0). A read-only view
+        that the next :meth:`step` changes.
+        """
+        view = self._evidence.reshape(self.shape).view()
+        view.flags.writeable = False
+        return view
 
     def masses(self) -> NDArray[np.float64]:
         """The estimate: ``(rows, cols, 32)`` float64 masses over Theta, a copy."""

@@ -136,9 +136,9 @@ class FrameRecord:
     perception_cdr: bytes | None = None
     """The ``/evlog/perception`` message already serialized, as another run of the
     same layouts holds it (a replay copies it instead of packing it again)."""
-    live_rows: tuple[int, int] | None = None
-    """Rows ``[first, end)`` of :attr:`planes` outside which every cell is vacuous, as
-    the filter knows them; ``None``: anywhere."""
+    evidence: NDArray[np.uint8] | None = None
+    """``(rows, cols)``: 1 where a cell of :attr:`planes` is not vacuous, as the filter
+    knows it (:meth:`~evlog.evidence.EvidentialFilter.evidence`); ``None``: unknown."""
 
     @property
     def readings(self) -> CellReadings:

@@ -291,8 +291,8 @@ class RunWriter:
         estimate_window`).
         """
         planes, readings, stamp_ns = record.planes, record.readings, record.stamp_ns
-        rows = record.live_rows
-        window = estimate_window(planes, rows) if self.params.windows else self._whole
+        evidence = record.evidence
+        window = estimate_window(planes, evidence) if self.params.windows else self._whole
         message, cells = self._layout("grid", window).buffer(stamp_ns)
         layers = readings.label, readings.decision, readings.occupancy
         self._grid.pack_window(planes, layers, window, cells)

@@ -137,16 +137,43 @@ def perception_window(
     return _window(_bounds(planes.view(np.uint32), first, end, left, right))
 
 
-def estimate_window(planes: NDArray[np.float32], rows: tuple[int, int] | None = None) -> Window:
+def estimate_window(
+    planes: NDArray[np.float32], evidence: NDArray[np.uint8] | None = None
+) -> Window:
     """The window of the filter's estimate ``(8, rows, cols)``: its cells not exactly m(Theta) = 1.
 
     A vacuous cell's label, decision and occupancy are those of m(Theta) = 1 (Theta,
-    unknown, -1): they depend on the masses only. ``rows``: ``(first, end)``, the rows
-    outside which every cell is known to be vacuous; ``None``: every row.
+    unknown, -1): they depend on the masses only. ``evidence``: ``(rows, cols)``, 1
+    where a cell is not vacuous, as the filter knows it (one byte a cell to read, not
+    32); ``None``: the planes are read.
     """
-    _, count, cols = planes.shape
-    first, end = (0, count) if rows is None else rows
-    return _window(_bounds(planes.view(np.uint32), first, end, 0, cols))
+    if evidence is not None:
+        return _window(_mask_bounds(evidence))
+    _, rows, cols = planes.shape
+    return _window(_bounds(planes.view(np.uint32), 0, rows, 0, cols))
+
+
+@compiled
+def _mask_bounds(mask: NDArray[np.uint8]) -> tuple[int, int, int, int]:
+    """The bounding box of the non-zero cells of ``mask`` ``(rows, cols)``, as :func:`_bounds`."""
+    rows, cols = mask.shape
+    first_row, end_row, first_col, end_col = rows, 0, cols, 0
+    for r in range(rows):
+        left = 0
+        while left < cols and mask[r, left] == 0:
+            left += 1
+        if left == cols:
+            continue
+        right = cols - 1
+        while mask[r, right] == 0:
+            right -= 1
+        first_row = min(first_row, r)
+        end_row = r + 1
+        first_col = min(first_col, left)
+        end_col = max(end_col, right + 1)
+    if end_row == 0:
+        return 0, 0, 0, 0
+    return first_row, end_row, first_col, end_col
 
 
 def geometry_record(geometry: GridGeometry, frame_id: str) -> str:

@@ -50,13 +50,14 @@ class _EveryCell:
         self.counter = np.zeros(cells)
         self.alpha, self.delta_t = float(np.exp(-gamma)), delta_t
         self.conflict = np.zeros((2, cells), np.float32)
+        self.evidence = np.zeros(cells, np.uint8)
 
     def step(self, grid: PerceptionGrid) -> tuple[float, float]:
         perception = grid.planes.reshape(grid.planes.shape[0], -1)
         cells = self.counter.size
         _cell_kernels.filter_step(
             self.state, self.counter, perception, self.alpha, 0.5, self.delta_t, 1.0,
-            self.conflict, 0, cells,
+            self.conflict, self.evidence, 0, cells,
         )  # fmt: skip
         moved = self.conflict.sum(axis=1, dtype=np.float64)
         return float(moved[0]), float(moved[1])
@@ -129,18 +130,16 @@ def test_the_filter_skipping_dead_chunks_gives_the_bits_of_stepping_every_cell(
         assert np.array_equal(planes.reshape(len(FILTER_SETS), -1).view(np.uint32),
                               every.state.view(np.uint32))  # fmt: skip
         assert np.array_equal(skipping.counter().reshape(-1), every.counter)
-        first, end = skipping.live_rows()
-        outside = np.ones(SHAPE[0], np.bool_)
-        outside[first:end] = False
-        assert np.all(planes[:-1, outside] == 0.0)
-        assert np.all(planes[-1, outside] == 1.0)
-        assert estimate_window(planes, (first, end)) == estimate_window(planes)
+        evidence = skipping.evidence()
+        vacuous = (planes[-1] == 1.0) & np.all(planes[:-1] == 0.0, axis=0)
+        assert np.array_equal(evidence, (~vacuous).astype(np.uint8))
+        assert estimate_window(planes, evidence) == estimate_window(planes)
         assert perception_window(grid.planes, grid.bounds) == perception_window(grid.planes)
 
 
-def test_a_filter_that_never_saw_anything_has_no_live_row() -> None:
+def test_a_filter_that_never_saw_anything_holds_no_evidence() -> None:
     f = EvidentialFilter(SHAPE)
-    assert f.live_rows() == (0, 0)
     f.step(PerceptionGrid.vacuous(SHAPE), stamp=1.0)
-    assert f.live_rows() == (0, 0)
+    assert not f.evidence().any()
     assert np.all(f.planes()[-1] == 1.0)
+    assert estimate_window(f.planes(), f.evidence()) == estimate_window(f.planes())
