@@ -50,11 +50,17 @@ typecheck: $(STAMP)
 # and @pytest.mark.slow); each path they cover keeps a fast test in make test, and every
 # fault of docs/robustness.md one (tests/test_slow_marks.py). make test-all runs them
 # too; CI runs make test-all.
+# pytest runs on every core (pytest-xdist); the tests of a module stay on one worker
+# (--dist loadfile), so that a module-scoped fixture processes its recording once.
+# PYTEST_JOBS=0 runs them all in one process (pdb, or a host busy with other work).
+PYTEST_JOBS ?= auto
+PYTEST_ARGS := -n $(PYTEST_JOBS) --dist loadfile
+
 pytest: $(STAMP)
-	$(BIN)/pytest -q -m "not slow"
+	$(BIN)/pytest -q -m "not slow" $(PYTEST_ARGS)
 
 pytest-all: $(STAMP)
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q $(PYTEST_ARGS)
 
 # evlog's own CI gate: process each sample and check the run against the
 # expectations beside it (sample_data/NAME.expect.yaml). Runs and JUnit reports go
