@@ -145,7 +145,12 @@ def fuse_sensor_grids(
         return PerceptionGrid(planes, (0, 0, 0, 0)), 0.0
     # every cell outside the box fuses Omega with Omega: m(Omega) = 1, no conflict
     grids = (*_in_box(audio, bounds), *_in_box(video, bounds))
-    fused = np.empty((len(PERCEPTION_SETS), grids[0].size), np.float32)
+    whole_rows = c0 == 0 and c1 == audio.shape[1]
+    if whole_rows:  # the box's cells are a run of the planes' cells: fused in place
+        cols = audio.shape[1]
+        fused = planes.reshape(len(PERCEPTION_SETS), -1)[:, r0 * cols : r1 * cols]
+    else:
+        fused = np.empty((len(PERCEPTION_SETS), grids[0].size), np.float32)
     conflict = np.empty(grids[0].size, np.float32)
     bad = -1
     if not _cell_kernels.fuse_sensor_sets(*grids, fused, conflict):
@@ -160,7 +165,8 @@ def fuse_sensor_grids(
             + ", ".join(omega_name(s) for s in PERCEPTION_SETS)
             + ")"
         )
-    planes[:, r0:r1, c0:c1] = fused.reshape(len(PERCEPTION_SETS), r1 - r0, c1 - c0)
+    if not whole_rows:
+        planes[:, r0:r1, c0:c1] = fused.reshape(len(PERCEPTION_SETS), r1 - r0, c1 - c0)
     return PerceptionGrid(planes, bounds), float(conflict.sum(dtype=np.float64))
 
 

@@ -75,8 +75,11 @@ def _perception(rng: np.random.Generator, box: Bounds) -> PerceptionGrid:
 def test_fusing_inside_the_bounds_gives_the_bits_of_fusing_every_cell(seed: int) -> None:
     rng = np.random.default_rng(seed)
     audio = _vacuous_outside(random_sensor_grid(rng, SHAPE, (1, 7)), _box(rng))
-    video = _vacuous_outside(random_sensor_grid(rng, SHAPE, (1, 3, 4, 7)), _box(rng))
-    if seed == 0:  # silence: audio says nothing anywhere
+    box = _box(rng)
+    if seed % 2:  # whole rows: fused in place in the planes
+        box = (box[0], box[1], 0, SHAPE[1])
+    video = _vacuous_outside(random_sensor_grid(rng, SHAPE, (1, 3, 4, 7)), box)
+    if seed % 3 == 0:  # silence: audio says nothing anywhere
         audio = SimpleSupportGrid.vacuous(SHAPE)
     fused, conflict = fuse_sensor_grids(audio, video)
     every, every_conflict = fuse_sensor_grids(
