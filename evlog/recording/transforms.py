@@ -28,12 +28,15 @@ class Transform:
     @classmethod
     def from_msg(cls, translation: Vector3, rotation: Quaternion) -> Transform:
         """From ``geometry_msgs`` Vector3/Point and Quaternion fields (normalised)."""
-        t = (float(translation.x), float(translation.y), float(translation.z))
-        q = (float(rotation.x), float(rotation.y), float(rotation.z), float(rotation.w))
-        norm = math.sqrt(sum(c * c for c in q))
-        if not math.isfinite(norm) or norm < 1e-9 or not all(map(math.isfinite, t)):
-            raise ValueError(f"not a rigid transform: translation {t!r}, rotation {q!r}")
-        return cls(t, (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm))
+        x, y, z = float(translation.x), float(translation.y), float(translation.z)
+        qx, qy, qz, qw = float(rotation.x), float(rotation.y), float(rotation.z), float(rotation.w)
+        norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+        isfinite = math.isfinite
+        if not (norm >= 1e-9 and isfinite(norm) and isfinite(x) and isfinite(y) and isfinite(z)):
+            raise ValueError(
+                f"not a rigid transform: translation {(x, y, z)!r}, rotation {(qx, qy, qz, qw)!r}"
+            )
+        return cls((x, y, z), (qx / norm, qy / norm, qz / norm, qw / norm))
 
     def matrix(self) -> FloatArray:
         """The rotation as a ``(3, 3)`` matrix."""
@@ -183,6 +186,10 @@ class TransformBuffer:
         link.static = None
         link.first_ns = stamp_ns if link.first_ns is None else min(link.first_ns, stamp_ns)
         link.last_ns = stamp_ns if link.last_ns is None else max(link.last_ns, stamp_ns)
+        if not link.stamps or stamp_ns > link.stamps[-1]:  # the usual case: the newest
+            link.stamps.append(stamp_ns)
+            link.samples.append(transform)
+            return
         index = bisect.bisect_right(link.stamps, stamp_ns)
         if index > 0 and link.stamps[index - 1] == stamp_ns:
             link.samples[index - 1] = transform  # a repeated stamp: the latest wins
