@@ -437,8 +437,5 @@ def test_nothing_usable_exits_1(tmp_path: Path) -> None:
     (tmp_path / "empty.mcap").write_bytes(b"")
     code, _, err = invoke("process", str(tmp_path / "empty.mcap"), "-o", str(tmp_path / "r.mcap"))
     assert code == 1
-    assert err.strip() == (
-        f"evlog: error: {tmp_path / 'empty.mcap'}: not an MCAP file (its first bytes are no MCAP "
-        "magic)"
-    )
+    assert err.strip() == f"evlog: error: {tmp_path / 'empty.mcap'}: the file is empty (0 bytes)"
     assert not (tmp_path / "r.mcap").exists()

@@ -663,7 +663,7 @@ def _png() -> bytes:
 @pytest.mark.parametrize(
     ("name", "content", "match"),
     [
-        ("empty.mcap", b"", "not an MCAP file"),
+        ("empty.mcap", b"", r"the file is empty \(0 bytes\)"),
         ("empty.bag", b"", "not a readable ROS 1 bag"),
         ("picture.mcap", _png(), "not an MCAP file"),
         ("notes.bag", b"just some notes\n", r"not a ROS 1 bag: it starts with b'just some not"),
@@ -689,7 +689,7 @@ def test_files_that_are_no_recording(tmp_path: Path, name: str, content: bytes, 
         ({"metadata.yaml": b""}, "not a readable ROS 2 bag folder"),
         ({"metadata.yaml": b"rosbag2_bagfile_information: 3\n"}, "not a readable ROS 2 bag"),
         ({"rec.db3": b""}, "not a readable ROS 2 bag folder"),
-        ({"rec.mcap": b""}, "not an MCAP file"),
+        ({"rec.mcap": b""}, r"the file is empty \(0 bytes\)"),
     ],
 )
 def test_folders_that_are_no_bag(tmp_path: Path, files: dict[str, bytes], match: str) -> None:

@@ -157,7 +157,7 @@ def test_unknown_type_without_definition(tmp_path: Path) -> None:
     [
         ("missing.mcap", None, "no such file"),
         ("garbage.mcap", b"not an mcap file at all", "not an MCAP file"),
-        ("empty.mcap", b"", "not an MCAP file"),
+        ("empty.mcap", b"", r"the file is empty \(0 bytes\)"),
         ("notes.txt", b"hello", "unknown recording format '.txt'"),
         ("garbage.bag", b"#ROSBAG V1.0\nnonsense", "not a ROS 1 bag: it starts with"),
     ],

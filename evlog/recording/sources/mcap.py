@@ -99,6 +99,8 @@ def mcap_profile(path: Path) -> str:
             try:
                 reader = make_reader(stream)  # checks the magic
             except (InvalidMagic, EndOfFile, struct.error) as err:
+                if stream.size == 0:
+                    raise RecordingError(f"{path}: the file is empty (0 bytes)") from err
                 raise RecordingError(
                     f"{path}: not an MCAP file (its first bytes are no MCAP magic)"
                 ) from err
