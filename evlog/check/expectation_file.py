@@ -224,7 +224,10 @@ def _frames(where: str, body: _Body) -> FrameRange:
     try:
         if frames is not None and not isinstance(frames, str | int):
             raise ConfigError(frames)
-        return parse_frames(None if frames is None else str(frames))
+        chosen = parse_frames(None if frames is None else str(frames))
+        if chosen.last:  # a check's frames are known before the run is read: no 'last'
+            raise ConfigError(frames)
+        return chosen
     except ConfigError:
         raise ConfigError(
             f"{where}: frames must be 'A:B', 'A:', ':B' or N (frame indices, A < B), "

@@ -66,7 +66,8 @@ def _crop(value: str | None) -> tuple[float, float, float, float] | None:
     "frames",
     metavar="LIST",
     help="Frame indices and ranges, comma-separated: N, A:B (A <= frame < B), A:, :B, "
-    "A:B:S (every S-th); e.g. 0,10,20:40:5. Default: all.",
+    "A:B:S (every S-th), last (the run's last frame); e.g. 0,10,20:40:5 or 0,last. "
+    "Default: all.",
 )
 @click.option(
     "--field",

@@ -8,7 +8,7 @@ from __future__ import annotations
 import enum
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Final
 
@@ -20,6 +20,7 @@ from evlog.runs.grid_frames import (
     GridFrame,
     chosen_frames,
     no_frame_error,
+    run_frame_count,
     run_name,
     tracked_cells,
 )
@@ -106,6 +107,7 @@ def export_run(request: ExportRequest) -> ExportResult:
 
 def _export(request: ExportRequest, info: RunInfo, outputs: OutputSet) -> ExportResult:
     result = ExportResult()
+    request = replace(request, frames=request.frames.resolved(run_frame_count(info)))
     if request.fmt is ExportFormat.FOXGLOVE_LAYOUT:
         target = request.out_dir / LAYOUT_FILE
         write_foxglove_layout(outputs.path(target), info)

@@ -19,6 +19,7 @@ __all__ = [
     "GridFrame",
     "chosen_frames",
     "no_frame_error",
+    "run_frame_count",
     "run_name",
     "tracked_cells",
 ]
@@ -115,6 +116,11 @@ def _grid_frame(index: int, first_ns: int, frame: RunFrame) -> GridFrame:
         index, (frame.stamp_ns - first_ns) * 1e-9, frame.stamp_ns, frame.masses, frame.label,
         frame.decision, frame.occupancy, frame,
     )  # fmt: skip
+
+
+def run_frame_count(info: RunInfo) -> int:
+    """How many frames the run holds: one statistics message each, whatever ``output.every``."""
+    return max(info.frames, info.grids, info.messages.get(TOPICS["frame_stats"], 0))
 
 
 def no_frame_error(info: RunInfo, frames: FrameRange, seen: int) -> ConfigError:

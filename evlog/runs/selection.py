@@ -54,12 +54,21 @@ class FrameRange:
     """The frames ``--frames`` chose: those of any of ``spans`` (default: every frame)."""
 
     spans: tuple[FrameSpan, ...] = _ALL
+    last: bool = False
+    """The run's last frame too (``last``): a frame index once :meth:`resolved` knows
+    how many frames the run has."""
 
     def __contains__(self, index: object) -> bool:
         return any(index in span for span in self.spans)
 
     def __str__(self) -> str:
-        return ",".join(str(span) for span in self.spans)
+        return ",".join([*(str(span) for span in self.spans), *(["last"] if self.last else [])])
+
+    def resolved(self, frames: int) -> FrameRange:
+        """The same frames in a run of ``frames`` frames, ``last`` made an index."""
+        if not self.last or frames < 1:
+            return self
+        return FrameRange((*self.spans, FrameSpan(frames - 1, frames)))
 
     @property
     def everything(self) -> bool:
@@ -69,14 +78,14 @@ class FrameRange:
     @property
     def start(self) -> int:
         """The first frame that can be chosen."""
-        return min(span.start for span in self.spans)
+        return min((span.start for span in self.spans), default=0)
 
     @property
     def stop(self) -> int | None:
         """One past the last frame that can be chosen (None: no end)."""
-        if any(span.stop is None for span in self.spans):
+        if self.last or any(span.stop is None for span in self.spans):
             return None
-        return max(span.stop or 0 for span in self.spans)
+        return max((span.stop or 0 for span in self.spans), default=0)
 
     def indices(self, frames: int) -> list[int]:
         """The chosen indices of a run of ``frames`` frames, in order."""
@@ -111,20 +120,23 @@ def parse_frames(text: str | None) -> FrameRange:
     A comma-separated list of indices and ranges over the run's frame indices (from 0, as in
     ``timeline.csv``): ``N`` is frame ``N``; ``A:B`` is ``A <= frame < B`` (Python's slices:
     ``:5`` the first five, ``20:`` from frame 20 on); ``A:B:S`` every ``S``-th from ``A``.
-    ``0,10,20:40:5`` is frames 0, 10, 20, 25, 30 and 35.
+    ``0,10,20:40:5`` is frames 0, 10, 20, 25, 30 and 35. ``last`` is the run's last frame
+    (whose grid is always written): ``0,last``.
     """
     if text is None or text.strip() in {"", ":"}:
         return FrameRange()
+    parts = [part.strip() for part in text.split(",")]
+    last = "last" in (part.lower() for part in parts)
     try:
-        spans = tuple(_span(part.strip(), text) for part in text.split(","))
+        spans = tuple(_span(part, text) for part in parts if part.lower() != "last")
     except ConfigError:
         raise
     except ValueError:
         raise ConfigError(
             f"--frames must be frame indices and ranges separated by commas (N, A:B, A:, :B, "
-            f"A:B:S; e.g. 0,10,20:40:5), got {text!r}"
+            f"A:B:S, last; e.g. 0,10,20:40:5), got {text!r}"
         ) from None
-    return FrameRange(spans)
+    return FrameRange(spans, last)
 
 
 def chosen_cells(

@@ -39,6 +39,36 @@ def test_frames_take_lists_and_ranges() -> None:
             parse_frames(bad)
 
 
+def test_last_is_the_runs_last_frame_once_the_count_is_known() -> None:
+    chosen = parse_frames("0,LAST")
+    assert chosen.last
+    assert str(chosen) == "0,last"
+    assert chosen.stop is None
+    assert chosen.resolved(26).indices(26) == [0, 25]
+    assert not chosen.resolved(26).last
+    assert parse_frames("last").resolved(869).indices(869) == [868]
+    assert parse_frames("3").resolved(26) == parse_frames("3")
+
+
+def test_an_export_of_the_last_frame_of_a_run_that_wrote_few_grids(
+    paper_run: Path, tmp_path: Path
+) -> None:
+    """Every 5th grid and no perception: the frame count comes from the statistics."""
+    run = tmp_path / "sparse.mcap"
+    source = read_run_info(paper_run).inputs[0]["absolute"]
+    made = CliRunner().invoke(
+        cli, ["process", source, "-o", str(run), "-q", "--set", "output.every=5",
+              "--set", "output.perception=false"],
+    )  # fmt: skip
+    assert made.exit_code == 0, made.output
+    out = tmp_path / "pictures"
+    result = CliRunner().invoke(
+        cli, ["export", str(run), "-o", str(out), "--format", "png", "--frames", "last"]
+    )
+    assert result.exit_code == 0, result.output
+    assert [p.name for p in out.glob("label_map_*.png")] == ["label_map_0025.png"]
+
+
 def test_the_index_gives_every_frames_stamp(paper_run: Path) -> None:
     info = read_run_info(paper_run)
     topics = [t for layer, t in TOPICS.items() if layer not in {"perception", "map", "occupancy"}]
