@@ -203,16 +203,19 @@ class OutputSet:
         if found is not None:
             return found
         made = _missing_folders(target.parent)
-        try:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            found = Scratch(target.parent, target.name)
-        except OSError as err:
-            _remove_folders(made)
-            blocker = next((p for p in target.parents if p.exists() and not p.is_dir()), None)
-            why = f"{blocker} is a file, not a folder" if blocker is not None else err.strerror
-            raise OutputError(f"{target}: cannot write here: {why}") from err
-        self._made.append(made)
-        self._scratch[key] = found
+        # a signal waits until the folder is made and known here, so that whatever
+        # stops the run removes it (else a SIGTERM just after its making left it)
+        with deferred():
+            try:
+                target.parent.mkdir(parents=True, exist_ok=True)
+                found = Scratch(target.parent, target.name)
+            except OSError as err:
+                _remove_folders(made)
+                blocker = next((p for p in target.parents if p.exists() and not p.is_dir()), None)
+                why = f"{blocker} is a file, not a folder" if blocker is not None else err.strerror
+                raise OutputError(f"{target}: cannot write here: {why}") from err
+            self._made.append(made)
+            self._scratch[key] = found
         return found
 
     def _commit(self) -> None:

@@ -141,3 +141,26 @@ def test_inputs_by_identity(tmp_path: Path) -> None:
     for fine in (tmp_path / "other.mcap", tmp_path / "rec.mcap.csv", tmp_path / "new" / "x"):
         refuse_replacing_inputs(fine, [source, bag])
     refuse_replacing_inputs(source, [tmp_path / "missing.mcap"])  # a missing input harms nothing
+
+
+@pytest.mark.parametrize("where", ["sub", "."])
+def test_a_sigterm_just_as_the_scratch_folder_is_made_leaves_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, where: str
+) -> None:
+    """A real SIGTERM, raised the instant the scratch folder gets its name (a batch
+    stopped while a worker starts a job): the folder goes, as any later one would."""
+    from evlog.interrupts import Terminated, terminate_as_interrupt  # noqa: PLC0415
+
+    real = os.rename
+
+    def rename_then_sigterm(source: Any, target: Any) -> None:
+        real(source, target)
+        if str(target).endswith(".tmp"):
+            signal.raise_signal(signal.SIGTERM)
+
+    monkeypatch.setattr(os, "rename", rename_then_sigterm)
+    with terminate_as_interrupt(), pytest.raises(Terminated):
+        with atomic_outputs(force=False) as outputs:
+            outputs.path(tmp_path / where / "run.mcap").write_text("never")
+    monkeypatch.undo()
+    assert everything(tmp_path) == {}
