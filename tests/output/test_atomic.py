@@ -159,8 +159,11 @@ def test_a_sigterm_just_as_the_scratch_folder_is_made_leaves_nothing(
             signal.raise_signal(signal.SIGTERM)
 
     monkeypatch.setattr(os, "rename", rename_then_sigterm)
-    with terminate_as_interrupt(), pytest.raises(Terminated):
-        with atomic_outputs(force=False) as outputs:
-            outputs.path(tmp_path / where / "run.mcap").write_text("never")
+    with (
+        terminate_as_interrupt(),
+        pytest.raises(Terminated),
+        atomic_outputs(force=False) as outputs,
+    ):
+        outputs.path(tmp_path / where / "run.mcap").write_text("never")
     monkeypatch.undo()
     assert everything(tmp_path) == {}
