@@ -50,6 +50,7 @@ def fuse_sensor_sets(
     video_focal: NDArray[np.uint8],
     video_mass: NDArray[np.float32],
     out: NDArray[np.float32],
+    first: int,
     conflict: NDArray[np.float32],
 ) -> bool:
     """Eqs (1)-(2) in closed form for the focal sets evlog's sensor models give.
@@ -72,10 +73,10 @@ def fuse_sensor_sets(
         b_h = b if fv == 1 else _ZERO
         b_ho = b if fv == 3 else _ZERO
         b_f = b if fv == 4 else _ZERO
-        out[0, i] = a * (_ONE - b_f) + (_ONE - a) * b_h
-        out[1, i] = (_ONE - a) * b_ho
-        out[2, i] = b_f
-        out[3, i] = (_ONE - a) * (_ONE - b_h - b_ho - b_f)
+        out[0, first + i] = a * (_ONE - b_f) + (_ONE - a) * b_h
+        out[1, first + i] = (_ONE - a) * b_ho
+        out[2, first + i] = b_f
+        out[3, first + i] = (_ONE - a) * (_ONE - b_h - b_ho - b_f)
         conflict[i] = a * b_f
     return bool(other == 0)
 
@@ -88,13 +89,15 @@ def fuse_simple(
     video_mass: NDArray[np.float32],
     slot: NDArray[np.int8],
     out: NDArray[np.float32],
+    first: int,
     conflict: NDArray[np.float32],
 ) -> int:
     """Eqs (1)-(2) for two flat grids of simple support functions.
 
     ``*_focal``: ``(n,)`` Omega bitmasks, ``*_mass``: ``(n,)`` their masses; ``slot``:
     ``(8,)`` the plane of ``out`` that holds each Omega subset (-1: none); ``out``:
-    ``(4, n)`` float32 perception planes (H, {H,O}, F, Omega); ``conflict``: ``(n,)``
+    float32 perception planes (H, {H,O}, F, Omega), cell ``i`` written at
+    ``out[:, first + i]``; ``conflict``: ``(n,)``
     receives the mass that eq (2) moves onto F. Returns the last cell whose result
     has no plane, or -1.
     """
@@ -117,22 +120,22 @@ def fuse_simple(
         only_a = a * (_ONE - b)
         only_v = (_ONE - a) * b
         neither = (_ONE - a) * (_ONE - b)
-        out[0, i] = (
+        out[0, first + i] = (
             (both if sm == 0 else _ZERO)
             + (only_a if sa == 0 else _ZERO)
             + (only_v if sv == 0 else _ZERO)
         )
-        out[1, i] = (
+        out[1, first + i] = (
             (both if sm == 1 else _ZERO)
             + (only_a if sa == 1 else _ZERO)
             + (only_v if sv == 1 else _ZERO)
         )
-        out[2, i] = (
+        out[2, first + i] = (
             (both if sm == 2 else _ZERO)
             + (only_a if sa == 2 else _ZERO)
             + (only_v if sv == 2 else _ZERO)
         )
-        out[3, i] = (
+        out[3, first + i] = (
             (both if sm == 3 else _ZERO)
             + (only_a if sa == 3 else _ZERO)
             + (only_v if sv == 3 else _ZERO)

@@ -147,14 +147,13 @@ def fuse_sensor_grids(
     grids = (*_in_box(audio, bounds), *_in_box(video, bounds))
     whole_rows = c0 == 0 and c1 == audio.shape[1]
     if whole_rows:  # the box's cells are a run of the planes' cells: fused in place
-        cols = audio.shape[1]
-        fused = planes.reshape(len(PERCEPTION_SETS), -1)[:, r0 * cols : r1 * cols]
+        fused, first = planes.reshape(len(PERCEPTION_SETS), -1), r0 * audio.shape[1]
     else:
-        fused = np.empty((len(PERCEPTION_SETS), grids[0].size), np.float32)
+        fused, first = np.empty((len(PERCEPTION_SETS), grids[0].size), np.float32), 0
     conflict = np.empty(grids[0].size, np.float32)
     bad = -1
-    if not _cell_kernels.fuse_sensor_sets(*grids, fused, conflict):
-        bad = _cell_kernels.fuse_simple(*grids, _SLOT, fused, conflict)
+    if not _cell_kernels.fuse_sensor_sets(*grids, fused, first, conflict):
+        bad = _cell_kernels.fuse_simple(*grids, _SLOT, fused, first, conflict)
     if bad >= 0:
         row, col = divmod(bad, c1 - c0)
         cell = (r0 + row, c0 + col)
