@@ -130,13 +130,7 @@ def typestore_with(base: Typestore, definitions: Typesdict) -> Typestore:
     """
     merged: Typesdict = dict(base.fielddefs)
     merged.update(definitions)
-    typestore = get_typestore(Stores.EMPTY)
-    fresh = {name: tree for name, tree in merged.items() if name not in typestore.fielddefs}
-    try:
-        typestore.register(fresh)
-    except TypesysError as err:
-        raise RecordingError(f"message definitions cannot be compiled: {err}") from err
-    return typestore
+    return _registered(merged)
 
 
 def typestore_for(
@@ -170,8 +164,18 @@ def typestore_for(
             continue
         used[name] = tree
         pending += filter(None, (_named(node) for _, node in tree[1]))
+    return _registered(used)
+
+
+def _registered(types: Typesdict) -> Typestore:
+    """A new type store of ``types`` (over the empty store's own).
+
+    Raises:
+        RecordingError: the definitions cannot be compiled.
+
+    """
     typestore = get_typestore(Stores.EMPTY)
-    fresh = {name: tree for name, tree in used.items() if name not in typestore.fielddefs}
+    fresh = {name: tree for name, tree in types.items() if name not in typestore.fielddefs}
     try:
         typestore.register(fresh)
     except TypesysError as err:
