@@ -383,6 +383,7 @@ class FilterRun:
         )
         for sink in self.sinks:
             sink.write(record)
+        self.last_perception = perception
         self.frames += 1
         self.watch.lap("write")
         return record
@@ -669,7 +670,6 @@ def _process_frame(
     run.watch.lap("sensor grids")
     # the previous frame's perception is written out: its planes are reused
     perception, conflict = fuse_sensor_grids(audio.grid, video.grid, into=run.last_perception)
-    run.last_perception = perception
     run.watch.lap("fusion")
     counts = _frame_counts(video, audio, frame.issues, refused)
     summary.totals += counts

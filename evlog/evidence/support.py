@@ -56,13 +56,11 @@ class SimpleSupportGrid:
         self.bounds: Bounds = (0, rows, 0, cols) if bounds is None else bounds
         """The box outside which every cell is vacuous: ``(first row, end row, first
         col, end col)``."""
-        first_row, end_row, first_col, end_col = self.bounds
-        box = slice(first_row, end_row), slice(first_col, end_col)
         self._focal: NDArray[np.uint8] | None = focal
         self._mass: NDArray[np.float32] | None = mass
-        self.box_focal: NDArray[np.uint8] = focal[box]
+        self.box_focal: NDArray[np.uint8] = focal[self._box]
         """The box's focal sets, ``(end row - first row, end col - first col)``."""
-        self.box_mass: NDArray[np.float32] = mass[box]
+        self.box_mass: NDArray[np.float32] = mass[self._box]
         """The box's masses."""
 
     @classmethod

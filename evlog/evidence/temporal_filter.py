@@ -5,6 +5,7 @@ docs/architecture.md#what-it-computes-and-where.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
@@ -102,14 +103,12 @@ _CHUNK: Final = 1 << 14
 as long as the grid."""
 
 
-_HELPER: list[ThreadPoolExecutor] = []
-
-
+@functools.cache
 def _helper() -> ThreadPoolExecutor | None:
     """One thread that steps half of a grid's chunks beside the caller; None on one core."""
-    if not _HELPER and (os.cpu_count() or 1) > 1:
-        _HELPER.append(ThreadPoolExecutor(1, thread_name_prefix="evlog-filter"))
-    return _HELPER[0] if _HELPER else None
+    if (os.cpu_count() or 1) < 2:
+        return None
+    return ThreadPoolExecutor(1, thread_name_prefix="evlog-filter")
 
 
 class EvidentialFilter:

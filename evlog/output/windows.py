@@ -12,7 +12,7 @@ from typing import Final, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from evlog._compile import compiled
+from evlog._compile import compiled, inline
 from evlog.evidence.focal_sets import THETA
 from evlog.measurements import GridGeometry
 
@@ -83,6 +83,20 @@ def _window(bounds: tuple[int, int, int, int]) -> Window:
     return Window(first_row, first_col, end_row - first_row, end_col - first_col)
 
 
+@inline
+def _span(bits: NDArray[np.generic], count: int) -> tuple[int, int]:
+    """The first non-zero of ``bits[:count]`` and one past the last: ``(count, 0)`` if none."""
+    low = 0
+    while low < count and bits[low] == 0:
+        low += 1
+    if low == count:
+        return count, 0
+    high = count - 1
+    while bits[high] == 0:
+        high -= 1
+    return low, high + 1
+
+
 @compiled
 def _bounds(
     planes: NDArray[np.uint32], first: int, end: int, left: int, right: int
@@ -95,30 +109,22 @@ def _bounds(
     Returns ``(first row, end row, first col, end col)``, end row = first row when
     every cell is vacuous.
     """
-    k = planes.shape[0]
-    last = k - 1
+    last = planes.shape[0] - 1
+    width = max(right - left, 0)
     first_row, end_row, first_col, end_col = end, 0, right, 0
-    bits = np.empty(max(right - left, 0), np.uint32)
+    bits = np.empty(width, np.uint32)
     for r in range(first, end):
         # each cell's bits, or-ed plane by plane (loops the compiler vectorizes): 0
         # only where the cell is vacuous
-        for c in range(left, right):
-            bits[c - left] = planes[last, r, c] ^ _ONE
+        for c in range(width):
+            bits[c] = planes[last, r, left + c] ^ _ONE
         for p in range(last):
-            for c in range(left, right):
-                bits[c - left] |= planes[p, r, c]
-        low = 0
-        while low < right - left and bits[low] == 0:
-            low += 1
-        if low == right - left:
-            continue
-        high = right - left - 1
-        while bits[high] == 0:
-            high -= 1
-        first_row = min(first_row, r)
-        end_row = r + 1
-        first_col = min(first_col, left + low)
-        end_col = max(end_col, left + high + 1)
+            for c in range(width):
+                bits[c] |= planes[p, r, left + c]
+        low, high = _span(bits, width)
+        if low < high:
+            first_row, end_row = min(first_row, r), r + 1
+            first_col, end_col = min(first_col, left + low), max(end_col, left + high)
     if end_row == 0:
         return 0, 0, 0, 0
     return first_row, end_row, first_col, end_col
@@ -159,18 +165,10 @@ def _mask_bounds(mask: NDArray[np.uint8]) -> tuple[int, int, int, int]:
     rows, cols = mask.shape
     first_row, end_row, first_col, end_col = rows, 0, cols, 0
     for r in range(rows):
-        left = 0
-        while left < cols and mask[r, left] == 0:
-            left += 1
-        if left == cols:
-            continue
-        right = cols - 1
-        while mask[r, right] == 0:
-            right -= 1
-        first_row = min(first_row, r)
-        end_row = r + 1
-        first_col = min(first_col, left)
-        end_col = max(end_col, right + 1)
+        low, high = _span(mask[r], cols)
+        if low < high:
+            first_row, end_row = min(first_row, r), r + 1
+            first_col, end_col = min(first_col, low), max(end_col, high)
     if end_row == 0:
         return 0, 0, 0, 0
     return first_row, end_row, first_col, end_col
