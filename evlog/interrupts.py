@@ -5,6 +5,7 @@ Exit codes and what is left behind: docs/robustness.md#exit-codes.
 
 from __future__ import annotations
 
+import functools
 import os
 import signal
 import sys
@@ -13,7 +14,10 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from types import FrameType
-from typing import Final
+from typing import TYPE_CHECKING, Final
+
+if TYPE_CHECKING:
+    from sys import UnraisableHookArgs
 
 __all__ = [
     "Terminated",
@@ -117,12 +121,28 @@ def terminate_as_interrupt() -> Iterator[None]:
         for s in (signal.SIGTERM, signal.SIGINT)
         if signal.getsignal(s) != signal.SIG_IGN
     }
+    hook = sys.unraisablehook
+    sys.unraisablehook = functools.partial(_quiet_interrupts, hook)
     try:
         yield
     finally:
         for signum, handler in previous.items():
             signal.signal(signum, handler)
+        sys.unraisablehook = hook
         _received = None  # raised out of the block, or never: nothing is pending after it
+
+
+def _quiet_interrupts(
+    hook: Callable[[UnraisableHookArgs], object], unraisable: UnraisableHookArgs
+) -> None:
+    """Pass ``unraisable`` to ``hook``, but for evlog's own interrupt: it is remembered.
+
+    Python cannot raise from a finalizer or a weakref callback (an import lock's, while
+    evlog starts), and would print such an interrupt with a traceback; the next
+    :func:`raise_if_interrupted` raises it instead.
+    """
+    if not (isinstance(unraisable.exc_value, KeyboardInterrupt) and _received is not None):
+        hook(unraisable)
 
 
 def exit_code(interrupt: KeyboardInterrupt) -> int:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -74,6 +76,35 @@ def test_a_new_block_starts_uninterrupted() -> None:
         _swallow_a_ctrl_c_then_ask()
     with terminate_as_interrupt():
         raise_if_interrupted()  # nothing pending
+
+
+_FINALIZER_INTERRUPTED = """
+import signal
+from evlog.interrupts import raise_if_interrupted, terminate_as_interrupt
+
+class SignalledWhenCollected:
+    def __del__(self):
+        signal.raise_signal(signal.SIGINT)
+
+try:
+    with terminate_as_interrupt():
+        SignalledWhenCollected()  # collected at once: the Ctrl-C lands in its __del__
+        print("went on")
+        raise_if_interrupted()
+except KeyboardInterrupt:
+    print("stopped")
+"""
+
+
+def test_an_interrupt_python_cannot_raise_is_quiet_and_still_stops() -> None:
+    """Python cannot raise from a finalizer or a weakref callback (an import lock's,
+    while evlog starts): it prints "Exception ignored in ..." and a traceback. evlog's
+    interrupt there prints nothing, and the next check raises it."""
+    done = subprocess.run(
+        [sys.executable, "-c", _FINALIZER_INTERRUPTED], capture_output=True, text=True, check=True
+    )
+    assert done.stdout.split() == ["went", "on", "stopped"]
+    assert done.stderr == ""
 
 
 def _interrupted_inside_deferred(seen: list[str]) -> None:
